@@ -1,0 +1,1 @@
+//! The database edge: connection, migrations, queue statements, loading inputs, storing models.

@@ -1,0 +1,1 @@
+//! Validation of solids with val3dity's error numbers.

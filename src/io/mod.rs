@@ -1,0 +1,9 @@
+//! File formats: LAS/LAZ, footprint files (GeoJSON, GeoPackage), GeoTIFF, CityJSON and
+//! OBJ writers. Readers stream and report errors naming the file and the record.
+
+pub mod cityjson;
+pub mod footprints;
+pub mod geotiff;
+pub mod las;
+pub mod obj;
+pub mod pgraster;

@@ -1,0 +1,27 @@
+//! tetto reconstructs LoD2.2 building solids from footprints, airborne LiDAR and a
+//! terrain model kept in PostGIS, and writes them back for GIS clients.
+//!
+//! # Layout
+//!
+//! - [`geom`]: shared geometry types (LiDAR points, faces, solids), predicates,
+//!   validation with val3dity's error numbers and (E)WKB encoding.
+//! - [`recon`]: pure reconstruction, plain data in, solid out; no I/O, no async.
+//! - [`terrain`]: DTM sampling, footprint x grid intersection, bases on the terrain,
+//!   ground from points.
+//! - [`io`]: file formats (LAS/LAZ, GeoJSON/GeoPackage footprints, GeoTIFF,
+//!   CityJSON and OBJ writers).
+//! - [`db`]: tokio-postgres: connection, migrations, the job queue, loading inputs and
+//!   storing models. The only module that knows SQL.
+//! - [`worker`]: the claim -> reconstruct -> store loop, leases, heartbeats, shutdown.
+//! - [`cli`]: one file per subcommand, turning flags into configuration.
+//!
+//! Dependencies point one way: `cli -> worker/db/io -> recon/terrain -> geom`.
+
+pub mod cli;
+pub mod db;
+pub mod geom;
+pub mod io;
+pub mod recon;
+pub mod synth;
+pub mod terrain;
+pub mod worker;

@@ -1,0 +1,1 @@
+//! The worker: claim -> reconstruct -> store, leases, heartbeats, shutdown.
