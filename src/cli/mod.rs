@@ -1,16 +1,92 @@
-//! The command line: one file per subcommand, each turning flags into configuration.
+//! The command line: one file per subcommand, each turning flags into configuration and
+//! calling the library. Errors are `anyhow` here and only here.
+
+mod db;
 
 use std::process::ExitCode;
 
-use clap::Parser;
+use clap::{Parser, Subcommand, ValueEnum};
+
+use crate::db::DbTarget;
 
 /// tetto: LoD2 building models from footprints, LiDAR and a DTM in PostGIS.
+///
+/// The database is taken from --db, else DATABASE_URL, else the libpq PG* variables,
+/// like psql.
 #[derive(Debug, Parser)]
-#[command(name = "tetto", version, about, long_about = None)]
-pub struct Cli {}
+#[command(name = "tetto", version, about, long_about)]
+pub struct Cli {
+    /// Database URL or connection string (postgres://user@host:port/db).
+    #[arg(long, global = true, value_name = "URL")]
+    db: Option<String>,
+
+    /// Log format on stderr.
+    #[arg(long, global = true, value_enum, default_value_t = LogFormat::Human)]
+    log_format: LogFormat,
+
+    /// More detail in the logs (-v debug, -vv trace); RUST_LOG overrides.
+    #[arg(short, long, global = true, action = clap::ArgAction::Count)]
+    verbose: u8,
+
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum LogFormat {
+    Human,
+    Json,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Set up and manage the database schema.
+    #[command(subcommand)]
+    Db(db::DbCommand),
+}
 
 /// Parses the command line and runs the command.
 pub fn run() -> anyhow::Result<ExitCode> {
-    let _cli = Cli::parse();
-    Ok(ExitCode::SUCCESS)
+    let cli = Cli::parse();
+    init_tracing(cli.log_format, cli.verbose);
+    let global = Global { db: cli.db };
+    match cli.command {
+        Command::Db(cmd) => db::run(&global, cmd),
+    }
+}
+
+/// Options every subcommand may use.
+#[derive(Debug, Clone)]
+pub(crate) struct Global {
+    db: Option<String>,
+}
+
+impl Global {
+    pub(crate) fn target(&self) -> anyhow::Result<DbTarget> {
+        Ok(DbTarget::resolve(self.db.as_deref())?)
+    }
+}
+
+/// A multi-threaded runtime for the async edge.
+pub(crate) fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
+    Ok(tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()?)
+}
+
+fn init_tracing(format: LogFormat, verbose: u8) {
+    use tracing_subscriber::EnvFilter;
+    let default = match verbose {
+        0 => "info",
+        1 => "debug",
+        _ => "trace",
+    };
+    let filter = EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new(default));
+    let builder = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr);
+    let _ = match format {
+        LogFormat::Human => builder.with_target(false).try_init(),
+        LogFormat::Json => builder.json().try_init(),
+    };
 }

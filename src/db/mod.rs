@@ -1,1 +1,74 @@
-//! The database edge: connection, migrations, queue statements, loading inputs, storing models.
+//! The database edge: connection, migrations, the queue statements, loading inputs and
+//! storing models. The only module that knows SQL; it returns domain types.
+//!
+//! Statements live in `sql/`, one per file, and are included at build time.
+
+pub mod connect;
+pub mod migrate;
+pub mod points;
+
+pub use connect::DbTarget;
+
+/// Errors at the database edge. Messages name the object and never a password.
+#[derive(Debug, thiserror::Error)]
+pub enum DbError {
+    #[error("invalid database address: {0}")]
+    BadTarget(String),
+    #[error("cannot connect to {target}: {source}")]
+    Connect {
+        target: String,
+        #[source]
+        source: tokio_postgres::Error,
+    },
+    #[error("PostGIS is not installed on the server ({detail}); on Debian/Ubuntu: apt-get install postgresql-{major}-postgis-3")]
+    PostgisMissing { major: String, detail: String },
+    #[error("the database is set up for SRID {existing}, not {requested}")]
+    SridMismatch { existing: i32, requested: i32 },
+    #[error("the tetto schema is missing: run `tetto db migrate --srid N` first")]
+    NotMigrated,
+    #[error("migration failed: {0}")]
+    Migration(String),
+    #[error("{context}: {source}")]
+    Query {
+        context: String,
+        #[source]
+        source: tokio_postgres::Error,
+    },
+}
+
+impl DbError {
+    /// Wraps a driver error with what was being done.
+    pub fn query(context: impl Into<String>) -> impl FnOnce(tokio_postgres::Error) -> DbError {
+        let context = context.into();
+        move |source| DbError::Query { context, source }
+    }
+
+    /// True when retrying later may succeed (connection lost, server shutting down,
+    /// serialization failure, deadlock), false for errors in the request itself.
+    pub fn is_transient(&self) -> bool {
+        match self {
+            DbError::Connect { .. } => true,
+            DbError::Query { source, .. } => is_transient_pg(source),
+            _ => false,
+        }
+    }
+}
+
+/// Whether a driver error is worth a retry.
+pub fn is_transient_pg(e: &tokio_postgres::Error) -> bool {
+    if e.is_closed() {
+        return true;
+    }
+    match e.code() {
+        None => true, // I/O error: the connection went away
+        Some(code) => {
+            let c = code.code();
+            // 08 connection exception, 40 transaction rollback (serialization, deadlock),
+            // 53 insufficient resources, 57P admin shutdown / crash shutdown / cannot connect now
+            c.starts_with("08")
+                || c.starts_with("40")
+                || c.starts_with("53")
+                || c.starts_with("57P")
+        }
+    }
+}
