@@ -4,6 +4,7 @@
 //! Statements live in `sql/`, one per file, and are included at build time.
 
 pub mod connect;
+pub mod import;
 pub mod migrate;
 pub mod points;
 

@@ -4,6 +4,7 @@
 //! Everything here is plain data. `recon`, `terrain`, `io` and `db` all speak these
 //! types, so none of them needs to know the others.
 
+pub mod footprint_index;
 pub mod raster;
 pub mod validate;
 pub mod wkb;
