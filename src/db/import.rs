@@ -24,6 +24,8 @@ const POINT_FILE_UPSERT: &str = include_str!("../../sql/point_file_upsert.sql");
 const POINT_FILE_CLEAR: &str = include_str!("../../sql/point_file_clear.sql");
 const POINT_FILE_FINISH: &str = include_str!("../../sql/point_file_finish.sql");
 const POINTS_COPY: &str = include_str!("../../sql/footprint_points_copy.sql");
+const DTM_CLEAR_FILE: &str = include_str!("../../sql/dtm_clear_file.sql");
+const DTM_INSERT_TILES: &str = include_str!("../../sql/dtm_insert_tiles.sql");
 
 /// Why an import was refused. Nothing was written.
 #[derive(Debug, thiserror::Error)]
@@ -349,4 +351,27 @@ impl<'c> PointFileWriter<'c> {
             .map_err(DbError::query("committing the point import"))?;
         Ok((self.chunks.len(), self.kept))
     }
+}
+
+/// Replaces the DTM tiles of `filename` with `tiles` (PostGIS raster WKB), in one
+/// transaction. Returns the number of tiles stored.
+pub async fn import_dtm_tiles(client: &mut Client, filename: &str, tiles: &[Vec<u8>]) -> Result<usize, DbError> {
+    // Tiles go in batches so that one statement's parameters stay a few tens of MB.
+    const BATCH: usize = 64;
+    let tx = client
+        .transaction()
+        .await
+        .map_err(DbError::query("starting the DTM import"))?;
+    tx.execute(DTM_CLEAR_FILE, &[&filename])
+        .await
+        .map_err(DbError::query("clearing the file's earlier tiles"))?;
+    for batch in tiles.chunks(BATCH) {
+        tx.execute(DTM_INSERT_TILES, &[&batch, &filename])
+            .await
+            .map_err(DbError::query("storing DTM tiles"))?;
+    }
+    tx.commit()
+        .await
+        .map_err(DbError::query("committing the DTM import"))?;
+    Ok(tiles.len())
 }

@@ -3,6 +3,7 @@
 //!
 //! Statements live in `sql/`, one per file, and are included at build time.
 
+pub mod cluster;
 pub mod connect;
 pub mod import;
 pub mod migrate;

@@ -79,6 +79,56 @@ impl ChunkBuilder {
     }
 }
 
+/// Sorts a stream of points into per-footprint chunks with bounded memory.
+///
+/// A footprint's chunk is emitted when it reaches `chunk_points`; when all open chunks
+/// together hold more than `max_buffered` points, every open chunk is emitted. Emission
+/// order is deterministic (ascending footprint id).
+#[derive(Debug)]
+pub struct PointBinner {
+    open: std::collections::BTreeMap<i64, ChunkBuilder>,
+    buffered: usize,
+    chunk_points: usize,
+    max_buffered: usize,
+}
+
+impl PointBinner {
+    pub fn new(chunk_points: usize, max_buffered: usize) -> PointBinner {
+        PointBinner {
+            open: Default::default(),
+            buffered: 0,
+            chunk_points: chunk_points.max(1),
+            max_buffered: max_buffered.max(1),
+        }
+    }
+
+    /// Adds a point of footprint `id`; full chunks are appended to `out`.
+    pub fn push(&mut self, id: i64, p: &LidarPoint, out: &mut Vec<(i64, PackedChunk)>) {
+        let b = self.open.entry(id).or_default();
+        b.push(p);
+        self.buffered += 1;
+        if b.len() >= self.chunk_points {
+            if let Some(c) = b.take() {
+                self.buffered -= c.npoints;
+                out.push((id, c));
+            }
+        }
+        if self.buffered > self.max_buffered {
+            self.flush(out);
+        }
+    }
+
+    /// Emits every open chunk.
+    pub fn flush(&mut self, out: &mut Vec<(i64, PackedChunk)>) {
+        for (id, mut b) in std::mem::take(&mut self.open) {
+            if let Some(c) = b.take() {
+                out.push((id, c));
+            }
+        }
+        self.buffered = 0;
+    }
+}
+
 /// Appends the points of a stored chunk to `out`.
 pub fn unpack_into(
     origin: [f64; 3],
@@ -151,6 +201,21 @@ mod tests {
                 (b.class, b.return_number, b.number_of_returns)
             );
         }
+    }
+
+    #[test]
+    fn the_binner_bounds_memory_and_keeps_every_point() {
+        let p = LidarPoint { x: 1.0, y: 2.0, z: 3.0, class: 6, return_number: 1, number_of_returns: 1 };
+        let mut binner = PointBinner::new(4, 10);
+        let mut out = Vec::new();
+        for i in 0..100 {
+            binner.push(i % 7, &p, &mut out);
+            let open: usize = binner.open.values().map(|b| b.len()).sum();
+            assert!(open <= 10, "never more than max_buffered points held");
+        }
+        binner.flush(&mut out);
+        assert_eq!(out.iter().map(|(_, c)| c.npoints).sum::<usize>(), 100);
+        assert!(out.iter().all(|(_, c)| c.npoints <= 4));
     }
 
     #[test]

@@ -1,0 +1,325 @@
+//! `tetto import footprints|points|dtm`: user files into PostGIS.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+use anyhow::{bail, Context};
+use clap::{Args, Subcommand};
+use futures_util::{stream, StreamExt, TryStreamExt};
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+
+use super::{runtime, Global};
+use crate::db::import::{self, FootprintRecord, InvalidPolicy};
+use crate::db::points::{PackedChunk, PointBinner};
+use crate::db::DbTarget;
+use crate::geom::footprint_index::FootprintIndex;
+use crate::geom::{wkb, LidarPoint};
+use crate::io;
+
+#[derive(Debug, Subcommand)]
+pub(crate) enum ImportCommand {
+    /// Import building footprints from GeoJSON or GeoPackage.
+    ///
+    /// Footprints are matched by ref: new refs are inserted, changed geometries
+    /// updated and queued again, unchanged ones left alone. A file lands whole or not
+    /// at all.
+    Footprints(FootprintArgs),
+    /// Import LAS/LAZ points, stored per footprint.
+    ///
+    /// Points within --buffer of a footprint are kept with it. Re-importing a file
+    /// replaces its points; the footprints concerned are queued again.
+    Points(PointArgs),
+}
+
+#[derive(Debug, Args)]
+pub(crate) struct FootprintArgs {
+    /// GeoJSON (.geojson, .json) or GeoPackage (.gpkg) file.
+    file: PathBuf,
+    /// Property or column holding the source identifier (default: the feature id).
+    #[arg(long, value_name = "NAME")]
+    ref_field: Option<String>,
+    /// GeoPackage layer (default: the first features table).
+    #[arg(long)]
+    layer: Option<String>,
+    /// EPSG code of a file that does not say (GeoJSON without `crs` is EPSG:4326).
+    #[arg(long)]
+    srid: Option<i32>,
+    /// Transform from the file's CRS to the database's (ST_Transform).
+    #[arg(long)]
+    reproject: bool,
+    /// Repair invalid footprints with ST_MakeValid (each one is reported).
+    #[arg(long, conflicts_with = "skip_invalid")]
+    repair: bool,
+    /// Leave invalid footprints out (each one is reported).
+    #[arg(long)]
+    skip_invalid: bool,
+}
+
+#[derive(Debug, Args)]
+pub(crate) struct PointArgs {
+    /// LAS or LAZ files (LAS 1.2-1.4, point formats 0-10).
+    #[arg(required = true)]
+    files: Vec<PathBuf>,
+    /// EPSG code for files without a CRS record.
+    #[arg(long)]
+    srid: Option<i32>,
+    /// Distance around a footprint within which points are kept (walls, eaves), metres.
+    #[arg(long, default_value_t = 0.5)]
+    buffer: f64,
+    /// Files imported at once.
+    #[arg(long, default_value_t = 2)]
+    jobs: usize,
+}
+
+pub(crate) fn run(global: &Global, cmd: ImportCommand) -> anyhow::Result<ExitCode> {
+    let target = global.target()?;
+    let rt = runtime()?;
+    match cmd {
+        ImportCommand::Footprints(args) => rt.block_on(import_footprints(&target, args)),
+        ImportCommand::Points(args) => rt.block_on(import_points(&target, args)),
+    }
+}
+
+async fn import_footprints(target: &DbTarget, args: FootprintArgs) -> anyhow::Result<ExitCode> {
+    let file = args.file.display().to_string();
+    let opts = io::footprints::ReadOptions {
+        ref_field: args.ref_field.clone(),
+        layer: args.layer.clone(),
+        index_as_ref: false,
+    };
+    let path = args.file.clone();
+    let read = tokio::task::spawn_blocking(move || io::footprints::read(&path, &opts))
+        .await
+        .context("reading footprints")??;
+    let file_srid = match (args.srid, read.epsg) {
+        (Some(s), _) => s,
+        (None, Some(e)) => e as i32,
+        (None, None) => bail!("{file}: the file does not say its CRS; pass --srid N"),
+    };
+    let records: Vec<FootprintRecord> = read
+        .features
+        .iter()
+        .map(|f| FootprintRecord {
+            index: f.index,
+            reference: f.reference.clone(),
+            wkb: wkb::multipolygon_to_ewkb(&f.geom, None),
+            attrs: serde_json::Value::Object(f.attrs.clone()),
+        })
+        .collect();
+    let policy = if args.repair {
+        InvalidPolicy::Repair
+    } else if args.skip_invalid {
+        InvalidPolicy::Skip
+    } else {
+        InvalidPolicy::Reject
+    };
+    let mut client = target.connect().await?;
+    let report = import::import_footprints(&mut client, &records, file_srid, args.reproject, policy)
+        .await
+        .with_context(|| file.clone())?;
+    for n in &report.repaired {
+        println!("{file}: feature {} ('{}') repaired: {}", n.index, n.reference, n.reason);
+    }
+    for n in &report.skipped {
+        println!("{file}: feature {} ('{}') skipped: {}", n.index, n.reference, n.reason);
+    }
+    println!(
+        "{file}: {} footprints: {} new, {} updated, {} unchanged{}{}",
+        records.len(),
+        report.inserted,
+        report.updated,
+        report.unchanged,
+        if report.repaired.is_empty() { String::new() } else { format!(", {} repaired", report.repaired.len()) },
+        if report.skipped.is_empty() { String::new() } else { format!(", {} skipped", report.skipped.len()) },
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// What one point file import did.
+struct PointFileReport {
+    file: String,
+    read: u64,
+    kept: u64,
+    footprints: usize,
+}
+
+async fn import_points(target: &DbTarget, args: PointArgs) -> anyhow::Result<ExitCode> {
+    let started = Instant::now();
+    let db_srid = {
+        let client = target.connect().await?;
+        import::database_srid(&client).await?
+    };
+    // Open every file first: a bad header fails the command before anything is written.
+    let mut sources = Vec::new();
+    for path in &args.files {
+        let src = io::las::open(path)?;
+        check_crs(&src, args.srid, db_srid)?;
+        sources.push(src);
+    }
+    let total: u64 = sources.iter().map(|s| s.point_count).sum();
+    let bar = ProgressBar::new(total);
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} points {human_pos}/{human_len} {per_sec} eta {eta} {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let buffer = args.buffer;
+    let reports: Vec<PointFileReport> = stream::iter(sources)
+        .map(|src| import_point_file(target, src, buffer, bar.clone()))
+        .buffer_unordered(args.jobs.max(1))
+        .try_collect()
+        .await?;
+    bar.finish_and_clear();
+    let (mut read, mut kept) = (0, 0);
+    for r in &reports {
+        read += r.read;
+        kept += r.kept;
+        if r.read == 0 {
+            println!("{}: the file holds no points; nothing imported", r.file);
+        } else {
+            println!("{}: {} points read, {} stored for {} footprints", r.file, r.read, r.kept, r.footprints);
+        }
+    }
+    let secs = started.elapsed().as_secs_f64();
+    println!(
+        "{} files: {read} points read, {kept} stored, {:.1} s ({:.2} M points/s)",
+        reports.len(),
+        secs,
+        read as f64 / secs.max(1e-9) / 1e6
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The file's CRS must be the database's; `--srid` speaks for files without one.
+fn check_crs(src: &io::las::LasSource, srid: Option<i32>, db_srid: i32) -> anyhow::Result<()> {
+    let file = src.path.display();
+    let epsg = match (src.crs.epsg, srid) {
+        (Some(e), Some(s)) if e as i32 != s => {
+            bail!("{file}: the file says EPSG:{e} but --srid {s} was given; drop --srid or fix the file")
+        }
+        (Some(e), _) => e as i32,
+        (None, Some(s)) => s,
+        (None, None) => bail!(
+            "{file}: the file has no CRS record; pass --srid N to say which (the database is EPSG:{db_srid})"
+        ),
+    };
+    if epsg != db_srid {
+        let units = match src.crs.units {
+            io::las::LinearUnit::Foot => " (coordinates in feet)",
+            io::las::LinearUnit::UsFoot => " (coordinates in US survey feet)",
+            _ => "",
+        };
+        bail!(
+            "{file}: the file is in EPSG:{epsg}{units}, the database in EPSG:{db_srid}; reproject the file first (e.g. pdal translate with filters.reprojection out_srs=EPSG:{db_srid})"
+        );
+    }
+    if src.crs.both_present_and_disagree {
+        tracing::warn!(file = %file, epsg, geotiff = ?src.crs.geotiff_epsg, "WKT and GeoTIFF CRS records disagree; using the WKT one");
+    }
+    Ok(())
+}
+
+/// Points per stored chunk, and the most points held in memory before chunks are
+/// flushed, whatever the file size (14 bytes each: about 56 MB).
+const CHUNK_POINTS: usize = 65_536;
+const MAX_BUFFERED_POINTS: usize = 4_000_000;
+const READ_POINTS: usize = 1_000_000;
+
+async fn import_point_file(
+    target: &DbTarget,
+    mut src: io::las::LasSource,
+    buffer: f64,
+    bar: ProgressBar,
+) -> anyhow::Result<PointFileReport> {
+    let file = src.path.display().to_string();
+    let canonical = std::fs::canonicalize(&src.path).unwrap_or_else(|_| src.path.clone());
+    let size = std::fs::metadata(&src.path).map(|m| m.len() as i64).unwrap_or(0);
+    let b = src.bounds;
+    let mut client = target.connect().await?;
+    let footprints = import::footprints_in_box(
+        &client,
+        [b.min[0] - buffer, b.min[1] - buffer, b.max[0] + buffer, b.max[1] + buffer],
+    )
+    .await?;
+    let footprints = footprints
+        .into_iter()
+        .map(|(id, bytes)| Ok((id, wkb::read_multipolygon(&bytes)?.0)))
+        .collect::<Result<Vec<_>, wkb::WkbError>>()
+        .with_context(|| format!("{file}: decoding footprints"))?;
+    let index = FootprintIndex::new(footprints, buffer);
+
+    // The reader thread decodes, assigns and packs; this task streams chunks into COPY.
+    // The channel's small capacity is what bounds memory.
+    let (tx, mut rx) = tokio::sync::mpsc::channel::<Vec<(i64, PackedChunk)>>(2);
+    let point_count = src.point_count as i64;
+    let reader = tokio::task::spawn_blocking(move || -> anyhow::Result<(u64, [f64; 4])> {
+        let mut binner = PointBinner::new(CHUNK_POINTS, MAX_BUFFERED_POINTS);
+        let mut extent = [f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY];
+        let mut owners: Vec<(usize, i64)> = Vec::new();
+        let mut read = 0u64;
+        while let Some(points) = src.next_chunk(READ_POINTS)? {
+            read += points.len() as u64;
+            assign(&index, points, &mut owners);
+            let mut out = Vec::new();
+            for &(i, id) in &owners {
+                binner.push(id, &points[i], &mut out);
+            }
+            for p in points {
+                extent = [extent[0].min(p.x), extent[1].min(p.y), extent[2].max(p.x), extent[3].max(p.y)];
+            }
+            bar.inc(points.len() as u64);
+            if !out.is_empty() && tx.blocking_send(out).is_err() {
+                break; // the writer failed; its error is the one to report
+            }
+        }
+        let mut out = Vec::new();
+        binner.flush(&mut out);
+        if !out.is_empty() {
+            let _ = tx.blocking_send(out);
+        }
+        Ok((read, extent))
+    });
+
+    let mut writer = import::PointFileWriter::begin(&mut client, &canonical.display().to_string(), size, point_count)
+        .await
+        .with_context(|| file.clone())?;
+    let mut write_result = Ok(());
+    while let Some(batch) = rx.recv().await {
+        for (id, chunk) in &batch {
+            if let Err(e) = writer.write(*id, chunk).await {
+                write_result = Err(e);
+                break;
+            }
+        }
+        if write_result.is_err() {
+            break;
+        }
+    }
+    drop(rx);
+    let (read, extent) = reader.await.context("point reader thread")??;
+    write_result.with_context(|| file.clone())?;
+    let extent = if read == 0 { [b.min[0], b.min[1], b.max[0], b.max[1]] } else { extent };
+    let (footprints, kept) = writer.finish(extent).await.with_context(|| file.clone())?;
+    Ok(PointFileReport { file, read, kept, footprints })
+}
+
+/// `(point index, footprint id)` for every point and footprint it belongs to, in point
+/// order, computed in parallel.
+fn assign(index: &FootprintIndex, points: &[LidarPoint], owners: &mut Vec<(usize, i64)>) {
+    const PART: usize = 16_384;
+    let parts: Vec<Vec<(usize, i64)>> = points
+        .par_chunks(PART)
+        .enumerate()
+        .map(|(k, part)| {
+            let mut v = Vec::new();
+            for (j, p) in part.iter().enumerate() {
+                index.for_each_owner(p.x, p.y, |id| v.push((k * PART + j, id)));
+            }
+            v
+        })
+        .collect();
+    owners.clear();
+    owners.extend(parts.into_iter().flatten());
+}
+
