@@ -44,7 +44,11 @@ impl PrivateCluster {
     /// already running there is reused.
     pub fn start(dir: &Path) -> Result<PrivateCluster, ClusterError> {
         let (bin_dir, major) = find_binaries()?;
-        if !Path::new(&format!("/usr/share/postgresql/{major}/extension/postgis.control")).exists() {
+        if !Path::new(&format!(
+            "/usr/share/postgresql/{major}/extension/postgis.control"
+        ))
+        .exists()
+        {
             return Err(ClusterError::NoPostgis { major });
         }
         let io = |source| ClusterError::Io {
@@ -64,13 +68,22 @@ impl PrivateCluster {
         if !cluster.data_dir.join("PG_VERSION").exists() {
             std::fs::create_dir_all(&cluster.data_dir).map_err(io)?;
             if as_root {
-                cluster.run("chown", Command::new("chown").args(["-R", "postgres:postgres"]).arg(&dir))?;
+                cluster.run(
+                    "chown",
+                    Command::new("chown")
+                        .args(["-R", "postgres:postgres"])
+                        .arg(&dir),
+                )?;
             }
             let mut initdb = cluster.pg_command("initdb");
-            initdb
-                .arg("-D")
-                .arg(&cluster.data_dir)
-                .args(["-U", "postgres", "--auth=trust", "-E", "UTF8", "--locale=C.UTF-8"]);
+            initdb.arg("-D").arg(&cluster.data_dir).args([
+                "-U",
+                "postgres",
+                "--auth=trust",
+                "-E",
+                "UTF8",
+                "--locale=C.UTF-8",
+            ]);
             cluster.run("initdb", &mut initdb)?;
         }
         if let Some(port) = cluster.running_port() {
@@ -101,7 +114,11 @@ impl PrivateCluster {
 
     /// The command that stops the cluster, for the user.
     pub fn stop_command(&self) -> String {
-        let prefix = if self.as_root { "runuser -u postgres -- " } else { "" };
+        let prefix = if self.as_root {
+            "runuser -u postgres -- "
+        } else {
+            ""
+        };
         format!(
             "{prefix}{} -D {} stop",
             self.bin_dir.join("pg_ctl").display(),
@@ -158,7 +175,10 @@ fn find_binaries() -> Result<(PathBuf, String), ClusterError> {
         .collect();
     majors.sort_unstable();
     let major = majors.pop().ok_or(ClusterError::NoPostgres)?;
-    Ok((PathBuf::from(format!("/usr/lib/postgresql/{major}/bin")), major.to_string()))
+    Ok((
+        PathBuf::from(format!("/usr/lib/postgresql/{major}/bin")),
+        major.to_string(),
+    ))
 }
 
 fn free_port() -> std::io::Result<u16> {

@@ -8,15 +8,24 @@
 use std::fmt;
 use std::str::FromStr;
 
-use tokio_postgres::config::{Host, SslMode};
-use tokio_postgres::{Client, Config, NoTls};
+use std::path::PathBuf;
 
+use tokio::io::{AsyncRead, AsyncWrite, ReadBuf};
+use tokio_postgres::config::{Host, SslMode};
+use tokio_postgres::{Client, Config, Connection, NoTls, Socket};
+
+use super::tls::Verify;
+
+/// The stream of a connection, plain or TLS.
+pub type DbConnection = Connection<Socket, AnyTlsStream>;
 use super::DbError;
 
 /// A parsed connection target that prints without its password.
 #[derive(Clone)]
 pub struct DbTarget {
     config: Config,
+    verify: Verify,
+    root_cert: Option<PathBuf>,
 }
 
 impl DbTarget {
@@ -33,10 +42,18 @@ impl DbTarget {
         Ok(DbTarget::from_libpq_env(|k| std::env::var(k).ok()))
     }
 
-    /// Parses a `postgres://` URL or a `key=value` connection string.
+    /// Parses a `postgres://` URL or a `key=value` connection string. `sslmode` takes
+    /// libpq's values (disable, prefer, require, verify-ca, verify-full) and
+    /// `sslrootcert` a PEM file (see [`super::tls`]).
     pub fn parse(s: &str) -> Result<DbTarget, DbError> {
-        let config = Config::from_str(s).map_err(|e| DbError::BadTarget(e.to_string()))?;
-        let mut target = DbTarget { config };
+        let (rest, sslmode, root_cert) = take_tls_params(s);
+        let mut config = Config::from_str(&rest).map_err(|e| DbError::BadTarget(e.to_string()))?;
+        let verify = apply_sslmode(&mut config, sslmode.as_deref())?;
+        let mut target = DbTarget {
+            config,
+            verify,
+            root_cert: root_cert.map(PathBuf::from),
+        };
         target.fill_defaults();
         Ok(target)
     }
@@ -64,16 +81,13 @@ impl DbTarget {
         if let Some(app) = var("PGAPPNAME") {
             config.application_name(&app);
         }
-        match var("PGSSLMODE").as_deref() {
-            Some("disable") => {
-                config.ssl_mode(SslMode::Disable);
-            }
-            Some("require") | Some("verify-ca") | Some("verify-full") => {
-                config.ssl_mode(SslMode::Require);
-            }
-            _ => {}
-        }
-        let mut target = DbTarget { config };
+        // An unknown PGSSLMODE falls back to libpq's default, prefer.
+        let verify = apply_sslmode(&mut config, var("PGSSLMODE").as_deref()).unwrap_or_default();
+        let mut target = DbTarget {
+            config,
+            verify,
+            root_cert: var("PGSSLROOTCERT").map(PathBuf::from),
+        };
         target.fill_defaults();
         target
     }
@@ -103,7 +117,11 @@ impl DbTarget {
     pub fn with_dbname(&self, dbname: &str) -> DbTarget {
         let mut config = self.config.clone();
         config.dbname(dbname);
-        DbTarget { config }
+        DbTarget {
+            config,
+            verify: self.verify,
+            root_cert: self.root_cert.clone(),
+        }
     }
 
     /// The database name.
@@ -119,20 +137,172 @@ impl DbTarget {
     /// Opens a connection and drives it on the runtime; the connection ends when the
     /// client is dropped.
     pub async fn connect(&self) -> Result<Client, DbError> {
-        let (client, connection) =
-            self.config
-                .connect(NoTls)
-                .await
-                .map_err(|e| DbError::Connect {
-                    target: self.to_string(),
-                    source: e,
-                })?;
+        let (client, connection) = self.connect_raw().await?;
         tokio::spawn(async move {
             if let Err(e) = connection.await {
                 tracing::debug!(error = %e, "database connection closed");
             }
         });
         Ok(client)
+    }
+
+    /// Opens a connection and hands back its driver, for callers that must poll it
+    /// themselves (LISTEN: notifications arrive only through `poll_message`).
+    pub async fn connect_raw(&self) -> Result<(Client, DbConnection), DbError> {
+        let err = |e| DbError::Connect {
+            target: self.to_string(),
+            source: e,
+        };
+        if self.config.get_ssl_mode() == SslMode::Disable {
+            return self.config.connect(BoxedTls(NoTls)).await.map_err(err);
+        }
+        let tls = super::tls::connector(self.verify, self.root_cert.as_deref())
+            .map_err(|e| DbError::BadTarget(e.to_string()))?;
+        self.config.connect(BoxedTls(tls)).await.map_err(err)
+    }
+}
+
+/// Takes `sslmode` and `sslrootcert` out of a URL's query or a key=value string.
+fn take_tls_params(s: &str) -> (String, Option<String>, Option<String>) {
+    let (mut mode, mut root) = (None, None);
+    let mut take = |k: &str, v: &str| match k {
+        "sslmode" => {
+            mode = Some(v.to_string());
+            true
+        }
+        "sslrootcert" => {
+            root = Some(v.to_string());
+            true
+        }
+        _ => false,
+    };
+    let rest = if s.starts_with("postgres://") || s.starts_with("postgresql://") {
+        match s.split_once('?') {
+            Some((base, query)) => {
+                let kept: Vec<&str> = query
+                    .split('&')
+                    .filter(|kv| match kv.split_once('=') {
+                        Some((k, v)) => !take(k, v),
+                        None => true,
+                    })
+                    .collect();
+                if kept.is_empty() {
+                    base.to_string()
+                } else {
+                    format!("{base}?{}", kept.join("&"))
+                }
+            }
+            None => s.to_string(),
+        }
+    } else {
+        s.split_whitespace()
+            .filter(|kv| match kv.split_once('=') {
+                Some((k, v)) => !take(k.trim(), v.trim_matches('\'')),
+                None => true,
+            })
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    (rest, mode, root)
+}
+
+fn apply_sslmode(config: &mut Config, mode: Option<&str>) -> Result<Verify, DbError> {
+    let (ssl, verify) = match mode {
+        None | Some("prefer") | Some("allow") => (SslMode::Prefer, Verify::None),
+        Some("disable") => (SslMode::Disable, Verify::None),
+        Some("require") => (SslMode::Require, Verify::None),
+        Some("verify-ca") => (SslMode::Require, Verify::Ca),
+        Some("verify-full") => (SslMode::Require, Verify::Full),
+        Some(other) => {
+            return Err(DbError::BadTarget(format!(
+                "sslmode '{other}': expected disable, prefer, require, verify-ca or verify-full"
+            )))
+        }
+    };
+    config.ssl_mode(ssl);
+    Ok(verify)
+}
+
+/// Erases the TLS stream type so plain and TLS connections share one type.
+struct BoxedTls<T>(T);
+
+impl<T> tokio_postgres::tls::MakeTlsConnect<Socket> for BoxedTls<T>
+where
+    T: tokio_postgres::tls::MakeTlsConnect<Socket>,
+    T::Stream: Send + Unpin + 'static,
+    T::TlsConnect: Send,
+    <T::TlsConnect as tokio_postgres::tls::TlsConnect<Socket>>::Future: Send + 'static,
+{
+    type Stream = AnyTlsStream;
+    type TlsConnect = BoxedConnect<T::TlsConnect>;
+    type Error = T::Error;
+
+    fn make_tls_connect(&mut self, domain: &str) -> Result<Self::TlsConnect, Self::Error> {
+        self.0.make_tls_connect(domain).map(BoxedConnect)
+    }
+}
+
+/// See [`BoxedTls`].
+struct BoxedConnect<C>(C);
+
+impl<C> tokio_postgres::tls::TlsConnect<Socket> for BoxedConnect<C>
+where
+    C: tokio_postgres::tls::TlsConnect<Socket> + Send,
+    C::Stream: Send + Unpin + 'static,
+    C::Future: Send + 'static,
+{
+    type Stream = AnyTlsStream;
+    type Error = C::Error;
+    type Future =
+        std::pin::Pin<Box<dyn std::future::Future<Output = Result<Self::Stream, C::Error>> + Send>>;
+
+    fn connect(self, stream: Socket) -> Self::Future {
+        let fut = self.0.connect(stream);
+        Box::pin(async move {
+            let s = fut.await?;
+            Ok(AnyTlsStream(Box::new(s)))
+        })
+    }
+}
+
+/// A plain or TLS stream behind one type.
+pub struct AnyTlsStream(Box<dyn tokio_postgres::tls::TlsStream + Send + Unpin>);
+
+impl AsyncRead for AnyTlsStream {
+    fn poll_read(
+        mut self: std::pin::Pin<&mut Self>,
+        cx: &mut std::task::Context<'_>,
+        buf: &mut ReadBuf<'_>,
+    ) -> std::task::Poll<std::io::Result<()>> {
+        std::pin::Pin::new(&mut *self.0).poll_read(cx, buf)
+    }
+}
+
+impl AsyncWrite for AnyTlsStream {
+    fn poll_write(
+        mut self: std::pin::Pin<&mut Self>,
+        cx: &mut std::task::Context<'_>,
+        buf: &[u8],
+    ) -> std::task::Poll<std::io::Result<usize>> {
+        std::pin::Pin::new(&mut *self.0).poll_write(cx, buf)
+    }
+    fn poll_flush(
+        mut self: std::pin::Pin<&mut Self>,
+        cx: &mut std::task::Context<'_>,
+    ) -> std::task::Poll<std::io::Result<()>> {
+        std::pin::Pin::new(&mut *self.0).poll_flush(cx)
+    }
+    fn poll_shutdown(
+        mut self: std::pin::Pin<&mut Self>,
+        cx: &mut std::task::Context<'_>,
+    ) -> std::task::Poll<std::io::Result<()>> {
+        std::pin::Pin::new(&mut *self.0).poll_shutdown(cx)
+    }
+}
+
+impl tokio_postgres::tls::TlsStream for AnyTlsStream {
+    fn channel_binding(&self) -> tokio_postgres::tls::ChannelBinding {
+        self.0.channel_binding()
     }
 }
 
@@ -191,6 +361,23 @@ mod tests {
         let t = DbTarget::from_libpq_env(env);
         assert_eq!(t.to_string(), "bob@10.1.2.3:5433/gis");
         assert_eq!(t.config().get_password(), Some(&b"pw"[..]));
+    }
+
+    #[test]
+    fn libpq_sslmodes_are_understood() {
+        let t = DbTarget::parse(
+            "postgres://a@h/db?sslmode=verify-full&sslrootcert=/tmp/ca.pem&connect_timeout=5",
+        )
+        .unwrap();
+        assert_eq!(t.verify, Verify::Full);
+        assert_eq!(
+            t.root_cert.as_deref(),
+            Some(std::path::Path::new("/tmp/ca.pem"))
+        );
+        assert_eq!(t.config().get_ssl_mode(), SslMode::Require);
+        let t = DbTarget::parse("host=h user=a sslmode=verify-ca dbname=x").unwrap();
+        assert_eq!((t.verify, t.dbname()), (Verify::Ca, "x"));
+        assert!(DbTarget::parse("postgres://a@h/db?sslmode=bogus").is_err());
     }
 
     #[test]

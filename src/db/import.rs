@@ -190,7 +190,10 @@ pub async fn import_footprints(
                 for note in invalid {
                     if unusable.contains(&(note.index as i32)) {
                         report.skipped.push(FeatureNote {
-                            reason: format!("{}; nothing with an area left after repair", note.reason),
+                            reason: format!(
+                                "{}; nothing with an area left after repair",
+                                note.reason
+                            ),
                             ..note
                         });
                     } else {
@@ -239,7 +242,10 @@ async fn copy_stage(tx: &Transaction<'_>, records: &[FootprintRecord]) -> Result
 }
 
 /// Footprints whose bounding box meets `[xmin, ymin, xmax, ymax]`: `(id, WKB)`.
-pub async fn footprints_in_box(client: &Client, bbox: [f64; 4]) -> Result<Vec<(i64, Vec<u8>)>, DbError> {
+pub async fn footprints_in_box(
+    client: &Client,
+    bbox: [f64; 4],
+) -> Result<Vec<(i64, Vec<u8>)>, DbError> {
     let rows = client
         .query(FOOTPRINT_IN_BOX, &[&bbox[0], &bbox[1], &bbox[2], &bbox[3]])
         .await
@@ -341,7 +347,14 @@ impl<'c> PointFileWriter<'c> {
         self.tx
             .execute(
                 POINT_FILE_FINISH,
-                &[&self.file_id, &kept, &extent[0], &extent[1], &extent[2], &extent[3]],
+                &[
+                    &self.file_id,
+                    &kept,
+                    &extent[0],
+                    &extent[1],
+                    &extent[2],
+                    &extent[3],
+                ],
             )
             .await
             .map_err(DbError::query("recording the point file"))?;
@@ -355,7 +368,11 @@ impl<'c> PointFileWriter<'c> {
 
 /// Replaces the DTM tiles of `filename` with `tiles` (PostGIS raster WKB), in one
 /// transaction. Returns the number of tiles stored.
-pub async fn import_dtm_tiles(client: &mut Client, filename: &str, tiles: &[Vec<u8>]) -> Result<usize, DbError> {
+pub async fn import_dtm_tiles(
+    client: &mut Client,
+    filename: &str,
+    tiles: &[Vec<u8>],
+) -> Result<usize, DbError> {
     // Tiles go in batches so that one statement's parameters stay a few tens of MB.
     const BATCH: usize = 64;
     let tx = client

@@ -8,6 +8,7 @@ pub mod connect;
 pub mod import;
 pub mod migrate;
 pub mod points;
+pub mod tls;
 
 pub use connect::DbTarget;
 

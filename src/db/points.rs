@@ -205,7 +205,14 @@ mod tests {
 
     #[test]
     fn the_binner_bounds_memory_and_keeps_every_point() {
-        let p = LidarPoint { x: 1.0, y: 2.0, z: 3.0, class: 6, return_number: 1, number_of_returns: 1 };
+        let p = LidarPoint {
+            x: 1.0,
+            y: 2.0,
+            z: 3.0,
+            class: 6,
+            return_number: 1,
+            number_of_returns: 1,
+        };
         let mut binner = PointBinner::new(4, 10);
         let mut out = Vec::new();
         for i in 0..100 {

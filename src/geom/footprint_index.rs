@@ -39,20 +39,19 @@ impl FootprintIndex {
             .into_iter()
             .filter_map(|(id, mp)| {
                 let rect = mp.bounding_rect()?;
-                let rings = mp
-                    .0
-                    .iter()
-                    .flat_map(|p| std::iter::once(p.exterior()).chain(p.interiors()))
-                    .map(|ls| {
-                        let mut r: Vec<[f64; 2]> = ls.0.iter().map(|c| [c.x, c.y]).collect();
-                        if r.first() != r.last() {
-                            if let Some(&f) = r.first() {
-                                r.push(f);
+                let rings =
+                    mp.0.iter()
+                        .flat_map(|p| std::iter::once(p.exterior()).chain(p.interiors()))
+                        .map(|ls| {
+                            let mut r: Vec<[f64; 2]> = ls.0.iter().map(|c| [c.x, c.y]).collect();
+                            if r.first() != r.last() {
+                                if let Some(&f) = r.first() {
+                                    r.push(f);
+                                }
                             }
-                        }
-                        r
-                    })
-                    .collect();
+                            r
+                        })
+                        .collect();
                 Some(Entry {
                     id,
                     envelope: AABB::from_corners(
@@ -141,15 +140,31 @@ mod tests {
             exterior: [(x: 0.0, y: 0.0), (x: 10.0, y: 0.0), (x: 10.0, y: 10.0), (x: 0.0, y: 10.0)],
             interiors: [[(x: 4.0, y: 4.0), (x: 6.0, y: 4.0), (x: 6.0, y: 6.0), (x: 4.0, y: 6.0)]],
         );
-        let neighbour = polygon![(x: 10.0, y: 0.0), (x: 20.0, y: 0.0), (x: 20.0, y: 10.0), (x: 10.0, y: 10.0)];
+        let neighbour =
+            polygon![(x: 10.0, y: 0.0), (x: 20.0, y: 0.0), (x: 20.0, y: 10.0), (x: 10.0, y: 10.0)];
         let idx = FootprintIndex::new(
-            vec![(1, MultiPolygon(vec![courtyard])), (2, MultiPolygon(vec![neighbour]))],
+            vec![
+                (1, MultiPolygon(vec![courtyard])),
+                (2, MultiPolygon(vec![neighbour])),
+            ],
             0.5,
         );
         assert_eq!(owners(&idx, 2.0, 2.0), vec![1]);
-        assert_eq!(owners(&idx, 5.0, 5.0), Vec::<i64>::new(), "the courtyard centre is outside");
-        assert_eq!(owners(&idx, 4.2, 5.0), vec![1], "within the buffer of the hole");
-        assert_eq!(owners(&idx, 10.1, 5.0), vec![1, 2], "near a party wall: both");
+        assert_eq!(
+            owners(&idx, 5.0, 5.0),
+            Vec::<i64>::new(),
+            "the courtyard centre is outside"
+        );
+        assert_eq!(
+            owners(&idx, 4.2, 5.0),
+            vec![1],
+            "within the buffer of the hole"
+        );
+        assert_eq!(
+            owners(&idx, 10.1, 5.0),
+            vec![1, 2],
+            "near a party wall: both"
+        );
         assert_eq!(owners(&idx, -0.4, 5.0), vec![1]);
         assert_eq!(owners(&idx, -0.6, 5.0), Vec::<i64>::new());
         assert_eq!(owners(&idx, 25.0, 5.0), Vec::<i64>::new());
