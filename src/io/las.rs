@@ -1,1 +1,1035 @@
-//! las
+//! LAS/LAZ reading: header facts, the coordinate reference system and a streaming
+//! reader of [`LidarPoint`]s in bounded memory.
+//!
+//! [`open`] reads and checks the header (signature, scale factors, that the data can
+//! hold the points the header promises) and the CRS records; [`LasSource::next_chunk`]
+//! and [`LasSource::read_chunks`] then decode the points in chunks into one reused
+//! buffer, so memory stays bounded whatever the file size. LAS 1.0-1.4 and point
+//! formats 0-10 are decoded by the `las` crate (LAZ through `laz`, in parallel with
+//! the `laz-parallel` feature). Points keep x, y, z, the ASPRS class (the low five
+//! bits for formats 0-5, the full byte for 6-10), return number and number of returns.
+//!
+//! # Coordinate reference system
+//!
+//! A file may carry an OGC WKT record (`LASF_Projection` 2112) and/or GeoTIFF keys
+//! (`LASF_Projection` 34735 with 34736/34737). [`CrsInfo`] reports what was found:
+//!
+//! - WKT: the EPSG code is the `AUTHORITY["EPSG","n"]` (WKT1) or `ID["EPSG",n]` (WKT2)
+//!   that is a direct child of the top-level node. For a compound CRS (`COMPD_CS`,
+//!   `COMPOUNDCRS`) the horizontal component's code is used, because that is the SRID
+//!   the footprints and PostGIS speak; the vertical code is kept in
+//!   [`CrsInfo::vertical_epsg`]. Linear units from the top-level `UNIT`/`LENGTHUNIT`
+//!   (or the first axis' `LENGTHUNIT` in WKT2), by conversion factor, then by name.
+//! - GeoTIFF: `ProjectedCSTypeGeoKey` (3072), else `GeographicTypeGeoKey` (2048);
+//!   values outside 1024..=32766 (32767 is "user-defined") give no code. Linear units
+//!   from `ProjLinearUnitsGeoKey` (3076): 9001 metre, 9002 foot, 9003 US survey foot.
+//!
+//! **When both are present, WKT wins**, for the EPSG code and for the units, even if
+//! the WKT has no EPSG code and the GeoTIFF keys have one: LAS 1.4 makes WKT the
+//! normative CRS (global-encoding WKT bit; GeoTIFF keys are legacy), and GeoTIFF keys
+//! left behind by converters are the more likely to be stale (the Nebraska sample's
+//! keys name a metre CRS for data in US feet). When the two disagree (different code,
+//! one without a code, or different units) [`CrsInfo::both_present_and_disagree`] is
+//! set and a warning is logged; the importer should then ask for an explicit SRID.
+//!
+//! # Failure modes
+//!
+//! Every [`LasError`] names the file: missing file, not a LAS file (wrong signature),
+//! unreadable header or VLRs, a scale factor that is 0 or not finite, a header point
+//! count larger than the file can hold (LAS) or than the LAZ chunk table lists, and
+//! point data that cannot be decoded (truncated or corrupt LAZ). The LAZ decoder is
+//! run under `catch_unwind`: a panic inside `laz` on corrupt input becomes
+//! [`LasError::Corrupt`], never a crash of the importer.
+
+use std::fmt;
+use std::fs::File;
+use std::io::{BufReader, Read, Seek, SeekFrom};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::path::{Path, PathBuf};
+
+use las::crs::GeoTiffData;
+use las::{PointData, PointDataBuilder, Reader, ReaderOptions};
+
+use crate::geom::LidarPoint;
+
+/// Where the CRS in [`CrsInfo`] came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CrsSource {
+    /// The OGC WKT record (`LASF_Projection` 2112).
+    Wkt,
+    /// GeoTIFF keys (`LASF_Projection` 34735).
+    GeoTiff,
+    /// No CRS record in the file.
+    None,
+}
+
+/// Horizontal linear unit of the coordinates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LinearUnit {
+    Metre,
+    /// International foot, 0.3048 m.
+    Foot,
+    /// US survey foot, 1200/3937 m.
+    UsFoot,
+    /// No unit given, or one tetto does not know (also degrees).
+    Unknown,
+}
+
+impl LinearUnit {
+    /// Metres per unit, when known.
+    pub fn metres(self) -> Option<f64> {
+        match self {
+            LinearUnit::Metre => Some(1.0),
+            LinearUnit::Foot => Some(0.3048),
+            LinearUnit::UsFoot => Some(1200.0 / 3937.0),
+            LinearUnit::Unknown => None,
+        }
+    }
+
+    fn from_epsg(code: u32) -> LinearUnit {
+        match code {
+            9001 => LinearUnit::Metre,
+            9002 => LinearUnit::Foot,
+            9003 => LinearUnit::UsFoot,
+            _ => LinearUnit::Unknown,
+        }
+    }
+
+    fn from_factor(f: f64) -> LinearUnit {
+        if (f - 1.0).abs() < 1e-9 {
+            LinearUnit::Metre
+        } else if (f - 0.3048).abs() < 1e-9 {
+            LinearUnit::Foot
+        } else if (f - 1200.0 / 3937.0).abs() < 1e-9 {
+            LinearUnit::UsFoot
+        } else {
+            LinearUnit::Unknown
+        }
+    }
+
+    fn from_name(name: &str) -> LinearUnit {
+        let n: String = name
+            .chars()
+            .filter(|c| c.is_ascii_alphanumeric())
+            .collect::<String>()
+            .to_ascii_lowercase();
+        match n.as_str() {
+            "metre" | "meter" | "metres" | "meters" | "m" => LinearUnit::Metre,
+            "foot" | "feet" | "ft" | "internationalfoot" | "footinternational" => LinearUnit::Foot,
+            "ussurveyfoot" | "footus" | "usfoot" | "ftus" | "ussurveyfeet" => LinearUnit::UsFoot,
+            _ => LinearUnit::Unknown,
+        }
+    }
+}
+
+/// The coordinate reference system as the file records it. See the module doc for
+/// the rule when WKT and GeoTIFF records are both present.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CrsInfo {
+    /// Horizontal EPSG code of the winning record, if it names one.
+    pub epsg: Option<u32>,
+    /// Vertical EPSG code of a compound WKT CRS (or `VerticalCSTypeGeoKey`).
+    pub vertical_epsg: Option<u32>,
+    pub source: CrsSource,
+    pub units: LinearUnit,
+    /// Both a WKT record and GeoTIFF keys are present and they differ in EPSG code
+    /// (including one naming a code and the other none) or in units.
+    pub both_present_and_disagree: bool,
+    /// What the GeoTIFF keys said, when WKT won over them (for messages).
+    pub geotiff_epsg: Option<u32>,
+    /// The WKT text, if present.
+    pub wkt: Option<String>,
+}
+
+impl CrsInfo {
+    fn none() -> CrsInfo {
+        CrsInfo {
+            epsg: None,
+            vertical_epsg: None,
+            source: CrsSource::None,
+            units: LinearUnit::Unknown,
+            both_present_and_disagree: false,
+            geotiff_epsg: None,
+            wkt: None,
+        }
+    }
+}
+
+/// Axis-aligned bounds from the header.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Bounds3 {
+    pub min: [f64; 3],
+    pub max: [f64; 3],
+}
+
+/// What went wrong reading a LAS/LAZ file; every variant names the file.
+#[derive(Debug, thiserror::Error)]
+pub enum LasError {
+    #[error("las file '{path}': file not found")]
+    NotFound { path: PathBuf },
+    #[error("las file '{path}': cannot read")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("las file '{path}': not a LAS/LAZ file (starts with {found:?}, expected \"LASF\")")]
+    NotLas { path: PathBuf, found: String },
+    #[error("las file '{path}': invalid header or VLRs")]
+    Header {
+        path: PathBuf,
+        #[source]
+        source: las::Error,
+    },
+    #[error("las file '{path}': {axis} scale factor {scale} is not usable (must be finite and non-zero)")]
+    Scale {
+        path: PathBuf,
+        axis: char,
+        scale: f64,
+    },
+    #[error(
+        "las file '{path}': header says {declared} points but the data holds at most {available}"
+    )]
+    TooFewPoints {
+        path: PathBuf,
+        declared: u64,
+        available: u64,
+    },
+    #[error("las file '{path}': point data corrupt or truncated after {read} of {declared} points: {reason}")]
+    Corrupt {
+        path: PathBuf,
+        read: u64,
+        declared: u64,
+        reason: String,
+    },
+}
+
+/// An opened LAS/LAZ file: header facts, CRS and the point stream.
+pub struct LasSource {
+    pub path: PathBuf,
+    /// LAS version as (major, minor).
+    pub version: (u8, u8),
+    /// Point data record format, 0-10.
+    pub point_format: u8,
+    pub compressed: bool,
+    /// Number of points the header declares.
+    pub point_count: u64,
+    pub bounds: Bounds3,
+    /// Scale factors (x, y, z).
+    pub scale: [f64; 3],
+    /// Offsets (x, y, z).
+    pub offset: [f64; 3],
+    pub crs: CrsInfo,
+    reader: Reader,
+    read: u64,
+    raw: PointData,
+    points: Vec<LidarPoint>,
+}
+
+impl fmt::Debug for LasSource {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("LasSource")
+            .field("path", &self.path)
+            .field("version", &self.version)
+            .field("point_format", &self.point_format)
+            .field("compressed", &self.compressed)
+            .field("point_count", &self.point_count)
+            .field("bounds", &self.bounds)
+            .field("crs", &self.crs)
+            .field("read", &self.read)
+            .finish()
+    }
+}
+
+/// Opens a LAS/LAZ file with parallel LAZ decoding, and checks its header.
+pub fn open(path: impl AsRef<Path>) -> Result<LasSource, LasError> {
+    open_with(path, true)
+}
+
+/// Opens a LAS/LAZ file; `parallel` selects multi-threaded LAZ decoding (rayon's
+/// global pool).
+pub fn open_with(path: impl AsRef<Path>, parallel: bool) -> Result<LasSource, LasError> {
+    let path = path.as_ref().to_path_buf();
+    let io_err = |source: std::io::Error| {
+        if source.kind() == std::io::ErrorKind::NotFound {
+            LasError::NotFound { path: path.clone() }
+        } else {
+            LasError::Io {
+                path: path.clone(),
+                source,
+            }
+        }
+    };
+    let mut file = File::open(&path).map_err(io_err)?;
+    let file_len = file.metadata().map_err(io_err)?.len();
+
+    let mut sig = [0u8; 4];
+    let got = read_up_to(&mut file, &mut sig).map_err(io_err)?;
+    if got < 4 || &sig != b"LASF" {
+        return Err(LasError::NotLas {
+            path: path.clone(),
+            found: String::from_utf8_lossy(&sig[..got]).into_owned(),
+        });
+    }
+    file.seek(SeekFrom::Start(0)).map_err(io_err)?;
+    let raw = las::raw::Header::read_from(&mut BufReader::new(&mut file)).map_err(|source| {
+        LasError::Header {
+            path: path.clone(),
+            source,
+        }
+    })?;
+    let scales = [raw.x_scale_factor, raw.y_scale_factor, raw.z_scale_factor];
+    for (axis, scale) in ['x', 'y', 'z'].into_iter().zip(scales) {
+        if !scale.is_finite() || scale == 0.0 {
+            return Err(LasError::Scale {
+                path: path.clone(),
+                axis,
+                scale,
+            });
+        }
+    }
+    file.seek(SeekFrom::Start(0)).map_err(io_err)?;
+
+    let options = ReaderOptions::default().with_laz_parallelism(if parallel {
+        las::LazParallelism::Yes
+    } else {
+        las::LazParallelism::No
+    });
+    let reader = catch_unwind(AssertUnwindSafe(|| {
+        Reader::with_options(BufReader::with_capacity(1 << 20, file), options)
+    }))
+    .map_err(|panic| LasError::Corrupt {
+        path: path.clone(),
+        read: 0,
+        declared: 0,
+        reason: panic_message(&*panic),
+    })?
+    .map_err(|source| LasError::Header {
+        path: path.clone(),
+        source,
+    })?;
+
+    let header = reader.header();
+    let format = header.point_format();
+    let point_count = header.number_of_points();
+    let compressed = format.is_compressed;
+    if !compressed {
+        let record_len = u64::from(raw.point_data_record_length);
+        let start = u64::from(raw.offset_to_point_data);
+        let available = file_len.saturating_sub(start) / record_len.max(1);
+        if available < point_count {
+            return Err(LasError::TooFewPoints {
+                path,
+                declared: point_count,
+                available,
+            });
+        }
+    }
+    let point_format = format.to_u8().map_err(|source| LasError::Header {
+        path: path.clone(),
+        source,
+    })?;
+    let b = header.bounds();
+    let t = header.transforms();
+    let crs = crs_of(header, &path);
+    let raw_points = PointDataBuilder::new().for_header(header).build();
+    Ok(LasSource {
+        version: (header.version().major, header.version().minor),
+        point_format,
+        compressed,
+        point_count,
+        bounds: Bounds3 {
+            min: [b.min.x, b.min.y, b.min.z],
+            max: [b.max.x, b.max.y, b.max.z],
+        },
+        scale: [t.x.scale, t.y.scale, t.z.scale],
+        offset: [t.x.offset, t.y.offset, t.z.offset],
+        crs,
+        reader,
+        read: 0,
+        raw: raw_points,
+        points: Vec::new(),
+        path,
+    })
+}
+
+impl LasSource {
+    /// Points decoded so far.
+    pub fn points_read(&self) -> u64 {
+        self.read
+    }
+
+    /// Decodes the next at most `chunk` points into the reused buffer; `Ok(None)` at
+    /// the end. Fewer points in the data than the header declares is an error.
+    pub fn next_chunk(&mut self, chunk: usize) -> Result<Option<&[LidarPoint]>, LasError> {
+        let left = self.point_count - self.read;
+        if left == 0 {
+            return Ok(None);
+        }
+        let want = left.min(chunk.max(1) as u64);
+        let reader = &mut self.reader;
+        let raw = &mut self.raw;
+        let got = catch_unwind(AssertUnwindSafe(|| reader.fill_points(want, raw)))
+            .map_err(|panic| panic_message(&*panic))
+            .and_then(|r| r.map_err(|e| error_chain(&e)))
+            .map_err(|reason| LasError::Corrupt {
+                path: self.path.clone(),
+                read: self.read,
+                declared: self.point_count,
+                reason,
+            })?;
+        if got < want {
+            return Err(LasError::Corrupt {
+                path: self.path.clone(),
+                read: self.read + got,
+                declared: self.point_count,
+                reason: "the point data ends early".into(),
+            });
+        }
+        self.points.clear();
+        let raw = &self.raw;
+        self.points.extend(
+            raw.x()
+                .zip(raw.y())
+                .zip(raw.z())
+                .zip(raw.classification())
+                .zip(raw.return_number())
+                .zip(raw.number_of_returns())
+                .map(
+                    |(((((x, y), z), class), return_number), number_of_returns)| LidarPoint {
+                        x,
+                        y,
+                        z,
+                        class,
+                        return_number,
+                        number_of_returns,
+                    },
+                ),
+        );
+        self.read += got;
+        Ok(Some(&self.points))
+    }
+
+    /// Streams all remaining points through `f`, `chunk` points at a time, in file
+    /// order; returns the number of points passed. Stops at the first error of `f`.
+    pub fn read_chunks<E>(
+        &mut self,
+        chunk: usize,
+        mut f: impl FnMut(&[LidarPoint]) -> Result<(), E>,
+    ) -> Result<u64, E>
+    where
+        E: From<LasError>,
+    {
+        let mut n = 0;
+        while let Some(points) = self.next_chunk(chunk)? {
+            n += points.len() as u64;
+            f(points)?;
+        }
+        Ok(n)
+    }
+}
+
+fn read_up_to(file: &mut File, buf: &mut [u8]) -> std::io::Result<usize> {
+    let mut got = 0;
+    while got < buf.len() {
+        match file.read(&mut buf[got..])? {
+            0 => break,
+            n => got += n,
+        }
+    }
+    Ok(got)
+}
+
+fn panic_message(panic: &(dyn std::any::Any + Send)) -> String {
+    let msg = panic
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| panic.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown".into());
+    format!("decoder panicked: {msg}")
+}
+
+fn error_chain(e: &dyn std::error::Error) -> String {
+    let mut s = e.to_string();
+    let mut cur = e.source();
+    while let Some(c) = cur {
+        s.push_str(": ");
+        s.push_str(&c.to_string());
+        cur = c.source();
+    }
+    s
+}
+
+/// Reads the CRS records of a header, applying the module doc's rule.
+fn crs_of(header: &las::Header, path: &Path) -> CrsInfo {
+    let wkt = header.get_wkt_crs_bytes().map(|b| {
+        let end = b.iter().position(|&c| c == 0).unwrap_or(b.len());
+        String::from_utf8_lossy(&b[..end]).trim().to_string()
+    });
+    let geotiff = match header.get_geotiff_crs() {
+        Ok(g) => g.map(|g| geotiff_crs(&g.entries)),
+        Err(e) => {
+            tracing::warn!(path = %path.display(), error = %e, "unreadable GeoTIFF CRS keys, ignored");
+            None
+        }
+    };
+    let from_wkt = wkt.as_deref().map(wkt_crs);
+    match (from_wkt, geotiff) {
+        (Some(w), g) => {
+            let disagree = g.is_some_and(|g| g.epsg != w.epsg || g.units != w.units);
+            if disagree {
+                tracing::warn!(
+                    path = %path.display(),
+                    wkt_epsg = ?w.epsg,
+                    geotiff_epsg = ?g.and_then(|g| g.epsg),
+                    wkt_units = ?w.units,
+                    geotiff_units = ?g.map(|g| g.units),
+                    "WKT and GeoTIFF CRS records disagree; using the WKT"
+                );
+            }
+            CrsInfo {
+                epsg: w.epsg,
+                vertical_epsg: w.vertical_epsg,
+                source: CrsSource::Wkt,
+                units: w.units,
+                both_present_and_disagree: disagree,
+                geotiff_epsg: g.and_then(|g| g.epsg),
+                wkt,
+            }
+        }
+        (None, Some(g)) => CrsInfo {
+            epsg: g.epsg,
+            vertical_epsg: g.vertical_epsg,
+            source: CrsSource::GeoTiff,
+            units: g.units,
+            both_present_and_disagree: false,
+            geotiff_epsg: g.epsg,
+            wkt: None,
+        },
+        (None, None) => CrsInfo::none(),
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct ParsedCrs {
+    epsg: Option<u32>,
+    vertical_epsg: Option<u32>,
+    units: LinearUnit,
+}
+
+fn geotiff_crs(entries: &[las::crs::GeoTiffKeyEntry]) -> ParsedCrs {
+    let key = |id: u16| {
+        entries
+            .iter()
+            .find(|e| e.id == id)
+            .and_then(|e| match e.data {
+                GeoTiffData::U16(v) => Some(v),
+                _ => None,
+            })
+    };
+    let code = |v: Option<u16>| v.filter(|v| (1024..=32766).contains(v)).map(u32::from);
+    ParsedCrs {
+        epsg: code(key(3072)).or_else(|| code(key(2048))),
+        vertical_epsg: code(key(4096)),
+        units: key(3076)
+            .map(|u| LinearUnit::from_epsg(u32::from(u)))
+            .unwrap_or(LinearUnit::Unknown),
+    }
+}
+
+/// A node of a WKT tree: `KEYWORD[child, ...]`.
+#[derive(Debug, Clone, PartialEq)]
+enum WktItem {
+    Node(String, Vec<WktItem>),
+    Text(String),
+    Bare(String),
+}
+
+/// Parses WKT (1 or 2) into a tree; `None` when it is not well formed.
+fn parse_wkt(s: &str) -> Option<WktItem> {
+    let chars: Vec<char> = s.chars().collect();
+    let mut pos = 0;
+    let item = parse_wkt_item(&chars, &mut pos, 0)?;
+    Some(item)
+}
+
+fn parse_wkt_item(c: &[char], pos: &mut usize, depth: usize) -> Option<WktItem> {
+    if depth > 64 {
+        return None;
+    }
+    skip_ws(c, pos);
+    if c.get(*pos) == Some(&'"') {
+        *pos += 1;
+        let mut text = String::new();
+        loop {
+            match c.get(*pos)? {
+                '"' if c.get(*pos + 1) == Some(&'"') => {
+                    text.push('"');
+                    *pos += 2;
+                }
+                '"' => {
+                    *pos += 1;
+                    return Some(WktItem::Text(text));
+                }
+                ch => {
+                    text.push(*ch);
+                    *pos += 1;
+                }
+            }
+        }
+    }
+    let start = *pos;
+    while let Some(ch) = c.get(*pos) {
+        if matches!(ch, '[' | '(' | ']' | ')' | ',') {
+            break;
+        }
+        *pos += 1;
+    }
+    let word: String = c[start..*pos].iter().collect::<String>().trim().to_string();
+    skip_ws(c, pos);
+    if matches!(c.get(*pos), Some('[') | Some('(')) {
+        *pos += 1;
+        let mut children = Vec::new();
+        loop {
+            skip_ws(c, pos);
+            if matches!(c.get(*pos)?, ']' | ')') {
+                *pos += 1;
+                break;
+            }
+            children.push(parse_wkt_item(c, pos, depth + 1)?);
+            skip_ws(c, pos);
+            match c.get(*pos)? {
+                ',' => *pos += 1,
+                ']' | ')' => {
+                    *pos += 1;
+                    break;
+                }
+                _ => return None,
+            }
+        }
+        Some(WktItem::Node(word.to_ascii_uppercase(), children))
+    } else if word.is_empty() {
+        None
+    } else {
+        Some(WktItem::Bare(word))
+    }
+}
+
+fn skip_ws(c: &[char], pos: &mut usize) {
+    while c.get(*pos).is_some_and(|ch| ch.is_whitespace()) {
+        *pos += 1;
+    }
+}
+
+fn wkt_children(item: &WktItem) -> &[WktItem] {
+    match item {
+        WktItem::Node(_, ch) => ch,
+        _ => &[],
+    }
+}
+
+fn wkt_keyword(item: &WktItem) -> &str {
+    match item {
+        WktItem::Node(k, _) => k,
+        _ => "",
+    }
+}
+
+/// The EPSG code of the last `AUTHORITY`/`ID` child of `node` naming EPSG.
+fn wkt_epsg_of(node: &WktItem) -> Option<u32> {
+    wkt_children(node)
+        .iter()
+        .rev()
+        .filter(|c| matches!(wkt_keyword(c), "AUTHORITY" | "ID"))
+        .find_map(|c| {
+            let ch = wkt_children(c);
+            let auth = match ch.first()? {
+                WktItem::Text(t) | WktItem::Bare(t) => t,
+                _ => return None,
+            };
+            if !auth.eq_ignore_ascii_case("EPSG") {
+                return None;
+            }
+            match ch.get(1)? {
+                WktItem::Text(t) | WktItem::Bare(t) => t.trim().parse().ok(),
+                _ => None,
+            }
+        })
+}
+
+fn wkt_unit_of(node: &WktItem) -> LinearUnit {
+    let unit_node = wkt_children(node)
+        .iter()
+        .rev()
+        .find(|c| matches!(wkt_keyword(c), "UNIT" | "LENGTHUNIT"))
+        .or_else(|| {
+            // WKT2 may give the unit per axis only.
+            wkt_children(node)
+                .iter()
+                .filter(|c| wkt_keyword(c) == "AXIS")
+                .find_map(|axis| {
+                    wkt_children(axis)
+                        .iter()
+                        .find(|c| matches!(wkt_keyword(c), "UNIT" | "LENGTHUNIT"))
+                })
+        });
+    let Some(unit) = unit_node else {
+        return LinearUnit::Unknown;
+    };
+    if let Some(code) = wkt_epsg_of(unit) {
+        let u = LinearUnit::from_epsg(code);
+        if u != LinearUnit::Unknown {
+            return u;
+        }
+    }
+    let ch = wkt_children(unit);
+    let by_factor = match ch.get(1) {
+        Some(WktItem::Bare(f)) => f.parse().ok().map(LinearUnit::from_factor),
+        _ => None,
+    };
+    match by_factor {
+        Some(u) if u != LinearUnit::Unknown => u,
+        _ => match ch.first() {
+            Some(WktItem::Text(name)) => LinearUnit::from_name(name),
+            _ => LinearUnit::Unknown,
+        },
+    }
+}
+
+fn wkt_crs(wkt: &str) -> ParsedCrs {
+    let Some(root) = parse_wkt(wkt) else {
+        return ParsedCrs {
+            epsg: None,
+            vertical_epsg: None,
+            units: LinearUnit::Unknown,
+        };
+    };
+    let kw = wkt_keyword(&root);
+    if matches!(kw, "COMPD_CS" | "COMPOUNDCRS") {
+        let horizontal = wkt_children(&root).iter().find(|c| {
+            matches!(
+                wkt_keyword(c),
+                "PROJCS" | "GEOGCS" | "PROJCRS" | "PROJECTEDCRS" | "GEOGCRS" | "GEODCRS"
+            )
+        });
+        let vertical = wkt_children(&root)
+            .iter()
+            .find(|c| matches!(wkt_keyword(c), "VERT_CS" | "VERTCRS" | "VERTICALCRS"));
+        ParsedCrs {
+            epsg: horizontal.and_then(wkt_epsg_of),
+            vertical_epsg: vertical.and_then(wkt_epsg_of),
+            units: horizontal.map(wkt_unit_of).unwrap_or(LinearUnit::Unknown),
+        }
+    } else {
+        ParsedCrs {
+            epsg: wkt_epsg_of(&root),
+            vertical_epsg: None,
+            units: wkt_unit_of(&root),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    pub(crate) fn data_dir() -> PathBuf {
+        if let Ok(d) = std::env::var("TETTO_DATA") {
+            return PathBuf::from(d);
+        }
+        let beside = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
+        if beside.is_dir() {
+            return beside;
+        }
+        PathBuf::from("/work/shared/data")
+    }
+
+    /// The data file, or `None` (skip) when the data is absent outside CI.
+    fn data(rel: &str) -> Option<PathBuf> {
+        let p = data_dir().join(rel);
+        if p.exists() {
+            Some(p)
+        } else if std::env::var("CI").as_deref() == Ok("true") {
+            panic!("test data missing under CI: {}", p.display());
+        } else {
+            None
+        }
+    }
+
+    fn count_all(src: &mut LasSource) -> Result<(u64, [u64; 256]), LasError> {
+        let mut classes = [0u64; 256];
+        let n = src.read_chunks(50_000, |pts| {
+            for p in pts {
+                classes[usize::from(p.class)] += 1;
+            }
+            Ok::<(), LasError>(())
+        })?;
+        Ok((n, classes))
+    }
+
+    #[test]
+    fn delft_laz_reads_all_points_with_classes_and_no_crs() {
+        let (Some(a), Some(b)) = (
+            data("delft-3dfier-ahn3-bgt/ahn3/ahn3_cropped_1.laz"),
+            data("delft-3dfier-ahn3-bgt/ahn3/ahn3_cropped_2.laz"),
+        ) else {
+            return;
+        };
+        let mut total = 0;
+        let mut classes = [0u64; 256];
+        for p in [a, b] {
+            let mut src = open(&p).unwrap();
+            assert_eq!(src.version, (1, 2));
+            assert_eq!(src.point_format, 1);
+            assert_eq!(src.crs.source, CrsSource::None);
+            assert_eq!(src.crs.epsg, None);
+            let (n, c) = count_all(&mut src).unwrap();
+            assert_eq!(n, src.point_count);
+            total += n;
+            for (t, x) in classes.iter_mut().zip(c) {
+                *t += x;
+            }
+        }
+        assert_eq!(total, 848_942);
+        assert_eq!(classes[1], 282_445);
+        assert_eq!(classes[2], 283_118);
+        assert_eq!(classes[6], 280_065);
+        assert_eq!(classes[9], 835);
+        assert_eq!(classes[26], 2_479);
+    }
+
+    #[test]
+    fn delft_points_lie_in_header_bounds_with_sane_returns() {
+        let Some(p) = data("delft-3dfier-ahn3-bgt/ahn3/ahn3_cropped_2.laz") else {
+            return;
+        };
+        let mut src = open_with(&p, false).unwrap();
+        let b = src.bounds;
+        let mut max_ret = 0;
+        src.read_chunks(10_000, |pts| {
+            for q in pts {
+                assert!(q.x >= b.min[0] - 1e-3 && q.x <= b.max[0] + 1e-3);
+                assert!(q.y >= b.min[1] - 1e-3 && q.y <= b.max[1] + 1e-3);
+                assert!(q.z >= b.min[2] - 1e-3 && q.z <= b.max[2] + 1e-3);
+                assert!(q.return_number <= q.number_of_returns);
+                max_ret = max_ret.max(q.number_of_returns);
+            }
+            Ok::<(), LasError>(())
+        })
+        .unwrap();
+        assert_eq!(max_ret, 5);
+        assert!(b.min[0] > 84_808.0 && b.max[0] < 85_073.0);
+    }
+
+    #[test]
+    fn france_las14_has_epsg_2154_from_wkt() {
+        let Some(p) = data("france-ignlidarhd-lidarprod/870000_6618000.subset.postValidation.laz")
+        else {
+            return;
+        };
+        let mut src = open(&p).unwrap();
+        assert_eq!(src.version, (1, 4));
+        assert_eq!(src.point_format, 8);
+        assert_eq!(src.crs.epsg, Some(2154));
+        assert_eq!(src.crs.source, CrsSource::Wkt);
+        assert_eq!(src.crs.units, LinearUnit::Metre);
+        assert!(!src.crs.both_present_and_disagree);
+        let (n, c) = count_all(&mut src).unwrap();
+        assert_eq!(n, 70_840);
+        assert_eq!(c[6], 6_453);
+        assert_eq!(c[208], 468);
+    }
+
+    #[test]
+    fn autzen_is_in_feet_without_epsg() {
+        let Some(p) = data("format-edge-cases/pdal_autzen_trim.laz") else {
+            return;
+        };
+        let mut src = open(&p).unwrap();
+        assert_eq!(src.point_format, 3);
+        assert_eq!(src.crs.units, LinearUnit::Foot);
+        assert_eq!(src.crs.source, CrsSource::Wkt);
+        // Both records are user-defined: neither names an EPSG code, and they agree.
+        assert_eq!(src.crs.epsg, None);
+        assert!(!src.crs.both_present_and_disagree);
+        let (n, c) = count_all(&mut src).unwrap();
+        assert_eq!(n, 110_000);
+        assert_eq!(c[1], 83_893);
+        assert_eq!(c[2], 26_107);
+    }
+
+    #[test]
+    fn nebraska_wkt_wins_over_disagreeing_geotiff() {
+        let Some(p) = data("format-edge-cases/laspy_nebraska_wkt_and_geotiff_vlrs.las") else {
+            return;
+        };
+        let mut src = open(&p).unwrap();
+        assert_eq!(src.version, (1, 4));
+        assert_eq!(src.point_format, 6);
+        assert_eq!(src.crs.source, CrsSource::Wkt);
+        assert_eq!(src.crs.units, LinearUnit::UsFoot);
+        // The WKT names no code; the GeoTIFF keys name 32104 (a metre CRS).
+        assert_eq!(src.crs.epsg, None);
+        assert_eq!(src.crs.geotiff_epsg, Some(32104));
+        assert!(src.crs.both_present_and_disagree);
+        let (n, c) = count_all(&mut src).unwrap();
+        assert_eq!(n, 25_408);
+        assert_eq!(c[6], 3_737);
+        assert_eq!(c[5], 10_956);
+    }
+
+    #[test]
+    fn zero_point_laz_yields_no_chunks() {
+        let Some(p) = data("format-edge-cases/bag3d_ahn3_unit_25gn1_1_zero_points.laz") else {
+            return;
+        };
+        let mut src = open(&p).unwrap();
+        assert_eq!(src.point_count, 0);
+        assert!(src.next_chunk(1000).unwrap().is_none());
+    }
+
+    #[test]
+    fn missing_file_is_named() {
+        let e = open("/nonexistent/tile.laz").unwrap_err();
+        assert!(matches!(e, LasError::NotFound { .. }));
+        assert!(e.to_string().contains("/nonexistent/tile.laz"), "{e}");
+    }
+
+    #[test]
+    fn text_named_laz_is_not_las() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("fake.laz");
+        std::fs::write(&p, "hello, this is not a point cloud\n").unwrap();
+        let e = open(&p).unwrap_err();
+        assert!(matches!(e, LasError::NotLas { .. }), "{e}");
+        assert!(e.to_string().contains("fake.laz"));
+    }
+
+    /// Every truncation of a LAZ file fails cleanly, at open or while reading.
+    #[test]
+    fn truncated_laz_is_an_error_not_a_panic() {
+        let Some(p) = data("delft-3dfier-ahn3-bgt/ahn3/ahn3_cropped_2.laz") else {
+            return;
+        };
+        let bytes = std::fs::read(&p).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        for parallel in [true, false] {
+            for frac in [0.02, 0.3, 0.5, 0.9, 0.999] {
+                let cut = (bytes.len() as f64 * frac) as usize;
+                let t = dir.path().join(format!("cut_{cut}.laz"));
+                std::fs::write(&t, &bytes[..cut]).unwrap();
+                let result = open_with(&t, parallel).and_then(|mut s| count_all(&mut s));
+                let e = result.expect_err("a truncated file must not read fully");
+                assert!(e.to_string().contains(&format!("cut_{cut}.laz")), "{e}");
+            }
+        }
+    }
+
+    /// A LAZ whose chunk bytes are overwritten with garbage fails with an error.
+    #[test]
+    fn corrupt_laz_is_an_error_not_a_panic() {
+        let Some(p) = data("delft-3dfier-ahn3-bgt/ahn3/ahn3_cropped_2.laz") else {
+            return;
+        };
+        let mut bytes = std::fs::read(&p).unwrap();
+        let mid = bytes.len() / 2;
+        let mut x: u32 = 12345;
+        for b in &mut bytes[mid..mid + 20_000] {
+            x = x.wrapping_mul(1_103_515_245).wrapping_add(12_345);
+            *b = (x >> 16) as u8;
+        }
+        let dir = tempfile::tempdir().unwrap();
+        let t = dir.path().join("garbled.laz");
+        std::fs::write(&t, &bytes).unwrap();
+        for parallel in [true, false] {
+            // Garbage may decode to wrong points without an error (LAZ has no
+            // checksums); what must hold is: no panic, and either an error or the
+            // declared count.
+            match open_with(&t, parallel).and_then(|mut s| count_all(&mut s)) {
+                Ok((n, _)) => assert_eq!(n, 208_432),
+                Err(e) => assert!(e.to_string().contains("garbled.laz")),
+            }
+        }
+    }
+
+    fn patch_point_count(bytes: &mut [u8], n: u32) {
+        bytes[107..111].copy_from_slice(&n.to_le_bytes());
+    }
+
+    #[test]
+    fn header_count_beyond_data_is_an_error() {
+        let dir = tempfile::tempdir().unwrap();
+        if let Some(p) = data("format-edge-cases/laspy_nebraska_wkt_and_geotiff_vlrs.las") {
+            let mut bytes = std::fs::read(&p).unwrap();
+            patch_point_count(&mut bytes, 30_000);
+            // LAS 1.4 also has the 64-bit count at 247.
+            bytes[247..255].copy_from_slice(&30_000u64.to_le_bytes());
+            let t = dir.path().join("more.las");
+            std::fs::write(&t, &bytes).unwrap();
+            let e = open(&t).unwrap_err();
+            assert!(
+                matches!(
+                    e,
+                    LasError::TooFewPoints {
+                        declared: 30_000,
+                        available: 25_408,
+                        ..
+                    }
+                ),
+                "{e}"
+            );
+        }
+        if let Some(p) = data("delft-3dfier-ahn3-bgt/ahn3/ahn3_cropped_2.laz") {
+            let mut bytes = std::fs::read(&p).unwrap();
+            patch_point_count(&mut bytes, 250_000);
+            let t = dir.path().join("more.laz");
+            std::fs::write(&t, &bytes).unwrap();
+            for parallel in [true, false] {
+                let e = open_with(&t, parallel)
+                    .and_then(|mut s| count_all(&mut s))
+                    .expect_err("must not read 250,000 points");
+                assert!(e.to_string().contains("more.laz"), "{e}");
+            }
+        }
+    }
+
+    #[test]
+    fn zero_scale_is_rejected() {
+        let Some(p) = data("format-edge-cases/laspy_nebraska_wkt_and_geotiff_vlrs.las") else {
+            return;
+        };
+        let mut bytes = std::fs::read(&p).unwrap();
+        bytes[139..147].copy_from_slice(&0f64.to_le_bytes()); // y scale
+        let dir = tempfile::tempdir().unwrap();
+        let t = dir.path().join("zero_scale.las");
+        std::fs::write(&t, &bytes).unwrap();
+        let e = open(&t).unwrap_err();
+        assert!(matches!(e, LasError::Scale { axis: 'y', .. }), "{e}");
+        bytes[139..147].copy_from_slice(&f64::NAN.to_le_bytes());
+        std::fs::write(&t, &bytes).unwrap();
+        assert!(matches!(open(&t).unwrap_err(), LasError::Scale { .. }));
+    }
+
+    #[test]
+    fn wkt1_compound_uses_horizontal_code() {
+        let w = r#"COMPD_CS["Amersfoort / RD New + NAP height",PROJCS["Amersfoort / RD New",GEOGCS["Amersfoort",DATUM["Amersfoort",SPHEROID["Bessel 1841",6377397.155,299.1528128,AUTHORITY["EPSG","7004"]],AUTHORITY["EPSG","6289"]],UNIT["degree",0.0174532925199433,AUTHORITY["EPSG","9122"]],AUTHORITY["EPSG","4289"]],PROJECTION["Oblique_Stereographic"],UNIT["metre",1,AUTHORITY["EPSG","9001"]],AUTHORITY["EPSG","28992"]],VERT_CS["NAP height",VERT_DATUM["Normaal Amsterdams Peil",2005,AUTHORITY["EPSG","5109"]],UNIT["metre",1,AUTHORITY["EPSG","9001"]],AUTHORITY["EPSG","5709"]],AUTHORITY["EPSG","7415"]]"#;
+        let c = wkt_crs(w);
+        assert_eq!(c.epsg, Some(28992));
+        assert_eq!(c.vertical_epsg, Some(5709));
+        assert_eq!(c.units, LinearUnit::Metre);
+    }
+
+    #[test]
+    fn wkt2_id_and_axis_units() {
+        let w = r#"PROJCRS["NAD83(2011) / Nebraska (ftUS)",BASEGEOGCRS["NAD83(2011)",DATUM["NAD83 (National Spatial Reference System 2011)",ELLIPSOID["GRS 1980",6378137,298.257222101,LENGTHUNIT["metre",1]]],ID["EPSG",6318]],CONVERSION["SPCS83 Nebraska zone (US Survey feet)",METHOD["Lambert Conic Conformal (2SP)",ID["EPSG",9802]]],CS[Cartesian,2],AXIS["easting (X)",east,ORDER[1],LENGTHUNIT["US survey foot",0.304800609601219,ID["EPSG",9003]]],AXIS["northing (Y)",north,ORDER[2],LENGTHUNIT["US survey foot",0.304800609601219,ID["EPSG",9003]]],ID["EPSG",6493]]"#;
+        let c = wkt_crs(w);
+        assert_eq!(c.epsg, Some(6493));
+        assert_eq!(c.units, LinearUnit::UsFoot);
+    }
+
+    #[test]
+    fn malformed_wkt_gives_no_code() {
+        let c = wkt_crs(r#"PROJCS["x",AUTHORITY["EPSG","2154"]"#);
+        assert_eq!(c.epsg, None);
+    }
+}
