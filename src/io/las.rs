@@ -35,7 +35,8 @@
 //! # Failure modes
 //!
 //! Every [`LasError`] names the file: missing file, not a LAS file (wrong signature),
-//! unreadable header or VLRs, a scale factor that is 0 or not finite, a header point
+//! unreadable header or VLRs, a LAZ chunk table that cannot be read (it sits at the
+//! end of the file, so a cut-off LAZ fails here, at open), a scale factor that is 0 or not finite, a header point
 //! count larger than the file can hold (LAS) or than the LAZ chunk table lists, and
 //! point data that cannot be decoded (truncated or corrupt LAZ). The LAZ decoder is
 //! run under `catch_unwind`: a panic inside `laz` on corrupt input becomes
@@ -181,6 +182,12 @@ pub enum LasError {
         #[source]
         source: las::Error,
     },
+    #[error("las file '{path}': cannot read the LAZ chunk table or VLRs (truncated file?)")]
+    LazIndex {
+        path: PathBuf,
+        #[source]
+        source: las::Error,
+    },
     #[error("las file '{path}': {axis} scale factor {scale} is not usable (must be finite and non-zero)")]
     Scale {
         path: PathBuf,
@@ -304,9 +311,20 @@ pub fn open_with(path: impl AsRef<Path>, parallel: bool) -> Result<LasSource, La
         declared: 0,
         reason: panic_message(&*panic),
     })?
-    .map_err(|source| LasError::Header {
-        path: path.clone(),
-        source,
+    .map_err(|source| {
+        // LAZ sets the top bit of the format byte; its reader needs the chunk table
+        // at the end of the file, the first thing lost when a file is cut off.
+        if raw.point_data_record_format & 0x80 != 0 {
+            LasError::LazIndex {
+                path: path.clone(),
+                source,
+            }
+        } else {
+            LasError::Header {
+                path: path.clone(),
+                source,
+            }
+        }
     })?;
 
     let header = reader.header();
@@ -921,8 +939,25 @@ mod tests {
                 let result = open_with(&t, parallel).and_then(|mut s| count_all(&mut s));
                 let e = result.expect_err("a truncated file must not read fully");
                 assert!(e.to_string().contains(&format!("cut_{cut}.laz")), "{e}");
+                assert!(matches!(e, LasError::LazIndex { .. }), "{e}");
             }
         }
+    }
+
+    #[test]
+    fn truncated_las_reports_how_many_points_fit() {
+        let Some(p) = data("format-edge-cases/laspy_nebraska_wkt_and_geotiff_vlrs.las") else {
+            return;
+        };
+        let bytes = std::fs::read(&p).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let t = dir.path().join("cut.las");
+        std::fs::write(&t, &bytes[..bytes.len() / 2]).unwrap();
+        let e = open(&t).unwrap_err();
+        assert!(
+            matches!(e, LasError::TooFewPoints { declared: 25_408, available, .. } if available < 25_408 / 2 + 10),
+            "{e}"
+        );
     }
 
     /// A LAZ whose chunk bytes are overwritten with garbage fails with an error.
@@ -942,13 +977,17 @@ mod tests {
         let t = dir.path().join("garbled.laz");
         std::fs::write(&t, &bytes).unwrap();
         for parallel in [true, false] {
-            // Garbage may decode to wrong points without an error (LAZ has no
-            // checksums); what must hold is: no panic, and either an error or the
-            // declared count.
-            match open_with(&t, parallel).and_then(|mut s| count_all(&mut s)) {
-                Ok((n, _)) => assert_eq!(n, 208_432),
-                Err(e) => assert!(e.to_string().contains("garbled.laz")),
-            }
+            // LAZ has no checksums, so garbage could decode to wrong points; here the
+            // arithmetic decoder trips an assertion (a panic inside `laz`), which
+            // must come back as an error.
+            let e = open_with(&t, parallel)
+                .and_then(|mut s| count_all(&mut s))
+                .expect_err("garbled chunk must not decode");
+            assert!(
+                matches!(&e, LasError::Corrupt { read, .. } if *read < 208_432),
+                "{e}"
+            );
+            assert!(e.to_string().contains("garbled.laz"));
         }
     }
 
