@@ -405,25 +405,7 @@ impl LasSource {
             });
         }
         self.points.clear();
-        let raw = &self.raw;
-        self.points.extend(
-            raw.x()
-                .zip(raw.y())
-                .zip(raw.z())
-                .zip(raw.classification())
-                .zip(raw.return_number())
-                .zip(raw.number_of_returns())
-                .map(
-                    |(((((x, y), z), class), return_number), number_of_returns)| LidarPoint {
-                        x,
-                        y,
-                        z,
-                        class,
-                        return_number,
-                        number_of_returns,
-                    },
-                ),
-        );
+        decode_records(&self.raw, &mut self.points);
         self.read += got;
         Ok(Some(&self.points))
     }
@@ -444,6 +426,36 @@ impl LasSource {
             f(points)?;
         }
         Ok(n)
+    }
+}
+
+/// Converts raw point records to [`LidarPoint`]s in one pass over the bytes.
+///
+/// Offsets are the LAS record layout shared by all formats: x, y, z as i32 at 0, 4,
+/// 8; the return byte at 14 (3+3 bits in formats 0-5, 4+4 bits in 6-10); the class
+/// in the low 5 bits of byte 15 (0-5) or byte 16 (6-10). Values equal those of
+/// `PointData::x()`, `classification()`, etc., which walk the bytes once per column.
+fn decode_records(raw: &PointData, out: &mut Vec<LidarPoint>) {
+    let t = raw.transforms();
+    let extended = raw.format().is_extended;
+    let record_len = raw.record_len().max(17);
+    let i32_at = |r: &[u8], o: usize| i32::from_le_bytes([r[o], r[o + 1], r[o + 2], r[o + 3]]);
+    out.reserve(raw.len());
+    for r in raw.raw_bytes().chunks_exact(record_len) {
+        let returns = r[14];
+        let (return_number, number_of_returns, class) = if extended {
+            (returns & 0x0f, returns >> 4, r[16])
+        } else {
+            (returns & 0x07, (returns >> 3) & 0x07, r[15] & 0x1f)
+        };
+        out.push(LidarPoint {
+            x: t.x.scale * f64::from(i32_at(r, 0)) + t.x.offset,
+            y: t.y.scale * f64::from(i32_at(r, 4)) + t.y.offset,
+            z: t.z.scale * f64::from(i32_at(r, 8)) + t.z.offset,
+            class,
+            return_number,
+            number_of_returns,
+        });
     }
 }
 
@@ -837,6 +849,38 @@ mod tests {
         .unwrap();
         assert_eq!(max_ret, 5);
         assert!(b.min[0] > 84_808.0 && b.max[0] < 85_073.0);
+    }
+
+    /// The one-pass decoder agrees with the `las` crate's column accessors, for a
+    /// legacy (1) and an extended (8) point format.
+    #[test]
+    fn one_pass_decoding_matches_las_columns() {
+        for rel in [
+            "delft-3dfier-ahn3-bgt/ahn3/ahn3_cropped_2.laz",
+            "france-ignlidarhd-lidarprod/870000_6618000.subset.postValidation.laz",
+        ] {
+            let Some(p) = data(rel) else { return };
+            let mut reader = las::Reader::from_path(&p).unwrap();
+            let pd = reader.read_points(20_000).unwrap();
+            let mut ours = Vec::new();
+            decode_records(&pd, &mut ours);
+            assert_eq!(ours.len(), 20_000);
+            let theirs: Vec<LidarPoint> = pd
+                .points()
+                .map(|q| {
+                    let q = q.unwrap();
+                    LidarPoint {
+                        x: q.x,
+                        y: q.y,
+                        z: q.z,
+                        class: u8::from(q.classification),
+                        return_number: q.return_number,
+                        number_of_returns: q.number_of_returns,
+                    }
+                })
+                .collect();
+            assert_eq!(ours, theirs, "{rel}");
+        }
     }
 
     #[test]
