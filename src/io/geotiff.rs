@@ -38,6 +38,9 @@ const RASTER_PIXEL_IS_POINT: u16 = 2;
 /// GeoKey value meaning "user-defined", not an EPSG code.
 const USER_DEFINED: u16 = 32767;
 
+/// TIFF Compression tag value for LZW.
+const COMPRESSION_LZW: u16 = 5;
+
 /// A DTM read from a GeoTIFF.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GeoTiff {
@@ -257,16 +260,24 @@ pub fn read(path: &Path) -> Result<GeoTiff, GeoTiffError> {
         }
         None => None,
     };
-    let image = dec.read_image().map_err(|e| match e {
-        tiff::TiffError::UnsupportedError(u) => GeoTiffError::Unsupported {
-            path: p(),
-            what: format!("image: {u}"),
-        },
-        other => tiff_err(other),
-    })?;
+    let compression: u16 = dec
+        .find_tag_unsigned(Tag::Compression)
+        .map_err(tiff_err)?
+        .unwrap_or(1);
+    let image = if compression == COMPRESSION_LZW {
+        lzw::read_image(&mut dec, path)?
+    } else {
+        dec.read_image().map_err(|e| match e {
+            tiff::TiffError::UnsupportedError(u) => GeoTiffError::Unsupported {
+                path: p(),
+                what: format!("image: {u}"),
+            },
+            other => tiff_err(other),
+        })?
+    };
     let (values, nodata) = to_f64(image, nodata).ok_or_else(|| GeoTiffError::Unsupported {
         path: p(),
-        what: "sample format (64-bit integers or float16)".to_string(),
+        what: "sample format (64-bit integers)".to_string(),
     })?;
     let width = width as usize;
     let height = height as usize;
@@ -317,7 +328,8 @@ fn to_f64(image: DecodingResult, nodata: Option<f64>) -> Option<(Vec<f64>, Optio
         DecodingResult::U8(v) => (conv(v), nodata),
         DecodingResult::U16(v) => (conv(v), nodata),
         DecodingResult::U32(v) => (conv(v), nodata),
-        DecodingResult::U64(_) | DecodingResult::I64(_) | DecodingResult::F16(_) => return None,
+        DecodingResult::F16(v) => (v.into_iter().map(|h| h.to_f64()).collect(), nodata),
+        DecodingResult::U64(_) | DecodingResult::I64(_) => return None,
     })
 }
 
@@ -404,6 +416,327 @@ fn read_georef<R: std::io::Read + Seek>(
         cell_y,
         epsg,
     })
+}
+
+/// LZW chunks decoded here rather than by the `tiff` crate, whose LZW reader (0.11 with
+/// weezl 0.1.12) fails on some GDAL-written tiles with "no lzw end code found"
+/// (image-rs/image-tiff#395). Like libtiff, this decoder stops once a chunk is full and
+/// does not require the end-of-information code.
+mod lzw {
+    use std::io::{Read, Seek, SeekFrom};
+    use std::path::Path;
+
+    use tiff::decoder::{Decoder, DecodingResult};
+    use tiff::tags::ByteOrder;
+    use tiff::tags::Tag;
+
+    use super::GeoTiffError;
+
+    /// Reads the current image of `dec`, whose chunks are LZW-compressed, one sample per
+    /// pixel, predictor none, horizontal (2) or floating point (3).
+    pub(super) fn read_image<R: Read + Seek>(
+        dec: &mut Decoder<R>,
+        path: &Path,
+    ) -> Result<DecodingResult, GeoTiffError> {
+        let p = || path.to_path_buf();
+        let tiff_err = |source| GeoTiffError::Tiff { path: p(), source };
+        let unsupported = |what: String| GeoTiffError::Unsupported { path: p(), what };
+        let (width, height) = dec.dimensions().map_err(tiff_err)?;
+        let (width, height) = (width as usize, height as usize);
+        let bits: u16 = dec
+            .find_tag_unsigned(Tag::BitsPerSample)
+            .map_err(tiff_err)?
+            .unwrap_or(1);
+        let format: u16 = dec
+            .find_tag_unsigned(Tag::SampleFormat)
+            .map_err(tiff_err)?
+            .unwrap_or(1);
+        let predictor: u16 = dec
+            .find_tag_unsigned(Tag::Predictor)
+            .map_err(tiff_err)?
+            .unwrap_or(1);
+        let kind = Kind::new(format, bits).ok_or_else(|| {
+            unsupported(format!(
+                "sample format {format} with {bits} bits per sample"
+            ))
+        })?;
+        let size = kind.size();
+        let tiled = dec.find_tag(Tag::TileWidth).map_err(tiff_err)?.is_some();
+        let (chunk_w, chunk_h, offsets, counts) = if tiled {
+            let tw: usize = dec.get_tag_unsigned(Tag::TileWidth).map_err(tiff_err)?;
+            let th: usize = dec.get_tag_unsigned(Tag::TileLength).map_err(tiff_err)?;
+            let offsets = dec.get_tag_u64_vec(Tag::TileOffsets).map_err(tiff_err)?;
+            let counts = dec.get_tag_u64_vec(Tag::TileByteCounts).map_err(tiff_err)?;
+            (tw, th, offsets, counts)
+        } else {
+            let rows: usize = dec
+                .find_tag_unsigned(Tag::RowsPerStrip)
+                .map_err(tiff_err)?
+                .unwrap_or(height);
+            let offsets = dec.get_tag_u64_vec(Tag::StripOffsets).map_err(tiff_err)?;
+            let counts = dec
+                .get_tag_u64_vec(Tag::StripByteCounts)
+                .map_err(tiff_err)?;
+            (width, rows.clamp(1, height.max(1)), offsets, counts)
+        };
+        if chunk_w == 0 || chunk_h == 0 {
+            return Err(unsupported(format!("chunk size {chunk_w}x{chunk_h}")));
+        }
+        let across = width.div_ceil(chunk_w);
+        let down = height.div_ceil(chunk_h);
+        if offsets.len() < across * down || counts.len() < across * down {
+            return Err(unsupported(format!(
+                "{} chunk offsets for {across}x{down} chunks",
+                offsets.len()
+            )));
+        }
+        let little = dec.byte_order() == ByteOrder::LittleEndian;
+        let mut values = vec![0.0f64; width * height];
+        let mut raw = Vec::new();
+        for cy in 0..down {
+            for cx in 0..across {
+                let i = cy * across + cx;
+                // Strips at the bottom hold only the remaining rows; tiles are always full.
+                let rows = if tiled {
+                    chunk_h
+                } else {
+                    chunk_h.min(height - cy * chunk_h)
+                };
+                let expected = chunk_w * rows * size;
+                raw.clear();
+                let len = usize::try_from(counts[i]).unwrap_or(usize::MAX);
+                raw.resize(len, 0);
+                let reader = dec.inner();
+                reader
+                    .seek(SeekFrom::Start(offsets[i]))
+                    .and_then(|_| reader.read_exact(&mut raw))
+                    .map_err(|source| GeoTiffError::Io { path: p(), source })?;
+                let mut bytes = decode(&raw, expected).ok_or_else(|| {
+                    unsupported(format!("lzw data in chunk {i} (invalid code stream)"))
+                })?;
+                if bytes.len() < expected {
+                    return Err(unsupported(format!(
+                        "lzw chunk {i}: {} of {expected} bytes",
+                        bytes.len()
+                    )));
+                }
+                let samples = match predictor {
+                    1 => kind.samples(&bytes, little),
+                    2 => {
+                        let mut s = kind.samples(&bytes, little);
+                        kind.undo_horizontal(&mut s, chunk_w)
+                            .ok_or_else(|| unsupported("horizontal predictor on floats".into()))?;
+                        s
+                    }
+                    3 => {
+                        undo_floating_point(&mut bytes, chunk_w, size);
+                        // libtiff takes the planes from values already in file byte
+                        // order as if they were native (little-endian on every host
+                        // GDAL runs on), so big-endian files come out byte-reversed.
+                        kind.samples(&bytes, !little)
+                    }
+                    other => return Err(unsupported(format!("predictor {other}"))),
+                };
+                for r in 0..rows {
+                    let y = cy * chunk_h + r;
+                    if y >= height {
+                        break;
+                    }
+                    for c in 0..chunk_w {
+                        let x = cx * chunk_w + c;
+                        if x < width {
+                            values[y * width + x] = samples[r * chunk_w + c];
+                        }
+                    }
+                }
+            }
+        }
+        Ok(kind.result(values))
+    }
+
+    #[derive(Clone, Copy)]
+    enum Kind {
+        U8,
+        I8,
+        U16,
+        I16,
+        U32,
+        I32,
+        F32,
+        F64,
+    }
+
+    impl Kind {
+        fn new(format: u16, bits: u16) -> Option<Kind> {
+            Some(match (format, bits) {
+                (1, 8) => Kind::U8,
+                (2, 8) => Kind::I8,
+                (1, 16) => Kind::U16,
+                (2, 16) => Kind::I16,
+                (1, 32) => Kind::U32,
+                (2, 32) => Kind::I32,
+                (3, 32) => Kind::F32,
+                (3, 64) => Kind::F64,
+                _ => return None,
+            })
+        }
+
+        fn size(self) -> usize {
+            match self {
+                Kind::U8 | Kind::I8 => 1,
+                Kind::U16 | Kind::I16 => 2,
+                Kind::U32 | Kind::I32 | Kind::F32 => 4,
+                Kind::F64 => 8,
+            }
+        }
+
+        /// Samples as f64 (exact for every kind here).
+        fn samples(self, bytes: &[u8], little: bool) -> Vec<f64> {
+            fn arr<const N: usize>(c: &[u8], little: bool) -> [u8; N] {
+                let mut a = [0u8; N];
+                a.copy_from_slice(c);
+                if !little {
+                    a.reverse();
+                }
+                a
+            }
+            bytes
+                .chunks_exact(self.size())
+                .map(|c| match self {
+                    Kind::U8 => f64::from(c[0]),
+                    Kind::I8 => f64::from(c[0] as i8),
+                    Kind::U16 => f64::from(u16::from_le_bytes(arr(c, little))),
+                    Kind::I16 => f64::from(i16::from_le_bytes(arr(c, little))),
+                    Kind::U32 => f64::from(u32::from_le_bytes(arr(c, little))),
+                    Kind::I32 => f64::from(i32::from_le_bytes(arr(c, little))),
+                    Kind::F32 => f64::from(f32::from_le_bytes(arr(c, little))),
+                    Kind::F64 => f64::from_le_bytes(arr(c, little)),
+                })
+                .collect()
+        }
+
+        /// Undoes horizontal differencing (wrapping in the sample type) row by row.
+        fn undo_horizontal(self, s: &mut [f64], row: usize) -> Option<()> {
+            let modulus = match self {
+                Kind::U8 | Kind::I8 => 256.0,
+                Kind::U16 | Kind::I16 => 65_536.0,
+                Kind::U32 | Kind::I32 => 4_294_967_296.0,
+                Kind::F32 | Kind::F64 => return None,
+            };
+            let (lo, hi) = match self {
+                Kind::I8 | Kind::I16 | Kind::I32 => (-modulus / 2.0, modulus / 2.0),
+                _ => (0.0, modulus),
+            };
+            for r in s.chunks_mut(row) {
+                for i in 1..r.len() {
+                    let mut v = r[i] + r[i - 1];
+                    if v >= hi {
+                        v -= modulus;
+                    } else if v < lo {
+                        v += modulus;
+                    }
+                    r[i] = v;
+                }
+            }
+            Some(())
+        }
+
+        fn result(self, v: Vec<f64>) -> DecodingResult {
+            // Every value came from this sample type, so the casts are exact.
+            match self {
+                Kind::U8 => DecodingResult::U8(v.into_iter().map(|x| x as u8).collect()),
+                Kind::I8 => DecodingResult::I8(v.into_iter().map(|x| x as i8).collect()),
+                Kind::U16 => DecodingResult::U16(v.into_iter().map(|x| x as u16).collect()),
+                Kind::I16 => DecodingResult::I16(v.into_iter().map(|x| x as i16).collect()),
+                Kind::U32 => DecodingResult::U32(v.into_iter().map(|x| x as u32).collect()),
+                Kind::I32 => DecodingResult::I32(v.into_iter().map(|x| x as i32).collect()),
+                Kind::F32 => DecodingResult::F32(v.into_iter().map(|x| x as f32).collect()),
+                Kind::F64 => DecodingResult::F64(v),
+            }
+        }
+    }
+
+    /// Undoes the floating point predictor (TIFF Technical Note 3) in place: bytes are
+    /// differenced along each row and stored as byte planes, most significant first.
+    /// Afterwards each sample's bytes are in plane order (big-endian for little-endian
+    /// files).
+    fn undo_floating_point(bytes: &mut [u8], row: usize, size: usize) {
+        let row_bytes = row * size;
+        let mut tmp = vec![0u8; row_bytes];
+        for r in bytes.chunks_exact_mut(row_bytes) {
+            for i in 1..r.len() {
+                r[i] = r[i].wrapping_add(r[i - 1]);
+            }
+            tmp.copy_from_slice(r);
+            for i in 0..row {
+                for b in 0..size {
+                    r[i * size + b] = tmp[b * row + i];
+                }
+            }
+        }
+    }
+
+    /// Decodes TIFF LZW (MSB-first codes of 9-12 bits, early change) until `expected`
+    /// bytes are out or the end-of-information code; `None` on an invalid code.
+    pub(super) fn decode(input: &[u8], expected: usize) -> Option<Vec<u8>> {
+        const CLEAR: usize = 256;
+        const EOI: usize = 257;
+        let mut out: Vec<u8> = Vec::with_capacity(expected);
+        // Entry k >= 258 is the byte run out[off..off + len] (entries are substrings of
+        // the output: the previous string plus the first byte of the next one).
+        let mut table: Vec<(usize, usize)> = Vec::with_capacity(4096);
+        let mut width = 9u32;
+        let mut prev: Option<(usize, usize)> = None;
+        let (mut acc, mut nbits, mut pos) = (0u32, 0u32, 0usize);
+        while out.len() < expected {
+            while nbits < width {
+                let Some(&b) = input.get(pos) else {
+                    return Some(out);
+                };
+                acc = (acc << 8) | u32::from(b);
+                nbits += 8;
+                pos += 1;
+            }
+            let code = ((acc >> (nbits - width)) & ((1 << width) - 1)) as usize;
+            nbits -= width;
+            if code == CLEAR {
+                table.clear();
+                width = 9;
+                prev = None;
+                continue;
+            }
+            if code == EOI {
+                break;
+            }
+            let start = out.len();
+            let next = 258 + table.len();
+            let cur = if code < 256 {
+                out.push(code as u8);
+                (start, 1)
+            } else if code < next {
+                let (off, len) = table[code - 258];
+                out.extend_from_within(off..off + len);
+                (start, len)
+            } else if code == next {
+                let (off, len) = prev?;
+                out.extend_from_within(off..off + len);
+                out.push(out[off]);
+                (start, len + 1)
+            } else {
+                return None;
+            };
+            if let Some((off, len)) = prev {
+                if next < 4096 {
+                    table.push((off, len + 1));
+                }
+            }
+            prev = Some(cur);
+            if 258 + table.len() + 1 >= (1 << width) && width < 12 {
+                width += 1;
+            }
+        }
+        Some(out)
+    }
 }
 
 #[cfg(test)]
@@ -555,8 +888,14 @@ mod tests {
             .write_image::<colortype::Gray32Float>(2, 2, &[1.0, 2.0, 3.0, 4.0])
             .unwrap();
         let e = read(&path).unwrap_err();
-        assert!(matches!(e, GeoTiffError::MissingGeoreferencing { .. }), "{e}");
-        assert!(e.to_string().starts_with(&path.display().to_string()), "{e}");
+        assert!(
+            matches!(e, GeoTiffError::MissingGeoreferencing { .. }),
+            "{e}"
+        );
+        assert!(
+            e.to_string().starts_with(&path.display().to_string()),
+            "{e}"
+        );
 
         let text = dir.path().join("notes.tif");
         std::fs::write(&text, "not a tiff at all").unwrap();
@@ -600,14 +939,72 @@ mod tests {
         r.values[40] = -9999.0;
         let src = dir.path().join("src.tif");
         write(&src, &r, 28992).unwrap();
-        let tiled = ["-co", "TILED=YES", "-co", "BLOCKXSIZE=16", "-co", "BLOCKYSIZE=16"];
+        let tiled = [
+            "-co",
+            "TILED=YES",
+            "-co",
+            "BLOCKXSIZE=16",
+            "-co",
+            "BLOCKYSIZE=16",
+        ];
         let cases: Vec<Vec<&str>> = vec![
             tiled.to_vec(),
             vec!["-co", "COMPRESS=LZW"],
-            [&["-ot", "Int16", "-co", "COMPRESS=LZW", "-co", "PREDICTOR=2"][..], &tiled].concat(),
+            [
+                &["-ot", "Int16", "-co", "COMPRESS=LZW", "-co", "PREDICTOR=2"][..],
+                &tiled,
+            ]
+            .concat(),
             vec!["-ot", "Int16", "-co", "COMPRESS=DEFLATE"],
-            [&["-ot", "Float32", "-co", "COMPRESS=DEFLATE", "-co", "PREDICTOR=3"][..], &tiled].concat(),
+            [
+                &[
+                    "-ot",
+                    "Float32",
+                    "-co",
+                    "COMPRESS=DEFLATE",
+                    "-co",
+                    "PREDICTOR=3",
+                ][..],
+                &tiled,
+            ]
+            .concat(),
             vec!["-ot", "Float64", "-co", "COMPRESS=LZW"],
+            [
+                &[
+                    "-ot",
+                    "Float32",
+                    "-co",
+                    "COMPRESS=LZW",
+                    "-co",
+                    "PREDICTOR=3",
+                ][..],
+                &tiled,
+            ]
+            .concat(),
+            [
+                &[
+                    "-ot",
+                    "Int16",
+                    "-co",
+                    "COMPRESS=LZW",
+                    "-co",
+                    "PREDICTOR=2",
+                    "-co",
+                    "ENDIANNESS=BIG",
+                ][..],
+                &tiled,
+            ]
+            .concat(),
+            vec![
+                "-ot",
+                "Float32",
+                "-co",
+                "COMPRESS=LZW",
+                "-co",
+                "PREDICTOR=3",
+                "-co",
+                "ENDIANNESS=BIG",
+            ],
         ];
         for (i, args) in cases.iter().enumerate() {
             let dst = dir.path().join(format!("gdal{i}.tif"));
