@@ -155,6 +155,8 @@ fn check_raster(raster: &Raster) -> Result<(), String> {
 struct GeoTags {
     pixel_scale: [f64; 3],
     tiepoint: [f64; 6],
+    /// Written instead of scale + tiepoint when set (only tests write it).
+    transform: Option<[f64; 16]>,
     geokeys: Vec<u16>,
     nodata: Option<String>,
 }
@@ -165,6 +167,7 @@ impl GeoTags {
         GeoTags {
             pixel_scale: [raster.cell_x, raster.cell_y, 0.0],
             tiepoint: [0.0, 0.0, 0.0, raster.origin_x, raster.origin_y, 0.0],
+            transform: None,
             geokeys: geokey_directory(epsg, RASTER_PIXEL_IS_AREA),
             nodata: raster.nodata.map(|v| format!("{}", v as f32)),
         }
@@ -215,8 +218,12 @@ where
         image.rows_per_strip(rows)?;
     }
     let dir = image.encoder();
-    dir.write_tag(Tag::ModelPixelScaleTag, &tags.pixel_scale[..])?;
-    dir.write_tag(Tag::ModelTiepointTag, &tags.tiepoint[..])?;
+    if let Some(m) = &tags.transform {
+        dir.write_tag(Tag::ModelTransformationTag, &m[..])?;
+    } else {
+        dir.write_tag(Tag::ModelPixelScaleTag, &tags.pixel_scale[..])?;
+        dir.write_tag(Tag::ModelTiepointTag, &tags.tiepoint[..])?;
+    }
     dir.write_tag(Tag::GeoKeyDirectoryTag, &tags.geokeys[..])?;
     if let Some(nodata) = &tags.nodata {
         dir.write_tag(Tag::GdalNodata, nodata.as_str())?;
@@ -876,6 +883,44 @@ mod tests {
         write_with::<colortype::Gray64Float>(&path, &r.values, &tags, Compression::Lzw, None);
         let back = read(&path).unwrap().raster;
         assert_eq!((back.origin_x, back.origin_y), (85_000.0, 447_500.0));
+    }
+
+    #[test]
+    fn read_takes_a_model_transformation_and_rejects_rotation() {
+        let dir = tempfile::tempdir().unwrap();
+        let r = sample_raster(None);
+        let mut tags = GeoTags::area(&r, 28992);
+        #[rustfmt::skip]
+        let north_up = [
+            0.5, 0.0, 0.0, 85_000.0,
+            0.0, -0.5, 0.0, 447_500.0,
+            0.0, 0.0, 0.0, 0.0,
+            0.0, 0.0, 0.0, 1.0,
+        ];
+        tags.transform = Some(north_up);
+        let path = dir.path().join("m.tif");
+        write_with::<colortype::Gray64Float>(
+            &path,
+            &r.values,
+            &tags,
+            Compression::Uncompressed,
+            None,
+        );
+        assert_eq!(read(&path).unwrap().raster, r);
+
+        let mut rotated = north_up;
+        rotated[1] = 0.1;
+        tags.transform = Some(rotated);
+        write_with::<colortype::Gray64Float>(
+            &path,
+            &r.values,
+            &tags,
+            Compression::Uncompressed,
+            None,
+        );
+        let e = read(&path).unwrap_err();
+        assert!(matches!(e, GeoTiffError::Rotated { .. }), "{e}");
+        assert!(e.to_string().contains("rotated"), "{e}");
     }
 
     #[test]

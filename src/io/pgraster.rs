@@ -16,6 +16,9 @@
 use crate::geom::Raster;
 
 const HEADER_LEN: usize = 61;
+
+/// The tile size tetto cuts DTMs into (`raster2pgsql -t 256x256`).
+pub const DEFAULT_TILE_SIZE: usize = 256;
 const FLAG_OUT_DB: u8 = 0x80;
 const FLAG_HAS_NODATA: u8 = 0x40;
 const PIXTYPE_MASK: u8 = 0x0f;

@@ -6,20 +6,24 @@
 //! - [`GroundFromPoints`]: the ground from class-2 points around a footprint when there
 //!   is no DTM (a low percentile, flat; or a TIN rasterised to a small mosaic).
 //! - [`dtm_from_points`]: ground points -> Delaunay TIN -> grid.
+//! - [`drape_ring`]: a footprint ring densified at the grid crossings and lifted onto
+//!   the ground, the outline of a base.
 //! - [`classify_ground`]: a progressive morphological filter for clouds without a ground
 //!   class.
 //!
 //! Everything here is pure and deterministic; `db` and `io` supply the rasters and points.
 
+mod base;
 mod fill;
 mod ground_filter;
 mod mosaic;
 mod points;
 mod tin;
 
+pub use base::drape_ring;
 pub use fill::{fill_nodata, FillReport};
 pub use ground_filter::{classify_ground, GroundFilterConfig};
-pub use mosaic::DtmMosaic;
+pub use mosaic::{DtmMosaic, DEFAULT_CHORD_TOLERANCE_M};
 pub use points::{GroundFromPoints, GroundPointsConfig};
 pub use tin::{dtm_from_points, DtmOptions, Extent, OutsideHull};
 
