@@ -1,1 +1,659 @@
-//! Pure LoD2.2 reconstruction: footprint + points + ground in, solid out. No I/O, no async, no database types.
+//! Pure LoD2.2 reconstruction: footprint + points + ground in, solid out. No I/O, no
+//! async, no database types.
+//!
+//! [`reconstruct`] runs the stages of DESIGN section 5 in the 2.5D form of City3D's
+//! binary program, as roofer does:
+//!
+//! 1. [`points`]: roof evidence by class (or height and returns), thinning;
+//! 2. [`planes`]: region growing on PCA normals, merging, regularization;
+//! 3. [`lines`]: ridges/hips/valleys (plane intersections) and step edges;
+//! 4. [`arrangement`]: the footprint cut by the lines into cells sharing edges;
+//! 5. [`select`]: one plane per cell, data fit + boundary length, HiGHS (or greedy);
+//! 6. [`solid`]: roofs lifted, walls where heights differ, base on the terrain;
+//! 7. validation ([`crate::geom::validate`]) and the fallback chain
+//!    LoD2.2 -> LoD1.3 (one flat height per height cluster) -> LoD1.2 (one height).
+//!
+//! Everything runs in local coordinates (the footprint's first vertex, rounded to the
+//! metre, is the origin) and is deterministic: ordered maps only, no threads, HiGHS
+//! single-threaded with a fixed seed. The only permanent failures are a footprint
+//! without usable points and an unusable footprint ([`ReconError`]).
+
+pub mod arrangement;
+pub mod attributes;
+pub mod lines;
+pub mod planes;
+pub mod points;
+pub mod select;
+pub mod solid;
+
+use std::time::{Duration, Instant};
+
+use geo::{Area, Contains, Coord, MapCoords, MultiPolygon};
+use nalgebra::Point3;
+use sha2::{Digest, Sha256};
+
+pub use attributes::{FaceAttributes, RoofType};
+
+use crate::geom::{validate::validate, Face, Ground, LidarPoint, Solid, SurfaceKind};
+use planes::RoofPlane;
+use solid::LocalGround;
+
+/// Reconstruction parameters. Defaults suit AHN-like clouds (8-20 pts/m2);
+/// the point-count thresholds scale with the measured density.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Params {
+    /// Unclassified returns count as roof only this far above the ground, m.
+    pub min_height_m: f64,
+    /// Clouds denser than this (pts/m2 inside the footprint) are thinned to it.
+    pub thin_above_density: f64,
+    /// Neighbours per point for normals and region growing.
+    pub knn: usize,
+    /// Largest point-to-plane distance in region growing, m.
+    pub plane_epsilon_m: f64,
+    /// Largest normal deviation in region growing, degrees.
+    pub plane_normal_angle_deg: f64,
+    /// Smallest roof plane, m2; times the density gives the minimum support.
+    pub plane_min_area_m2: f64,
+    /// Lower bound of the minimum support, points.
+    pub plane_min_points: usize,
+    /// Neighbouring planes closer than this in orientation are merged, degrees.
+    pub merge_angle_deg: f64,
+    /// Planes flatter than this become horizontal, degrees.
+    pub flat_slope_deg: f64,
+    /// Plane directions and step lines within this of a footprint direction snap to it,
+    /// degrees.
+    pub snap_angle_deg: f64,
+    /// Height difference along a plane boundary that makes it a step edge, m.
+    pub step_min_m: f64,
+    /// Shortest roof line, m.
+    pub line_min_length_m: f64,
+    /// At most this many lines cut the footprint.
+    pub max_lines: usize,
+    /// No split leaves a cell smaller than this, m2.
+    pub min_cell_area_m2: f64,
+    /// Residuals above this count as this in the data term, m.
+    pub residual_cap_m: f64,
+    /// Boundary cost per metre of edge between different planes, per point/m2.
+    pub smoothness: f64,
+    /// Larger labelling problems skip HiGHS for the greedy labelling (variables).
+    pub ilp_max_vars: usize,
+    /// HiGHS time limit, s.
+    pub ilp_time_limit_s: f64,
+    /// HiGHS relative MIP gap.
+    pub mip_rel_gap: f64,
+    /// Roof height quantile of the flat LoD1.2/1.3 roofs.
+    pub flat_roof_quantile: f64,
+    /// Flat LoD1.3 parts closer than this in height share one height, m.
+    pub lod13_step_m: f64,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Params {
+            min_height_m: 1.0,
+            thin_above_density: 20.0,
+            knn: 10,
+            plane_epsilon_m: 0.2,
+            plane_normal_angle_deg: 20.0,
+            plane_min_area_m2: 1.5,
+            plane_min_points: 10,
+            merge_angle_deg: 8.0,
+            flat_slope_deg: 4.0,
+            snap_angle_deg: 10.0,
+            step_min_m: 0.4,
+            line_min_length_m: 0.8,
+            max_lines: 60,
+            min_cell_area_m2: 0.3,
+            residual_cap_m: 0.6,
+            smoothness: 0.06,
+            ilp_max_vars: 6000,
+            ilp_time_limit_s: 2.0,
+            mip_rel_gap: 1e-3,
+            flat_roof_quantile: 0.7,
+            lod13_step_m: 0.5,
+        }
+    }
+}
+
+impl Params {
+    /// A stable hex digest (SHA-256) of the parameter values, for provenance.
+    pub fn hash(&self) -> String {
+        hex::encode(Sha256::digest(format!("{self:?}").as_bytes()))
+    }
+}
+
+/// One building to reconstruct. Points are those the caller cropped around the
+/// footprint (with a small buffer); coordinates in the footprint's CRS, metres.
+pub struct BuildingInput<'a> {
+    pub footprint: &'a MultiPolygon<f64>,
+    pub points: &'a [LidarPoint],
+    pub ground: &'a dyn Ground,
+}
+
+/// Level of detail.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Lod {
+    Lod12,
+    Lod13,
+    Lod22,
+}
+
+impl Lod {
+    /// "1.2", "1.3" or "2.2".
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Lod::Lod12 => "1.2",
+            Lod::Lod13 => "1.3",
+            Lod::Lod22 => "2.2",
+        }
+    }
+}
+
+/// Time spent per stage.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Elapsed {
+    pub points: Duration,
+    pub planes: Duration,
+    pub lines: Duration,
+    pub arrangement: Duration,
+    pub selection: Duration,
+    pub solids: Duration,
+    pub attributes: Duration,
+    pub total: Duration,
+}
+
+/// Building attributes, about the best solid unless said otherwise.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Attributes {
+    pub roof_type: RoofType,
+    /// Roof planes the LoD2.2 roof uses.
+    pub roof_planes: usize,
+    pub ground_height_min: f64,
+    pub ground_height_mean: f64,
+    /// Roof point height quantiles, m.
+    pub h_min: f64,
+    pub h_50p: f64,
+    pub h_70p: f64,
+    pub h_max: f64,
+    /// m3.
+    pub volume: f64,
+    /// Sum of roof face areas, m2.
+    pub roof_area: f64,
+    /// RMS 3D distance of the roof points in the footprint to the best solid, m.
+    pub rmse: f64,
+    /// Roof points inside the footprint.
+    pub point_count: usize,
+    /// Roof points per m2 of footprint.
+    pub density: f64,
+    pub valid: bool,
+    /// val3dity codes of the best solid (empty when valid).
+    pub error_codes: Vec<u16>,
+    /// How the cells were labelled.
+    pub solver: &'static str,
+    pub elapsed: Elapsed,
+    /// One per face of the best solid, in face order.
+    pub faces: Vec<FaceAttributes>,
+}
+
+/// The result: the best solid and the lower LoDs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Reconstruction {
+    pub best: Lod,
+    pub lod12: Solid,
+    pub lod13: Option<Solid>,
+    pub lod22: Option<Solid>,
+    /// Why the best is not LoD2.2.
+    pub lod_reason: Option<String>,
+    pub attributes: Attributes,
+}
+
+impl Reconstruction {
+    /// The best solid.
+    pub fn best_solid(&self) -> &Solid {
+        match self.best {
+            Lod::Lod22 => self.lod22.as_ref().unwrap_or(&self.lod12),
+            Lod::Lod13 => self.lod13.as_ref().unwrap_or(&self.lod12),
+            Lod::Lod12 => &self.lod12,
+        }
+    }
+}
+
+/// Permanent failures.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ReconError {
+    #[error("point selection: no usable roof points inside the footprint ({given} points given, footprint {area_m2:.1} m2)")]
+    NoPoints { given: usize, area_m2: f64 },
+    #[error("footprint: {reason}")]
+    InvalidFootprint { reason: String },
+}
+
+/// Dominant directions of the footprint edges (radians, in [0, pi/2)), strongest first.
+pub fn dominant_directions(fp: &MultiPolygon<f64>) -> Vec<f64> {
+    let mut bins = [0.0f64; 90];
+    let mut edges: Vec<(f64, f64)> = Vec::new();
+    for poly in &fp.0 {
+        for ls in std::iter::once(poly.exterior()).chain(poly.interiors().iter()) {
+            for l in ls.lines() {
+                let (dx, dy) = (l.end.x - l.start.x, l.end.y - l.start.y);
+                let len = dx.hypot(dy);
+                if len < 1e-6 {
+                    continue;
+                }
+                let a = dy.atan2(dx).rem_euclid(std::f64::consts::FRAC_PI_2);
+                edges.push((a, len));
+                bins[((a.to_degrees()) as usize).min(89)] += len;
+            }
+        }
+    }
+    let mut out = Vec::new();
+    let mut taken = [false; 90];
+    let total: f64 = bins.iter().sum();
+    for _ in 0..2 {
+        let score = |i: usize| (0..7).map(|k| bins[(i + 90 + k - 3) % 90]).sum::<f64>();
+        let best = (0..90)
+            .filter(|&i| !taken[i])
+            .max_by(|&a, &b| score(a).total_cmp(&score(b)).then(b.cmp(&a)));
+        let Some(b) = best else { break };
+        if score(b) < 0.2 * total && !out.is_empty() {
+            break;
+        }
+        // Refine: length-weighted mean of the edges within 5 degrees (mod 90).
+        let centre = (b as f64 + 0.5).to_radians();
+        let (mut s, mut w) = (0.0, 0.0);
+        for &(a, len) in &edges {
+            let mut d = a - centre;
+            let q = std::f64::consts::FRAC_PI_2;
+            if d > q / 2.0 {
+                d -= q;
+            } else if d < -q / 2.0 {
+                d += q;
+            }
+            if d.abs() < 5f64.to_radians() {
+                s += d * len;
+                w += len;
+            }
+        }
+        let dir = if w > 0.0 { centre + s / w } else { centre };
+        out.push(dir.rem_euclid(std::f64::consts::FRAC_PI_2));
+        for k in 0..21 {
+            taken[(b + 90 + k - 10) % 90] = true;
+        }
+    }
+    out
+}
+
+fn flat_graph_labels(n: usize) -> Vec<usize> {
+    vec![0; n]
+}
+
+fn to_world(solid: Solid, origin: [f64; 2]) -> Solid {
+    let shift = |r: Vec<Point3<f64>>| {
+        r.into_iter()
+            .map(|p| Point3::new(p.x + origin[0], p.y + origin[1], p.z))
+            .collect()
+    };
+    Solid {
+        faces: solid
+            .faces
+            .into_iter()
+            .map(|f| Face {
+                kind: f.kind,
+                exterior: shift(f.exterior),
+                interiors: f.interiors.into_iter().map(shift).collect(),
+            })
+            .collect(),
+    }
+}
+
+/// Reconstructs one building: the best valid solid of LoD2.2, LoD1.3, LoD1.2.
+///
+/// # Errors
+///
+/// [`ReconError::NoPoints`] when no roof point lies inside the footprint,
+/// [`ReconError::InvalidFootprint`] when the footprint has no area or non-finite
+/// coordinates.
+pub fn reconstruct(input: &BuildingInput, params: &Params) -> Result<Reconstruction, ReconError> {
+    let t0 = Instant::now();
+    let mut elapsed = Elapsed::default();
+    let fp_world = input.footprint;
+    let area = fp_world.unsigned_area();
+    let first = fp_world
+        .0
+        .first()
+        .and_then(|p| p.exterior().0.first())
+        .copied();
+    let Some(first) = first else {
+        return Err(ReconError::InvalidFootprint {
+            reason: "footprint has no polygon".to_string(),
+        });
+    };
+    if !(area > 0.01) || !area.is_finite() {
+        return Err(ReconError::InvalidFootprint {
+            reason: format!("footprint area is {area:.3} m2"),
+        });
+    }
+    let origin = [first.x.round(), first.y.round()];
+    let fp: MultiPolygon<f64> = fp_world.map_coords(|c| Coord {
+        x: c.x - origin[0],
+        y: c.y - origin[1],
+    });
+    let ground = LocalGround {
+        inner: input.ground,
+        origin,
+    };
+
+    // 1. Points.
+    let sel_cfg = points::SelectPoints {
+        min_height_m: params.min_height_m,
+        thin_above_density: params.thin_above_density,
+    };
+    let ids = points::select(input.points, &sel_cfg, |p| {
+        p.z - input.ground.height(p.x, p.y)
+    });
+    let inside_flag: Vec<bool> = ids
+        .iter()
+        .map(|&i| {
+            let p = &input.points[i];
+            fp.contains(&Coord {
+                x: p.x - origin[0],
+                y: p.y - origin[1],
+            })
+        })
+        .collect();
+    let n_inside = inside_flag.iter().filter(|b| **b).count();
+    if n_inside == 0 {
+        return Err(ReconError::NoPoints {
+            given: input.points.len(),
+            area_m2: area,
+        });
+    }
+    let density = n_inside as f64 / area;
+    let ids = points::thin(input.points, ids, density, params.thin_above_density);
+    let pts: Vec<[f64; 3]> = ids
+        .iter()
+        .map(|&i| {
+            let p = &input.points[i];
+            [p.x - origin[0], p.y - origin[1], p.z]
+        })
+        .collect();
+    let inside: Vec<[f64; 3]> = pts
+        .iter()
+        .copied()
+        .filter(|p| fp.contains(&Coord { x: p[0], y: p[1] }))
+        .collect();
+    let eff_density = (inside.len() as f64 / area).max(1e-6);
+    let zs: Vec<f64> = inside.iter().map(|p| p[2]).collect();
+    let q = |f: f64| points::quantile(&zs, f).unwrap_or(0.0);
+    let (h_min, h_50p, h_70p, h_max) = (q(0.0), q(0.5), q(0.7), q(1.0));
+    elapsed.points = t0.elapsed();
+
+    // LoD1.2: one flat roof.
+    let t = Instant::now();
+    let fp_graph = arrangement::reconcile(&fp.0).map_err(|e| ReconError::InvalidFootprint {
+        reason: e.to_string(),
+    })?;
+    let ground_max = fp_graph
+        .verts
+        .iter()
+        .map(|v| ground.height(*v))
+        .fold(f64::MIN, f64::max);
+    let mut reasons: Vec<String> = Vec::new();
+    let z12 = {
+        let z = q(params.flat_roof_quantile);
+        if z < ground_max + 0.5 {
+            reasons.push(format!("lod1.2: roof height {z:.2} raised to 0.5 m above the highest ground {ground_max:.2}"));
+            ground_max + 0.5
+        } else {
+            z
+        }
+    };
+    let lod12 = solid::extrude(
+        &fp_graph,
+        &flat_graph_labels(fp_graph.cells.len()),
+        &[RoofPlane::flat(z12)],
+        &ground,
+    )
+    .unwrap_or_default();
+    elapsed.solids += t.elapsed();
+
+    // 2-5. Planes, lines, arrangement, labels.
+    let directions = dominant_directions(&fp);
+    let spacing = (1.0 / eff_density).sqrt();
+    let min_points = params
+        .plane_min_points
+        .max((params.plane_min_area_m2 * eff_density).round() as usize);
+    let plane_cfg = planes::PlaneConfig {
+        k: params.knn,
+        epsilon_m: params.plane_epsilon_m,
+        normal_angle_deg: params.plane_normal_angle_deg,
+        min_points,
+        merge_angle_deg: params.merge_angle_deg,
+        flat_slope_deg: params.flat_slope_deg,
+        snap_angle_deg: params.snap_angle_deg,
+    };
+    let mut lod22 = None;
+    let mut lod13 = None;
+    let mut roof_type = RoofType::Flat;
+    let mut roof_planes = 0;
+    let mut solver = "none";
+    let t = Instant::now();
+    let detected = if pts.len() >= min_points.max(3) {
+        Some(planes::detect(&pts, &plane_cfg, &directions))
+    } else {
+        None
+    };
+    elapsed.planes = t.elapsed();
+    match detected {
+        None => reasons.push(format!(
+            "planes: {} roof points, fewer than the {min_points} a plane needs",
+            pts.len()
+        )),
+        Some(pl) if pl.planes.is_empty() => reasons.push("planes: no roof plane found".to_string()),
+        Some(pl) => {
+            let t = Instant::now();
+            let line_cfg = lines::LineConfig {
+                min_links: 3,
+                min_length_m: params.line_min_length_m,
+                snap_angle_deg: params.snap_angle_deg,
+                spacing_m: spacing,
+                step_min_m: params.step_min_m,
+                max_lines: params.max_lines,
+            };
+            let roof_lines = lines::detect(&pts, &pl, &line_cfg, &directions);
+            elapsed.lines = t.elapsed();
+            let t = Instant::now();
+            let segs: Vec<lines::Line2> = roof_lines.iter().map(|l| l.line).collect();
+            let cells = arrangement::partition(&fp, &segs, params.min_cell_area_m2);
+            let graph = arrangement::reconcile(&cells);
+            elapsed.arrangement = t.elapsed();
+            match graph {
+                Err(e) => reasons.push(e.to_string()),
+                Ok(graph) => {
+                    let t = Instant::now();
+                    let cells_pts = select::points_per_cell(&graph, &pts);
+                    let sel_cfg = select::SelectConfig {
+                        residual_cap_m: params.residual_cap_m,
+                        lambda: params.smoothness * eff_density,
+                        max_vars: params.ilp_max_vars,
+                        time_limit_s: params.ilp_time_limit_s,
+                        mip_rel_gap: params.mip_rel_gap,
+                    };
+                    let (labels, how) =
+                        select::select(&graph, &pl.planes, &pts, &cells_pts, &sel_cfg);
+                    solver = match how {
+                        select::Solver::Trivial => "trivial",
+                        select::Solver::Highs => "highs",
+                        select::Solver::Greedy => "greedy",
+                    };
+                    elapsed.selection = t.elapsed();
+                    let t = Instant::now();
+                    // Roof type from the planes in use.
+                    let mut shapes: Vec<attributes::PlaneShape> = Vec::new();
+                    let mut used: Vec<usize> = labels.clone();
+                    used.sort_unstable();
+                    used.dedup();
+                    for &l in &used {
+                        let a: f64 = (0..graph.cells.len())
+                            .filter(|&c| labels[c] == l)
+                            .map(|c| graph.cell_area(c))
+                            .sum();
+                        let p = &pl.planes[l];
+                        let az = (-p.g[0]).atan2(-p.g[1]).to_degrees().rem_euclid(360.0);
+                        shapes.push(attributes::PlaneShape {
+                            area: a,
+                            slope_deg: p.slope_deg(),
+                            azimuth_deg: az,
+                        });
+                    }
+                    roof_planes = used.len();
+                    match solid::extrude(&graph, &labels, &pl.planes, &ground) {
+                        Ok(s) => {
+                            let errs = validate(&s);
+                            roof_type = attributes::roof_type(&shapes, &s, params.flat_slope_deg);
+                            if errs.is_empty() {
+                                lod22 = Some(s);
+                            } else {
+                                reasons.push(format!(
+                                    "lod2.2 invalid: {}",
+                                    errs.iter()
+                                        .take(3)
+                                        .map(|e| e.to_string())
+                                        .collect::<Vec<_>>()
+                                        .join("; ")
+                                ));
+                            }
+                        }
+                        Err(e) => reasons.push(format!("lod2.2: {e}")),
+                    }
+                    // LoD1.3: one flat height per cluster of plane heights.
+                    let mut per_label: Vec<Vec<f64>> = vec![Vec::new(); pl.planes.len()];
+                    for (c, ids) in cells_pts.iter().enumerate() {
+                        per_label[labels[c]].extend(ids.iter().map(|&i| pts[i][2]));
+                    }
+                    let mut hs: Vec<(f64, usize)> = used
+                        .iter()
+                        .map(|&l| {
+                            (
+                                points::quantile(&per_label[l], params.flat_roof_quantile)
+                                    .unwrap_or(z12),
+                                l,
+                            )
+                        })
+                        .collect();
+                    hs.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+                    let mut group_of = vec![0usize; pl.planes.len()];
+                    let mut flats: Vec<RoofPlane> = Vec::new();
+                    let mut members: Vec<f64> = Vec::new();
+                    let mut last = f64::MIN;
+                    for (h, l) in hs {
+                        if h - last > params.lod13_step_m && !members.is_empty() {
+                            flats.push(RoofPlane::flat(
+                                points::quantile(&members, params.flat_roof_quantile).unwrap_or(h),
+                            ));
+                            members.clear();
+                        }
+                        group_of[l] = flats.len();
+                        members.extend_from_slice(&per_label[l]);
+                        last = h;
+                    }
+                    if !members.is_empty() {
+                        flats.push(RoofPlane::flat(
+                            points::quantile(&members, params.flat_roof_quantile).unwrap_or(z12),
+                        ));
+                    }
+                    for f in &mut flats {
+                        f.c[2] = f.c[2].max(ground_max + 0.5);
+                    }
+                    let labels13: Vec<usize> = labels.iter().map(|&l| group_of[l]).collect();
+                    match solid::extrude(&graph, &labels13, &flats, &ground) {
+                        Ok(s) => {
+                            let errs = validate(&s);
+                            if errs.is_empty() {
+                                lod13 = Some(s);
+                            } else {
+                                reasons.push(format!("lod1.3 invalid: {}", errs[0]));
+                            }
+                        }
+                        Err(e) => reasons.push(format!("lod1.3: {e}")),
+                    }
+                    elapsed.solids += t.elapsed();
+                }
+            }
+        }
+    }
+
+    let t = Instant::now();
+    let lod12_errs = validate(&lod12);
+    let (best, best_solid, errs) = if let Some(s) = &lod22 {
+        (Lod::Lod22, s, Vec::new())
+    } else if let Some(s) = &lod13 {
+        (Lod::Lod13, s, Vec::new())
+    } else {
+        (Lod::Lod12, &lod12, lod12_errs.clone())
+    };
+    let lod_reason = (best != Lod::Lod22).then(|| reasons.join("; "));
+    let inside_p: Vec<Point3<f64>> = inside
+        .iter()
+        .map(|p| Point3::new(p[0], p[1], p[2]))
+        .collect();
+    let rmse = attributes::rms(&attributes::distances(best_solid, &inside_p));
+    let volume = crate::geom::validate::signed_volume(best_solid);
+    let faces: Vec<FaceAttributes> = best_solid
+        .faces
+        .iter()
+        .map(attributes::face_attributes)
+        .collect();
+    let roof_area = faces
+        .iter()
+        .filter(|f| f.kind == SurfaceKind::Roof)
+        .map(|f| f.area)
+        .sum();
+    let gz: Vec<f64> = fp_graph.verts.iter().map(|v| ground.height(*v)).collect();
+    let ground_height_min = gz.iter().cloned().fold(f64::MAX, f64::min);
+    let ground_height_mean = gz.iter().sum::<f64>() / gz.len().max(1) as f64;
+    if best != Lod::Lod22 && roof_planes == 0 {
+        roof_type = RoofType::Flat;
+    }
+    let mut error_codes: Vec<u16> = errs.iter().map(|e| e.code).collect();
+    error_codes.sort_unstable();
+    error_codes.dedup();
+    elapsed.attributes = t.elapsed();
+    elapsed.total = t0.elapsed();
+    let attributes = Attributes {
+        roof_type,
+        roof_planes,
+        ground_height_min,
+        ground_height_mean,
+        h_min,
+        h_50p,
+        h_70p,
+        h_max,
+        volume,
+        roof_area,
+        rmse,
+        point_count: n_inside,
+        density,
+        valid: error_codes.is_empty(),
+        error_codes,
+        solver,
+        elapsed,
+        faces,
+    };
+    tracing::debug!(
+        lod = best.as_str(),
+        rmse,
+        reason = lod_reason.as_deref().unwrap_or(""),
+        "reconstructed"
+    );
+    Ok(Reconstruction {
+        best,
+        lod12: to_world(lod12, origin),
+        lod13: lod13.map(|s| to_world(s, origin)),
+        lod22: lod22.map(|s| to_world(s, origin)),
+        lod_reason,
+        attributes,
+    })
+}
+
+#[cfg(test)]
+mod tests;

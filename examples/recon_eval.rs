@@ -1,0 +1,250 @@
+//! Evaluates `recon::reconstruct` on the Delft AHN3 + BGT test area.
+//!
+//! ```text
+//! cargo run --release --example recon_eval -- /work/shared/data/delft-3dfier-ahn3-bgt
+//! ```
+//!
+//! Reads the two LAZ tiles with `las` and the footprints with `serde_json` (a minimal
+//! loader), crops the points per footprint with an R-tree (0.5 m buffer), takes the
+//! ground as a flat plane at the 10th percentile of the class-2 points within 5 m of the
+//! footprint, reconstructs single-threaded and prints the LoD counts, validity, the
+//! point-to-model RMSE (every class-6 point inside the footprint to the nearest face,
+//! walls included) and the time per building.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{bail, Context, Result};
+use geo::{
+    BoundingRect, Contains, Coord, Distance, Euclidean, LineString, MultiPolygon, Point, Polygon,
+};
+use nalgebra::Point3;
+use rstar::{primitives::GeomWithData, RTree, AABB};
+use tetto::geom::{class, validate::validate, FlatGround, LidarPoint};
+use tetto::recon::{attributes, reconstruct, BuildingInput, Lod, Params};
+
+fn read_laz(path: &Path) -> Result<Vec<LidarPoint>> {
+    use las::Reader;
+    let mut reader =
+        Reader::from_path(path).with_context(|| format!("opening {}", path.display()))?;
+    let mut out = Vec::new();
+    for p in reader.points() {
+        let p = p.with_context(|| format!("reading {}", path.display()))?;
+        out.push(LidarPoint {
+            x: p.x,
+            y: p.y,
+            z: p.z,
+            class: u8::from(p.classification),
+            return_number: p.return_number,
+            number_of_returns: p.number_of_returns,
+        });
+    }
+    Ok(out)
+}
+
+fn ring(v: &serde_json::Value) -> Option<LineString<f64>> {
+    let coords: Option<Vec<Coord<f64>>> = v
+        .as_array()?
+        .iter()
+        .map(|c| {
+            let a = c.as_array()?;
+            Some(Coord {
+                x: a.first()?.as_f64()?,
+                y: a.get(1)?.as_f64()?,
+            })
+        })
+        .collect();
+    Some(LineString(coords?))
+}
+
+fn polygon(v: &serde_json::Value) -> Option<Polygon<f64>> {
+    let rings: Option<Vec<LineString<f64>>> = v.as_array()?.iter().map(ring).collect();
+    let mut rings = rings?.into_iter();
+    Some(Polygon::new(rings.next()?, rings.collect()))
+}
+
+fn read_footprints(path: &Path) -> Result<Vec<(String, MultiPolygon<f64>)>> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let json: serde_json::Value = serde_json::from_str(&text).context("parsing footprints")?;
+    let mut out = Vec::new();
+    for f in json["features"].as_array().context("no features")? {
+        let id = f["properties"]["identificatiebagpnd"]
+            .as_str()
+            .unwrap_or("?")
+            .to_string();
+        let g = &f["geometry"];
+        let mp = match g["type"].as_str() {
+            Some("Polygon") => polygon(&g["coordinates"]).map(|p| MultiPolygon(vec![p])),
+            Some("MultiPolygon") => {
+                let ps: Option<Vec<Polygon<f64>>> = g["coordinates"]
+                    .as_array()
+                    .context("coords")?
+                    .iter()
+                    .map(polygon)
+                    .collect();
+                ps.map(MultiPolygon)
+            }
+            _ => None,
+        };
+        match mp {
+            Some(mp) => out.push((id, mp)),
+            None => bail!("footprint {id}: unreadable geometry"),
+        }
+    }
+    Ok(out)
+}
+
+fn quantile(v: &[f64], q: f64) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    s[((q * (s.len() - 1) as f64).round() as usize).min(s.len() - 1)]
+}
+
+fn main() -> Result<()> {
+    let dir = PathBuf::from(
+        std::env::args()
+            .nth(1)
+            .unwrap_or_else(|| "/work/shared/data/delft-3dfier-ahn3-bgt".into()),
+    );
+    let t = Instant::now();
+    let mut pts = read_laz(&dir.join("ahn3/ahn3_cropped_1.laz"))?;
+    pts.extend(read_laz(&dir.join("ahn3/ahn3_cropped_2.laz"))?);
+    let fps = read_footprints(&dir.join("footprints_bgt_pand.geojson"))?;
+    println!(
+        "read {} points, {} footprints in {:.1} s",
+        pts.len(),
+        fps.len(),
+        t.elapsed().as_secs_f64()
+    );
+    let tree: RTree<GeomWithData<[f64; 2], usize>> = RTree::bulk_load(
+        pts.iter()
+            .enumerate()
+            .map(|(i, p)| GeomWithData::new([p.x, p.y], i))
+            .collect(),
+    );
+    let params = Params::default();
+    println!("params {}", &params.hash()[..12]);
+
+    let mut counts = [0usize; 3];
+    let mut invalid = Vec::new();
+    let mut rmses: Vec<(f64, String, &'static str, usize)> = Vec::new();
+    let mut times = Vec::new();
+    let mut errors = Vec::new();
+    let mut solvers: std::collections::BTreeMap<&'static str, usize> =
+        std::collections::BTreeMap::new();
+    let mut reasons = Vec::new();
+    for (id, fp) in &fps {
+        let Some(r) = fp.bounding_rect() else {
+            continue;
+        };
+        let env = AABB::from_corners(
+            [r.min().x - 0.5, r.min().y - 0.5],
+            [r.max().x + 0.5, r.max().y + 0.5],
+        );
+        let crop: Vec<LidarPoint> = tree
+            .locate_in_envelope(&env)
+            .map(|g| pts[g.data])
+            .filter(|p| {
+                let q = Point::new(p.x, p.y);
+                fp.contains(&q) || Euclidean.distance(&q, fp) <= 0.5
+            })
+            .collect();
+        let genv = AABB::from_corners(
+            [r.min().x - 5.0, r.min().y - 5.0],
+            [r.max().x + 5.0, r.max().y + 5.0],
+        );
+        let gz: Vec<f64> = tree
+            .locate_in_envelope(&genv)
+            .map(|g| &pts[g.data])
+            .filter(|p| p.class == class::GROUND)
+            .map(|p| p.z)
+            .collect();
+        let ground = FlatGround(if gz.is_empty() {
+            crop.iter().map(|p| p.z).fold(f64::MAX, f64::min) - 3.0
+        } else {
+            quantile(&gz, 0.1)
+        });
+        let input = BuildingInput {
+            footprint: fp,
+            points: &crop,
+            ground: &ground,
+        };
+        let t = Instant::now();
+        let res = reconstruct(&input, &params);
+        let dt = t.elapsed().as_secs_f64() * 1000.0;
+        match res {
+            Err(e) => errors.push(format!("{id}: {e}")),
+            Ok(rec) => {
+                times.push(dt);
+                counts[match rec.best {
+                    Lod::Lod12 => 0,
+                    Lod::Lod13 => 1,
+                    Lod::Lod22 => 2,
+                }] += 1;
+                *solvers.entry(rec.attributes.solver).or_default() += 1;
+                if let Some(reason) = &rec.lod_reason {
+                    reasons.push(format!("{id} -> {}: {reason}", rec.best.as_str()));
+                }
+                let s = rec.best_solid();
+                let errs = validate(s);
+                if !errs.is_empty() {
+                    invalid.push(format!("{id}: {}", errs[0]));
+                }
+                let b6: Vec<Point3<f64>> = crop
+                    .iter()
+                    .filter(|p| {
+                        p.class == class::BUILDING && fp.contains(&Coord { x: p.x, y: p.y })
+                    })
+                    .map(|p| Point3::new(p.x, p.y, p.z))
+                    .collect();
+                if !b6.is_empty() {
+                    let d = attributes::distances(s, &b6);
+                    rmses.push((attributes::rms(&d), id.clone(), rec.best.as_str(), b6.len()));
+                }
+            }
+        }
+    }
+    println!(
+        "best LoD: 1.2 {}  1.3 {}  2.2 {}  errors {}",
+        counts[0],
+        counts[1],
+        counts[2],
+        errors.len()
+    );
+    for e in &errors {
+        println!("  error {e}");
+    }
+    println!("solvers: {solvers:?}");
+    println!("valid: {}/{}", times.len() - invalid.len(), times.len());
+    for e in &invalid {
+        println!("  invalid {e}");
+    }
+    for r in reasons.iter().take(10) {
+        println!("  fallback {r}");
+    }
+    let v: Vec<f64> = rmses.iter().map(|r| r.0).collect();
+    println!(
+        "rmse (class 6 in footprint -> nearest face), {} buildings: median {:.3} m  p90 {:.3} m  mean {:.3} m",
+        v.len(),
+        quantile(&v, 0.5),
+        quantile(&v, 0.9),
+        v.iter().sum::<f64>() / v.len().max(1) as f64
+    );
+    rmses.sort_by(|a, b| b.0.total_cmp(&a.0));
+    println!("worst ten:");
+    for (r, id, lod, n) in rmses.iter().take(10) {
+        println!("  {id}  rmse {r:.3} m  lod {lod}  {n} pts");
+    }
+    println!(
+        "time per building: median {:.2} ms  p95 {:.2} ms  max {:.2} ms  total {:.2} s",
+        quantile(&times, 0.5),
+        quantile(&times, 0.95),
+        times.iter().cloned().fold(0.0, f64::max),
+        times.iter().sum::<f64>() / 1000.0
+    );
+    Ok(())
+}

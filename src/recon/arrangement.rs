@@ -1,0 +1,285 @@
+//! The arrangement (stage 4): the footprint cut into cells by the roof lines, as a
+//! planar graph whose cells share vertices and edges.
+//!
+//! Cutting is a binary space partition: lines in order of importance, each splits every
+//! current cell it runs through (over at least `min(0.8 m, half its length)`) along its
+//! whole supporting line, unless a side would be smaller than `min_cell_area_m2`.
+//! Splits use geo's boolean operations against a half-plane; the resulting polygons are
+//! then reconciled into a [`PlanarGraph`]: vertices closer than [`SNAP_TOL`] are merged,
+//! vertices lying on another cell's edge are inserted into it (no T-junctions), spikes
+//! and empty rings are dropped. The extruder relies on every interior edge appearing
+//! once in each direction.
+
+use geo::{Area, BooleanOps, Contains, Coord, LineString, MultiPolygon, Polygon};
+use rstar::{primitives::GeomWithData, RTree, AABB};
+
+use super::lines::Line2;
+use super::solid::ring_area;
+
+/// Vertices closer than this are one vertex, metres.
+pub const SNAP_TOL: f64 = 2e-3;
+
+/// One cell: ring 0 counter-clockwise, holes clockwise, as vertex indices.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Cell {
+    pub rings: Vec<Vec<usize>>,
+}
+
+/// Cells sharing vertices; coordinates are local (metres).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanarGraph {
+    pub verts: Vec<[f64; 2]>,
+    pub cells: Vec<Cell>,
+}
+
+impl PlanarGraph {
+    /// The cell's rings as coordinates.
+    pub fn ring_coords(&self, c: usize) -> Vec<Vec<[f64; 2]>> {
+        self.cells[c]
+            .rings
+            .iter()
+            .map(|r| r.iter().map(|&i| self.verts[i]).collect())
+            .collect()
+    }
+    /// Area of a cell in m2.
+    pub fn cell_area(&self, c: usize) -> f64 {
+        self.cells[c]
+            .rings
+            .iter()
+            .map(|r| ring_area(r, &self.verts))
+            .sum()
+    }
+}
+
+/// Why the partition failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ArrangementError {
+    #[error("arrangement: edge {0}-{1} belongs to two cells")]
+    Overlap(usize, usize),
+    #[error("arrangement: no cell left")]
+    Empty,
+}
+
+fn split(cell: &Polygon<f64>, line: &Line2, reach: f64) -> (MultiPolygon<f64>, MultiPolygon<f64>) {
+    let (p, d) = (line.a, line.dir());
+    let nrm = [-d[1], d[0]];
+    let a = [p[0] - d[0] * reach, p[1] - d[1] * reach];
+    let b = [p[0] + d[0] * reach, p[1] + d[1] * reach];
+    let half = Polygon::new(
+        LineString::from(vec![
+            (a[0], a[1]),
+            (b[0], b[1]),
+            (b[0] + nrm[0] * reach, b[1] + nrm[1] * reach),
+            (a[0] + nrm[0] * reach, a[1] + nrm[1] * reach),
+            (a[0], a[1]),
+        ]),
+        vec![],
+    );
+    (cell.intersection(&half), cell.difference(&half))
+}
+
+/// Length of `line` inside `cell`, sampled every 0.1 m.
+fn length_inside(cell: &Polygon<f64>, line: &Line2) -> f64 {
+    let len = line.len();
+    let n = ((len / 0.1).ceil() as usize).max(1);
+    let step = len / n as f64;
+    let mut inside = 0.0;
+    for i in 0..n {
+        let t = (i as f64 + 0.5) / n as f64;
+        let q = Coord {
+            x: line.a[0] + t * (line.b[0] - line.a[0]),
+            y: line.a[1] + t * (line.b[1] - line.a[1]),
+        };
+        if cell.contains(&q) {
+            inside += step;
+        }
+    }
+    inside
+}
+
+/// Cuts `footprint` (local coordinates) with `lines`, most important first.
+pub fn partition(
+    footprint: &MultiPolygon<f64>,
+    lines: &[Line2],
+    min_cell_area_m2: f64,
+) -> Vec<Polygon<f64>> {
+    let mut cells: Vec<Polygon<f64>> = footprint.0.clone();
+    let reach = {
+        use geo::BoundingRect;
+        footprint
+            .bounding_rect()
+            .map(|r| r.width() + r.height() + 10.0)
+            .unwrap_or(100.0)
+            * 2.0
+    };
+    for line in lines {
+        let mut next = Vec::with_capacity(cells.len() + 2);
+        for cell in cells {
+            let inside = length_inside(&cell, line);
+            if inside < (0.5 * line.len()).min(0.8) {
+                next.push(cell);
+                continue;
+            }
+            let (l, r) = split(&cell, line, reach);
+            let (al, ar) = (l.unsigned_area(), r.unsigned_area());
+            let smallest =
+                l.0.iter()
+                    .chain(r.0.iter())
+                    .map(|p| p.unsigned_area())
+                    .fold(f64::MAX, f64::min);
+            if al < min_cell_area_m2 || ar < min_cell_area_m2 || smallest < min_cell_area_m2 / 4.0 {
+                next.push(cell);
+                continue;
+            }
+            next.extend(l.0);
+            next.extend(r.0);
+        }
+        cells = next;
+    }
+    cells
+}
+
+fn seg_dist(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> (f64, f64) {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let l2 = dx * dx + dy * dy;
+    if l2 <= 0.0 {
+        return (((p[0] - a[0]).powi(2) + (p[1] - a[1]).powi(2)).sqrt(), 0.0);
+    }
+    let t = ((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / l2;
+    let tc = t.clamp(0.0, 1.0);
+    (
+        ((p[0] - a[0] - tc * dx).powi(2) + (p[1] - a[1] - tc * dy).powi(2)).sqrt(),
+        t,
+    )
+}
+
+fn clean_ring(ring: &mut Vec<usize>) {
+    loop {
+        let before = ring.len();
+        ring.dedup();
+        while ring.len() > 1 && ring.first() == ring.last() {
+            ring.pop();
+        }
+        // Spikes a -> b -> a.
+        let n = ring.len();
+        if n >= 3 {
+            for i in 0..n {
+                if ring[i] == ring[(i + 2) % n] {
+                    let j = (i + 1) % n;
+                    let k = (i + 2) % n;
+                    let (hi, lo) = (j.max(k), j.min(k));
+                    ring.remove(hi);
+                    ring.remove(lo);
+                    break;
+                }
+            }
+        }
+        if ring.len() == before || ring.len() < 3 {
+            break;
+        }
+    }
+}
+
+/// Reconciles polygons that tile a region into a planar graph.
+pub fn reconcile(polys: &[Polygon<f64>]) -> Result<PlanarGraph, ArrangementError> {
+    let mut verts: Vec<[f64; 2]> = Vec::new();
+    let mut tree: RTree<GeomWithData<[f64; 2], usize>> = RTree::new();
+    let snap = |p: [f64; 2],
+                verts: &mut Vec<[f64; 2]>,
+                tree: &mut RTree<GeomWithData<[f64; 2], usize>>|
+     -> usize {
+        if let Some(g) = tree.nearest_neighbor(&p) {
+            let q = g.geom();
+            if (q[0] - p[0]).hypot(q[1] - p[1]) < SNAP_TOL {
+                return g.data;
+            }
+        }
+        let id = verts.len();
+        verts.push(p);
+        tree.insert(GeomWithData::new(p, id));
+        id
+    };
+    let mut rings_of: Vec<Vec<Vec<usize>>> = Vec::new();
+    for poly in polys {
+        let mut rings = Vec::new();
+        for ls in std::iter::once(poly.exterior()).chain(poly.interiors().iter()) {
+            let mut r: Vec<usize> = Vec::new();
+            let coords = &ls.0;
+            let n = if coords.len() > 1 && coords.first() == coords.last() {
+                coords.len() - 1
+            } else {
+                coords.len()
+            };
+            for c in &coords[..n] {
+                r.push(snap([c.x, c.y], &mut verts, &mut tree));
+            }
+            clean_ring(&mut r);
+            rings.push(r);
+        }
+        rings_of.push(rings);
+    }
+    // T-junctions: put every vertex lying on an edge into that edge.
+    for rings in &mut rings_of {
+        for ring in rings.iter_mut() {
+            let mut out = Vec::with_capacity(ring.len());
+            for i in 0..ring.len() {
+                let (u, v) = (ring[i], ring[(i + 1) % ring.len()]);
+                out.push(u);
+                let (a, b) = (verts[u], verts[v]);
+                let env = AABB::from_corners(
+                    [a[0].min(b[0]) - SNAP_TOL, a[1].min(b[1]) - SNAP_TOL],
+                    [a[0].max(b[0]) + SNAP_TOL, a[1].max(b[1]) + SNAP_TOL],
+                );
+                let mut on: Vec<(f64, usize)> = tree
+                    .locate_in_envelope(&env)
+                    .filter(|g| g.data != u && g.data != v)
+                    .filter_map(|g| {
+                        let (d, t) = seg_dist(*g.geom(), a, b);
+                        (d < SNAP_TOL && t > 0.0 && t < 1.0).then_some((t, g.data))
+                    })
+                    .collect();
+                on.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+                out.extend(on.into_iter().map(|(_, w)| w));
+            }
+            *ring = out;
+            clean_ring(ring);
+        }
+    }
+    let mut cells = Vec::new();
+    for rings in rings_of {
+        let mut it = rings.into_iter();
+        let Some(mut ext) = it.next() else { continue };
+        if ext.len() < 3 || ring_area(&ext, &verts).abs() < 1e-6 {
+            continue;
+        }
+        if ring_area(&ext, &verts) < 0.0 {
+            ext.reverse();
+        }
+        let mut out = vec![ext];
+        for mut h in it {
+            if h.len() < 3 || ring_area(&h, &verts).abs() < 1e-6 {
+                continue;
+            }
+            if ring_area(&h, &verts) > 0.0 {
+                h.reverse();
+            }
+            out.push(h);
+        }
+        cells.push(Cell { rings: out });
+    }
+    if cells.is_empty() {
+        return Err(ArrangementError::Empty);
+    }
+    let mut seen = std::collections::BTreeSet::new();
+    for c in &cells {
+        for r in &c.rings {
+            for i in 0..r.len() {
+                let e = (r[i], r[(i + 1) % r.len()]);
+                if !seen.insert(e) {
+                    return Err(ArrangementError::Overlap(e.0, e.1));
+                }
+            }
+        }
+    }
+    Ok(PlanarGraph { verts, cells })
+}

@@ -1,0 +1,207 @@
+//! Roof lines (stage 3): where neighbouring planes meet (ridges, hips, valleys) and
+//! where they step (height jumps), in local 2D coordinates.
+//!
+//! Two planes are neighbours when enough k-nearest-neighbour links join their inliers.
+//! The midpoints of those links trace their common boundary. When the planes'
+//! intersection line runs along that boundary (median distance under
+//! `max(0.5 m, 2 spacing)`) and the two planes agree in height there, the line is the
+//! exact intersection (so the roofs meet without a wall); otherwise it is the
+//! least-squares line through the midpoints, a step edge. Step edges are snapped to the
+//! footprint's dominant directions when within the snap angle (a robust snapping in
+//! place of the regularization QP; sloped planes were already regularized so their
+//! intersections inherit the directions). Each line's extent is the span of its
+//! boundary midpoints.
+
+use super::planes::{adjacency, Planes, RoofPlane};
+
+/// A 2D segment.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Line2 {
+    pub a: [f64; 2],
+    pub b: [f64; 2],
+}
+
+impl Line2 {
+    /// Length in metres.
+    pub fn len(&self) -> f64 {
+        (self.b[0] - self.a[0]).hypot(self.b[1] - self.a[1])
+    }
+    /// Unit direction a -> b.
+    pub fn dir(&self) -> [f64; 2] {
+        let l = self.len().max(1e-12);
+        [(self.b[0] - self.a[0]) / l, (self.b[1] - self.a[1]) / l]
+    }
+}
+
+/// One roof line with its importance (boundary links supporting it).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RoofLine {
+    pub line: Line2,
+    pub support: usize,
+    /// True for a plane intersection (ridge, hip, valley), false for a step edge.
+    pub intersection: bool,
+}
+
+fn line_through(points: &[[f64; 2]], dir: [f64; 2], through: [f64; 2], extend: f64) -> Line2 {
+    let mut lo = f64::MAX;
+    let mut hi = f64::MIN;
+    for p in points {
+        let t = (p[0] - through[0]) * dir[0] + (p[1] - through[1]) * dir[1];
+        lo = lo.min(t);
+        hi = hi.max(t);
+    }
+    lo -= extend;
+    hi += extend;
+    Line2 {
+        a: [through[0] + dir[0] * lo, through[1] + dir[1] * lo],
+        b: [through[0] + dir[0] * hi, through[1] + dir[1] * hi],
+    }
+}
+
+fn snap_dir(dir: [f64; 2], directions: &[f64], snap: f64) -> [f64; 2] {
+    let theta = dir[1].atan2(dir[0]);
+    let mut best: Option<(f64, f64)> = None;
+    for &d in directions {
+        for k in 0..4 {
+            let cand = d + k as f64 * std::f64::consts::FRAC_PI_2;
+            let mut diff = (theta - cand).rem_euclid(std::f64::consts::TAU);
+            if diff > std::f64::consts::PI {
+                diff -= std::f64::consts::TAU;
+            }
+            if diff.abs() < snap && best.is_none_or(|(b, _)| diff.abs() < b) {
+                best = Some((diff.abs(), cand));
+            }
+        }
+    }
+    match best {
+        Some((_, c)) => [c.cos(), c.sin()],
+        None => dir,
+    }
+}
+
+/// The intersection of two planes as a 2D line (point, unit direction), when they are
+/// not parallel.
+fn intersection(pa: &RoofPlane, pb: &RoofPlane) -> Option<([f64; 2], [f64; 2])> {
+    // za - zb = k + m . p
+    let m = [pa.g[0] - pb.g[0], pa.g[1] - pb.g[1]];
+    let k = pa.c[2]
+        - pa.g[0] * pa.c[0]
+        - pa.g[1] * pa.c[1]
+        - (pb.c[2] - pb.g[0] * pb.c[0] - pb.g[1] * pb.c[1]);
+    let mm = m[0] * m[0] + m[1] * m[1];
+    if mm < 0.05 * 0.05 {
+        return None;
+    }
+    let p0 = [-k * m[0] / mm, -k * m[1] / mm];
+    let l = mm.sqrt();
+    Some((p0, [-m[1] / l, m[0] / l]))
+}
+
+/// Settings of the line stage.
+#[derive(Debug, Clone, Copy)]
+pub struct LineConfig {
+    pub min_links: usize,
+    pub min_length_m: f64,
+    pub snap_angle_deg: f64,
+    pub spacing_m: f64,
+    pub step_min_m: f64,
+    pub max_lines: usize,
+}
+
+/// Lines between neighbouring planes, most supported first.
+pub fn detect(
+    pts: &[[f64; 3]],
+    pl: &Planes,
+    cfg: &LineConfig,
+    directions: &[f64],
+) -> Vec<RoofLine> {
+    let mut out = Vec::new();
+    let snap = cfg.snap_angle_deg.to_radians();
+    for (a, b, count) in adjacency(pl) {
+        if count < cfg.min_links {
+            continue;
+        }
+        let (pa, pb) = (&pl.planes[a], &pl.planes[b]);
+        let mut mids: Vec<[f64; 2]> = Vec::new();
+        let mut gaps: Vec<f64> = Vec::new();
+        for (i, ns) in pl.neighbours.iter().enumerate() {
+            if pl.label[i] != a {
+                continue;
+            }
+            for &j in ns {
+                if pl.label[j] != b {
+                    continue;
+                }
+                let m = [(pts[i][0] + pts[j][0]) / 2.0, (pts[i][1] + pts[j][1]) / 2.0];
+                mids.push(m);
+                gaps.push((pa.z(m[0], m[1]) - pb.z(m[0], m[1])).abs());
+            }
+        }
+        if mids.len() < cfg.min_links {
+            continue;
+        }
+        gaps.sort_by(f64::total_cmp);
+        let gap = gaps[gaps.len() / 2];
+        let near = (2.0 * cfg.spacing_m).max(0.5);
+        let mut chosen = None;
+        if gap < cfg.step_min_m {
+            if let Some((p0, d)) = intersection(pa, pb) {
+                let mut ds: Vec<f64> = mids
+                    .iter()
+                    .map(|m| ((m[0] - p0[0]) * d[1] - (m[1] - p0[1]) * d[0]).abs())
+                    .collect();
+                ds.sort_by(f64::total_cmp);
+                if ds[ds.len() / 2] < near {
+                    chosen = Some(RoofLine {
+                        line: line_through(&mids, d, p0, cfg.spacing_m),
+                        support: mids.len(),
+                        intersection: true,
+                    });
+                }
+            }
+        }
+        if chosen.is_none() {
+            // Step edge: principal direction of the midpoints.
+            let n = mids.len() as f64;
+            let c = [
+                mids.iter().map(|m| m[0]).sum::<f64>() / n,
+                mids.iter().map(|m| m[1]).sum::<f64>() / n,
+            ];
+            let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
+            for m in &mids {
+                let (dx, dy) = (m[0] - c[0], m[1] - c[1]);
+                sxx += dx * dx;
+                sxy += dx * dy;
+                syy += dy * dy;
+            }
+            let theta = 0.5 * (2.0 * sxy).atan2(sxx - syy);
+            let d = snap_dir([theta.cos(), theta.sin()], directions, snap);
+            // The line goes through the median offset of the midpoints.
+            let nrm = [-d[1], d[0]];
+            let mut offs: Vec<f64> = mids
+                .iter()
+                .map(|m| (m[0] - c[0]) * nrm[0] + (m[1] - c[1]) * nrm[1])
+                .collect();
+            offs.sort_by(f64::total_cmp);
+            let o = offs[offs.len() / 2];
+            let through = [c[0] + nrm[0] * o, c[1] + nrm[1] * o];
+            chosen = Some(RoofLine {
+                line: line_through(&mids, d, through, cfg.spacing_m),
+                support: mids.len(),
+                intersection: false,
+            });
+        }
+        if let Some(l) = chosen {
+            if l.line.len() >= cfg.min_length_m {
+                out.push(l);
+            }
+        }
+    }
+    out.sort_by(|x, y| {
+        y.support
+            .cmp(&x.support)
+            .then(y.line.len().total_cmp(&x.line.len()))
+    });
+    out.truncate(cfg.max_lines);
+    out
+}

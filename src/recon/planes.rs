@@ -1,0 +1,388 @@
+//! Roof plane detection (stage 2): normals by local PCA, region growing with
+//! least-squares refits, merging of near-coplanar neighbours, regularization.
+//!
+//! Input: roof points in local coordinates (metres). Output: [`RoofPlane`]s with their
+//! inlier indices and the k-nearest-neighbour graph the line stage reuses. Planes
+//! steeper than [`MAX_ROOF_SLOPE_DEG`] are walls or noise and are dropped; planes
+//! flatter than `flat_slope_deg` become exactly horizontal, and sloped planes whose
+//! downhill direction lies within `snap_angle_deg` of a dominant footprint direction
+//! are refitted with that direction, so that ridges come out parallel to the walls.
+
+use nalgebra::{Matrix3, SymmetricEigen, Vector3};
+use rstar::{primitives::GeomWithData, RTree};
+
+/// Steeper planes are not roofs.
+pub const MAX_ROOF_SLOPE_DEG: f64 = 70.0;
+
+/// A non-vertical plane `z = c.z + g.x (x - c.x) + g.y (y - c.y)` with its points.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RoofPlane {
+    /// A point on the plane (the inliers' centroid), local coordinates.
+    pub c: [f64; 3],
+    /// Gradient (dz/dx, dz/dy).
+    pub g: [f64; 2],
+    /// Indices of the inlier points.
+    pub inliers: Vec<usize>,
+}
+
+impl RoofPlane {
+    /// A horizontal plane at height `z`.
+    pub fn flat(z: f64) -> Self {
+        RoofPlane {
+            c: [0.0, 0.0, z],
+            g: [0.0, 0.0],
+            inliers: Vec::new(),
+        }
+    }
+    /// Height at `(x, y)`.
+    pub fn z(&self, x: f64, y: f64) -> f64 {
+        self.c[2] + self.g[0] * (x - self.c[0]) + self.g[1] * (y - self.c[1])
+    }
+    /// Slope in degrees.
+    pub fn slope_deg(&self) -> f64 {
+        (self.g[0].hypot(self.g[1])).atan().to_degrees()
+    }
+    /// Unit normal pointing up.
+    pub fn normal(&self) -> Vector3<f64> {
+        Vector3::new(-self.g[0], -self.g[1], 1.0).normalize()
+    }
+    /// Orthogonal distance of a point to the plane.
+    pub fn dist(&self, p: [f64; 3]) -> f64 {
+        (p[2] - self.z(p[0], p[1])) / (1.0 + self.g[0] * self.g[0] + self.g[1] * self.g[1]).sqrt()
+    }
+}
+
+/// Settings of the plane stage.
+#[derive(Debug, Clone, Copy)]
+pub struct PlaneConfig {
+    pub k: usize,
+    pub epsilon_m: f64,
+    pub normal_angle_deg: f64,
+    pub min_points: usize,
+    pub merge_angle_deg: f64,
+    pub flat_slope_deg: f64,
+    pub snap_angle_deg: f64,
+}
+
+/// The detected planes, a plane label per point (`usize::MAX` for none) and the
+/// neighbour lists.
+#[derive(Debug, Clone)]
+pub struct Planes {
+    pub planes: Vec<RoofPlane>,
+    pub label: Vec<usize>,
+    pub neighbours: Vec<Vec<usize>>,
+}
+
+pub const NONE: usize = usize::MAX;
+
+/// k nearest neighbours in the xy plane (the point itself excluded), by index order.
+pub fn knn(pts: &[[f64; 3]], k: usize) -> Vec<Vec<usize>> {
+    let tree: RTree<GeomWithData<[f64; 2], usize>> = RTree::bulk_load(
+        pts.iter()
+            .enumerate()
+            .map(|(i, p)| GeomWithData::new([p[0], p[1]], i))
+            .collect(),
+    );
+    pts.iter()
+        .enumerate()
+        .map(|(i, p)| {
+            tree.nearest_neighbor_iter(&[p[0], p[1]])
+                .map(|g| g.data)
+                .filter(|&j| j != i)
+                .take(k)
+                .collect()
+        })
+        .collect()
+}
+
+/// Least-squares plane of a point set: (centroid, unit normal with z >= 0, smallest
+/// eigenvalue / sum, i.e. 0 for a perfect plane).
+fn pca(
+    pts: &[[f64; 3]],
+    idx: impl Iterator<Item = usize> + Clone,
+) -> Option<([f64; 3], Vector3<f64>, f64)> {
+    let mut n = 0.0;
+    let mut c = [0.0; 3];
+    for i in idx.clone() {
+        for k in 0..3 {
+            c[k] += pts[i][k];
+        }
+        n += 1.0;
+    }
+    if n < 3.0 {
+        return None;
+    }
+    for v in &mut c {
+        *v /= n;
+    }
+    let mut m = Matrix3::zeros();
+    for i in idx {
+        let d = Vector3::new(pts[i][0] - c[0], pts[i][1] - c[1], pts[i][2] - c[2]);
+        m += d * d.transpose();
+    }
+    let eig = SymmetricEigen::new(m);
+    let (mut imin, mut vmin) = (0, f64::MAX);
+    for k in 0..3 {
+        if eig.eigenvalues[k] < vmin {
+            vmin = eig.eigenvalues[k];
+            imin = k;
+        }
+    }
+    let mut nrm: Vector3<f64> = eig.eigenvectors.column(imin).into();
+    if nrm.z < 0.0 {
+        nrm = -nrm;
+    }
+    let sum = eig.eigenvalues.sum().max(1e-12);
+    Some((c, nrm, vmin.max(0.0) / sum))
+}
+
+fn explicit(c: [f64; 3], n: Vector3<f64>) -> Option<RoofPlane> {
+    if n.z < (MAX_ROOF_SLOPE_DEG.to_radians()).cos() {
+        return None;
+    }
+    Some(RoofPlane {
+        c,
+        g: [-n.x / n.z, -n.y / n.z],
+        inliers: Vec::new(),
+    })
+}
+
+fn refit(pts: &[[f64; 3]], inl: &[usize]) -> Option<(RoofPlane, Vector3<f64>)> {
+    let (c, n, _) = pca(pts, inl.iter().copied())?;
+    let mut p = explicit(c, n)?;
+    p.inliers = inl.to_vec();
+    Some((p, n))
+}
+
+/// Detects roof planes by region growing on the k-nearest-neighbour graph.
+pub fn detect(pts: &[[f64; 3]], cfg: &PlaneConfig, directions: &[f64]) -> Planes {
+    let neighbours = knn(pts, cfg.k);
+    let n = pts.len();
+    let mut normals = vec![Vector3::new(0.0, 0.0, 1.0); n];
+    let mut curv = vec![1.0; n];
+    for i in 0..n {
+        if let Some((_, nrm, c)) = pca(pts, std::iter::once(i).chain(neighbours[i].iter().copied()))
+        {
+            normals[i] = nrm;
+            curv[i] = c;
+        }
+    }
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&a, &b| curv[a].total_cmp(&curv[b]).then(a.cmp(&b)));
+    let cos_t = cfg.normal_angle_deg.to_radians().cos();
+    let mut label = vec![NONE; n];
+    let mut tried = vec![false; n];
+    let mut planes: Vec<RoofPlane> = Vec::new();
+    for &seed in &order {
+        if label[seed] != NONE || tried[seed] || curv[seed] > 0.05 {
+            continue;
+        }
+        tried[seed] = true;
+        let id = planes.len();
+        let mut c = pts[seed];
+        let mut nrm = normals[seed];
+        let mut region = vec![seed];
+        label[seed] = id;
+        let mut next_refit = 8;
+        let mut head = 0;
+        while head < region.len() {
+            let p = region[head];
+            head += 1;
+            for &q in &neighbours[p] {
+                if label[q] != NONE {
+                    continue;
+                }
+                let d = (pts[q][0] - c[0]) * nrm.x
+                    + (pts[q][1] - c[1]) * nrm.y
+                    + (pts[q][2] - c[2]) * nrm.z;
+                if d.abs() < cfg.epsilon_m && normals[q].dot(&nrm).abs() > cos_t {
+                    label[q] = id;
+                    region.push(q);
+                }
+            }
+            if region.len() >= next_refit {
+                if let Some((cc, nn, _)) = pca(pts, region.iter().copied()) {
+                    c = cc;
+                    nrm = nn;
+                }
+                next_refit = region.len() * 2;
+            }
+        }
+        let fitted = if region.len() >= cfg.min_points.max(3) {
+            refit(pts, &region)
+        } else {
+            None
+        };
+        match fitted {
+            Some((p, _)) => planes.push(p),
+            None => {
+                for &q in &region {
+                    label[q] = NONE;
+                    tried[q] = true;
+                }
+            }
+        }
+    }
+    let mut out = Planes {
+        planes,
+        label,
+        neighbours,
+    };
+    merge_coplanar(pts, &mut out, cfg);
+    regularize(pts, &mut out, cfg, directions);
+    out
+}
+
+/// Number of neighbour links between each pair of planes, as sorted (a, b, count), a < b.
+pub fn adjacency(pl: &Planes) -> Vec<(usize, usize, usize)> {
+    let mut m: std::collections::BTreeMap<(usize, usize), usize> =
+        std::collections::BTreeMap::new();
+    for (i, ns) in pl.neighbours.iter().enumerate() {
+        let a = pl.label[i];
+        if a == NONE {
+            continue;
+        }
+        for &j in ns {
+            let b = pl.label[j];
+            if b == NONE || b == a {
+                continue;
+            }
+            *m.entry((a.min(b), a.max(b))).or_default() += 1;
+        }
+    }
+    m.into_iter().map(|((a, b), c)| (a, b, c)).collect()
+}
+
+fn merge_coplanar(pts: &[[f64; 3]], pl: &mut Planes, cfg: &PlaneConfig) {
+    let cos_m = cfg.merge_angle_deg.to_radians().cos();
+    loop {
+        let mut merged = false;
+        for (a, b, count) in adjacency(pl) {
+            if count < 2 {
+                continue;
+            }
+            let (pa, pb) = (&pl.planes[a], &pl.planes[b]);
+            if pa.normal().dot(&pb.normal()) < cos_m {
+                continue;
+            }
+            let mut all = pa.inliers.clone();
+            all.extend_from_slice(&pb.inliers);
+            all.sort_unstable();
+            let Some((p, _)) = refit(pts, &all) else {
+                continue;
+            };
+            let mean = all.iter().map(|&i| p.dist(pts[i]).abs()).sum::<f64>() / all.len() as f64;
+            if mean > cfg.epsilon_m / 2.0 {
+                continue;
+            }
+            for &i in &pl.planes[b].inliers {
+                pl.label[i] = a;
+            }
+            pl.planes[a] = p;
+            pl.planes[b].inliers.clear();
+            merged = true;
+            break;
+        }
+        if !merged {
+            break;
+        }
+    }
+    // Drop emptied planes, renumbering labels in order.
+    let mut remap = vec![NONE; pl.planes.len()];
+    let mut kept = Vec::new();
+    for (i, p) in pl.planes.iter().enumerate() {
+        if !p.inliers.is_empty() {
+            remap[i] = kept.len();
+            kept.push(p.clone());
+        }
+    }
+    for l in &mut pl.label {
+        if *l != NONE {
+            *l = remap[*l];
+        }
+    }
+    pl.planes = kept;
+}
+
+/// Makes near-flat planes horizontal and snaps downhill directions to the footprint's
+/// dominant directions (angles in radians, mod pi/2).
+fn regularize(pts: &[[f64; 3]], pl: &mut Planes, cfg: &PlaneConfig, directions: &[f64]) {
+    let snap = cfg.snap_angle_deg.to_radians();
+    for p in &mut pl.planes {
+        let inl = &p.inliers;
+        let m = inl.len() as f64;
+        if p.slope_deg() < cfg.flat_slope_deg {
+            let z = inl.iter().map(|&i| pts[i][2]).sum::<f64>() / m;
+            p.g = [0.0, 0.0];
+            p.c[2] = z;
+            continue;
+        }
+        let theta = p.g[1].atan2(p.g[0]);
+        let mut best: Option<(f64, f64)> = None;
+        for &d in directions {
+            for k in 0..4 {
+                let cand = d + k as f64 * std::f64::consts::FRAC_PI_2;
+                let mut diff = (theta - cand).rem_euclid(std::f64::consts::TAU);
+                if diff > std::f64::consts::PI {
+                    diff -= std::f64::consts::TAU;
+                }
+                if diff.abs() < snap && best.is_none_or(|(bd, _)| diff.abs() < bd) {
+                    best = Some((diff.abs(), cand));
+                }
+            }
+        }
+        if let Some((_, dir)) = best {
+            // z = c + s * (u . (x - cx)): least squares in s with the centroid fixed.
+            let u = [dir.cos(), dir.sin()];
+            let (mut num, mut den) = (0.0, 0.0);
+            for &i in inl {
+                let t = u[0] * (pts[i][0] - p.c[0]) + u[1] * (pts[i][1] - p.c[1]);
+                num += t * (pts[i][2] - p.c[2]);
+                den += t * t;
+            }
+            if den > 1e-9 {
+                let s = num / den;
+                p.g = [s * u[0], s * u[1]];
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cfg() -> PlaneConfig {
+        PlaneConfig {
+            k: 10,
+            epsilon_m: 0.2,
+            normal_angle_deg: 20.0,
+            min_points: 15,
+            merge_angle_deg: 10.0,
+            flat_slope_deg: 4.0,
+            snap_angle_deg: 10.0,
+        }
+    }
+
+    #[test]
+    fn gable_gives_two_planes_with_exact_slopes() {
+        let mut pts = Vec::new();
+        for i in 0..40 {
+            for j in 0..30 {
+                let (x, y) = (i as f64 * 0.3 + 0.01 * (j % 3) as f64, j as f64 * 0.3);
+                let z = 10.0 - 0.5 * (x - 6.0).abs();
+                pts.push([x, y, z]);
+            }
+        }
+        let pl = detect(&pts, &cfg(), &[0.0]);
+        assert_eq!(pl.planes.len(), 2);
+        for p in &pl.planes {
+            assert!(
+                (p.slope_deg() - 0.5f64.atan().to_degrees()).abs() < 0.5,
+                "{}",
+                p.slope_deg()
+            );
+            assert!(p.g[1].abs() < 1e-9);
+        }
+    }
+}

@@ -1,0 +1,132 @@
+//! Point selection (stage 1): which LiDAR returns are roof evidence.
+//!
+//! A classified cloud keeps building (6) and unclassified (1) returns; unclassified ones
+//! only above `min_height_m` over the ground, which drops cars, hedges and the ground
+//! the classifier left unlabelled. A cloud without any building or ground class is
+//! filtered by height above ground and by return numbers (only single and last
+//! returns: canopy gives first and intermediate returns); trees that survive are not
+//! planar and the plane stage ignores them. Clouds denser than `thin_above_density`
+//! are thinned on a grid, keeping the first point per cell (input order), so the
+//! result does not depend on anything but the input.
+
+use std::collections::BTreeMap;
+
+use crate::geom::{class, LidarPoint};
+
+/// Settings of the selection.
+#[derive(Debug, Clone, Copy)]
+pub struct SelectPoints {
+    pub min_height_m: f64,
+    pub thin_above_density: f64,
+}
+
+/// Whether the cloud carries a classification at all.
+pub fn is_classified(points: &[LidarPoint]) -> bool {
+    points
+        .iter()
+        .any(|p| p.class == class::BUILDING || p.class == class::GROUND)
+}
+
+/// Keeps roof evidence; `height_above` gives the height over the ground of a point.
+pub fn select(
+    points: &[LidarPoint],
+    cfg: &SelectPoints,
+    height_above: impl Fn(&LidarPoint) -> f64,
+) -> Vec<usize> {
+    let classified = is_classified(points);
+    points
+        .iter()
+        .enumerate()
+        .filter(|(_, p)| p.x.is_finite() && p.y.is_finite() && p.z.is_finite())
+        .filter(|(_, p)| {
+            if classified {
+                match p.class {
+                    class::BUILDING => true,
+                    class::UNCLASSIFIED => height_above(p) > cfg.min_height_m,
+                    _ => false,
+                }
+            } else {
+                let last = p.number_of_returns <= 1 || p.return_number >= p.number_of_returns;
+                let bad = matches!(p.class, class::LOW_NOISE | class::HIGH_NOISE | class::WATER);
+                !bad && last && height_above(p) > cfg.min_height_m
+            }
+        })
+        .map(|(i, _)| i)
+        .collect()
+}
+
+/// Thins `ids` to about `target` points per m2 (one per grid cell), or returns them
+/// unchanged when `density <= threshold`.
+pub fn thin(points: &[LidarPoint], ids: Vec<usize>, density: f64, threshold: f64) -> Vec<usize> {
+    if density <= threshold || threshold <= 0.0 {
+        return ids;
+    }
+    let cell = (1.0 / threshold).sqrt();
+    let mut seen: BTreeMap<(i64, i64), ()> = BTreeMap::new();
+    ids.into_iter()
+        .filter(|&i| {
+            let p = &points[i];
+            let k = ((p.x / cell).floor() as i64, (p.y / cell).floor() as i64);
+            seen.insert(k, ()).is_none()
+        })
+        .collect()
+}
+
+/// The `q`-quantile (0..1) of `v` by nearest rank; `v` need not be sorted.
+pub fn quantile(v: &[f64], q: f64) -> Option<f64> {
+    if v.is_empty() {
+        return None;
+    }
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    let i = ((q.clamp(0.0, 1.0) * (s.len() - 1) as f64).round() as usize).min(s.len() - 1);
+    Some(s[i])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pt(class: u8, z: f64, r: u8, n: u8) -> LidarPoint {
+        LidarPoint {
+            x: 0.0,
+            y: 0.0,
+            z,
+            class,
+            return_number: r,
+            number_of_returns: n,
+        }
+    }
+
+    #[test]
+    fn classified_cloud_keeps_building_and_high_unclassified() {
+        let pts = [
+            pt(6, 5.0, 1, 1),
+            pt(2, 0.0, 1, 1),
+            pt(5, 8.0, 1, 2),
+            pt(1, 0.5, 1, 1),
+            pt(1, 4.0, 1, 1),
+            pt(7, 9.0, 1, 1),
+        ];
+        let cfg = SelectPoints {
+            min_height_m: 1.0,
+            thin_above_density: 20.0,
+        };
+        assert_eq!(select(&pts, &cfg, |p| p.z), vec![0, 4]);
+    }
+
+    #[test]
+    fn unclassified_cloud_drops_low_and_first_of_many_returns() {
+        let pts = [
+            pt(1, 5.0, 1, 1),
+            pt(1, 6.0, 1, 3),
+            pt(1, 4.0, 3, 3),
+            pt(1, 0.3, 1, 1),
+        ];
+        let cfg = SelectPoints {
+            min_height_m: 1.0,
+            thin_above_density: 20.0,
+        };
+        assert_eq!(select(&pts, &cfg, |p| p.z), vec![0, 2]);
+    }
+}
