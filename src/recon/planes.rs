@@ -230,7 +230,29 @@ pub fn detect(pts: &[[f64; 3]], cfg: &PlaneConfig, directions: &[f64]) -> Planes
     };
     merge_coplanar(pts, &mut out, cfg);
     regularize(pts, &mut out, cfg, directions);
+    expand(pts, &mut out, cfg.epsilon_m);
     out
+}
+
+/// Grows every plane over unlabelled neighbours that lie within `eps` of it, whatever
+/// their normal: points next to ridges and steps have normals mixing both sides, and
+/// without them the two planes would not touch and no line would be found between them.
+fn expand(pts: &[[f64; 3]], pl: &mut Planes, eps: f64) {
+    let mut queue: std::collections::VecDeque<usize> = (0..pts.len()).filter(|&i| pl.label[i] != NONE).collect();
+    while let Some(p) = queue.pop_front() {
+        let l = pl.label[p];
+        for k in 0..pl.neighbours[p].len() {
+            let q = pl.neighbours[p][k];
+            if pl.label[q] == NONE && pl.planes[l].dist(pts[q]).abs() < eps {
+                pl.label[q] = l;
+                pl.planes[l].inliers.push(q);
+                queue.push_back(q);
+            }
+        }
+    }
+    for p in &mut pl.planes {
+        p.inliers.sort_unstable();
+    }
 }
 
 /// Number of neighbour links between each pair of planes, as sorted (a, b, count), a < b.

@@ -13,11 +13,14 @@ struct Sloped {
     a: f64,
     b: f64,
     c: f64,
+    /// Twist: bilinear within each cell, so the base is not planar.
+    d: f64,
 }
 
 impl Ground for Sloped {
     fn height(&self, x: f64, y: f64) -> f64 {
-        self.a + self.b * x + self.c * y
+        let (x, y) = (x - X0, y - Y0);
+        self.a + self.b * x + self.c * y + self.d * x * y
     }
     fn crossings(&self, a: [f64; 2], b: [f64; 2]) -> Vec<f64> {
         let mut ts = Vec::new();
@@ -200,6 +203,7 @@ fn check(case: &Case, name: &str, max_rmse: f64) -> Reconstruction {
     );
     assert_eq!(r.best, Lod::Lod22, "{name}: reason {:?}", r.lod_reason);
     let rmse = roof_rmse(case, s);
+    eprintln!("{name}: roof rmse {rmse:.4} m, volume {:.2}, faces {}", r.attributes.volume, s.faces.len());
     assert!(rmse < max_rmse, "{name}: roof rmse {rmse:.4}");
     assert_eq!(r.attributes.roof_type, case.roof_type, "{name}: roof type");
     let tv = truth_volume(case);
@@ -375,21 +379,23 @@ fn courtyard_footprint_keeps_its_hole() {
 }
 
 #[test]
-fn sloped_terrain_gives_a_triangulated_base_on_the_ground() {
+fn sloped_terrain_gives_one_tilted_base_on_the_ground() {
     let mut case = gable();
-    case.ground = Box::new(Sloped {
-        a: 1.0,
-        b: 0.03,
-        c: -0.02,
-    });
-    // Roof truth relative to the datum stays as is; terrain rises towards the east.
+    case.ground = Box::new(Sloped { a: 1.0, b: 0.03, c: -0.02, d: 0.0 });
     let r = check(&case, "gable on slope", 0.05);
-    let bases = r
-        .best_solid()
-        .faces
-        .iter()
-        .filter(|f| f.kind == SurfaceKind::Ground)
-        .count();
+    let bases: Vec<&Face> = r.best_solid().faces.iter().filter(|f| f.kind == SurfaceKind::Ground).collect();
+    assert_eq!(bases.len(), 1, "a planar terrain gives one base face");
+    // Densified at the 1 m grid: 13 + 8 crossings on each pair of sides, plus the
+    // corners and the two ends of the ridge.
+    assert_eq!(bases[0].exterior.len(), 4 + 2 + 2 * 13 + 2 * 8);
+}
+
+#[test]
+fn twisted_terrain_gives_a_triangulated_base_on_the_ground() {
+    let mut case = gable();
+    case.ground = Box::new(Sloped { a: 1.0, b: 0.03, c: -0.02, d: 0.004 });
+    let r = check(&case, "gable on twisted terrain", 0.05);
+    let bases = r.best_solid().faces.iter().filter(|f| f.kind == SurfaceKind::Ground).count();
     assert!(bases > 1, "base should be triangulated");
 }
 
@@ -447,3 +453,4 @@ fn params_hash_is_stable_and_value_sensitive() {
     };
     assert_ne!(a.hash(), b.hash());
 }
+
