@@ -9,10 +9,11 @@
 //! least-squares line through the midpoints, a step edge. Step edges are snapped to the
 //! footprint's dominant directions when within the snap angle (a robust snapping in
 //! place of the regularization QP; sloped planes were already regularized so their
-//! intersections inherit the directions). Each line's extent is the span of its
+//! intersections inherit the directions) and moved through a footprint corner lying
+//! within `anchor_m` of them (collinearity). Each line's extent is the span of its
 //! boundary midpoints.
 
-use super::planes::{adjacency, Planes, RoofPlane};
+use super::planes::{Planes, RoofPlane, NONE};
 
 /// A 2D segment.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -56,6 +57,13 @@ fn line_through(points: &[[f64; 2]], dir: [f64; 2], through: [f64; 2], extend: f
         a: [through[0] + dir[0] * lo, through[1] + dir[1] * lo],
         b: [through[0] + dir[0] * hi, through[1] + dir[1] * hi],
     }
+}
+
+fn seg_dist(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> (f64, f64) {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let l2 = (dx * dx + dy * dy).max(1e-12);
+    let t = (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / l2).clamp(0.0, 1.0);
+    ((p[0] - a[0] - t * dx).hypot(p[1] - a[1] - t * dy), t)
 }
 
 fn snap_dir(dir: [f64; 2], directions: &[f64], snap: f64) -> [f64; 2] {
@@ -106,6 +114,8 @@ pub struct LineConfig {
     pub spacing_m: f64,
     pub step_min_m: f64,
     pub max_lines: usize,
+    /// Step edges pass through a footprint corner closer than this, m.
+    pub anchor_m: f64,
 }
 
 /// Lines between neighbouring planes, most supported first.
@@ -114,28 +124,37 @@ pub fn detect(
     pl: &Planes,
     cfg: &LineConfig,
     directions: &[f64],
+    anchors: &[[f64; 2]],
 ) -> Vec<RoofLine> {
     let mut out = Vec::new();
     let snap = cfg.snap_angle_deg.to_radians();
-    for (a, b, count) in adjacency(pl) {
-        if count < cfg.min_links {
+    // All links between different planes, by pair, in one pass.
+    let mut links: std::collections::BTreeMap<(usize, usize), Vec<(usize, usize)>> =
+        std::collections::BTreeMap::new();
+    for (i, ns) in pl.neighbours.iter().enumerate() {
+        let a = pl.label[i];
+        if a == NONE {
+            continue;
+        }
+        for &j in ns {
+            let b = pl.label[j];
+            if b != NONE && b != a {
+                links.entry((a.min(b), a.max(b))).or_default().push((i, j));
+            }
+        }
+    }
+    for ((a, b), pairs) in &links {
+        let (a, b) = (*a, *b);
+        if pairs.len() < cfg.min_links {
             continue;
         }
         let (pa, pb) = (&pl.planes[a], &pl.planes[b]);
         let mut mids: Vec<[f64; 2]> = Vec::new();
         let mut gaps: Vec<f64> = Vec::new();
-        for (i, ns) in pl.neighbours.iter().enumerate() {
-            if pl.label[i] != a {
-                continue;
-            }
-            for &j in ns {
-                if pl.label[j] != b {
-                    continue;
-                }
-                let m = [(pts[i][0] + pts[j][0]) / 2.0, (pts[i][1] + pts[j][1]) / 2.0];
-                mids.push(m);
-                gaps.push((pa.z(m[0], m[1]) - pb.z(m[0], m[1])).abs());
-            }
+        for &(i, j) in pairs {
+            let m = [(pts[i][0] + pts[j][0]) / 2.0, (pts[i][1] + pts[j][1]) / 2.0];
+            mids.push(m);
+            gaps.push((pa.z(m[0], m[1]) - pb.z(m[0], m[1])).abs());
         }
         if mids.len() < cfg.min_links {
             continue;
@@ -184,7 +203,24 @@ pub fn detect(
                 .collect();
             offs.sort_by(f64::total_cmp);
             let o = offs[offs.len() / 2];
-            let through = [c[0] + nrm[0] * o, c[1] + nrm[1] * o];
+            let mut through = [c[0] + nrm[0] * o, c[1] + nrm[1] * o];
+            // Collinearity: a footprint corner within `anchor_m` of the line, near its
+            // span, is where the step starts; move the line through it.
+            let span = line_through(&mids, d, through, 1.0);
+            let mut best: Option<(f64, [f64; 2])> = None;
+            for &v in anchors {
+                let off = (v[0] - through[0]) * nrm[0] + (v[1] - through[1]) * nrm[1];
+                let (ds, _) = seg_dist(v, span.a, span.b);
+                if off.abs() < cfg.anchor_m
+                    && ds < 1.0 + off.abs()
+                    && best.is_none_or(|(b, _)| off.abs() < b)
+                {
+                    best = Some((off.abs(), v));
+                }
+            }
+            if let Some((_, v)) = best {
+                through = v;
+            }
             chosen = Some(RoofLine {
                 line: line_through(&mids, d, through, cfg.spacing_m),
                 support: mids.len(),

@@ -67,6 +67,8 @@ pub struct Params {
     pub step_min_m: f64,
     /// Shortest roof line, m.
     pub line_min_length_m: f64,
+    /// Step edges pass through a footprint corner closer than this, m.
+    pub anchor_m: f64,
     /// At most this many lines cut the footprint.
     pub max_lines: usize,
     /// No split leaves a cell smaller than this, m2.
@@ -102,6 +104,7 @@ impl Default for Params {
             snap_angle_deg: 10.0,
             step_min_m: 0.4,
             line_min_length_m: 0.8,
+            anchor_m: 0.3,
             max_lines: 60,
             min_cell_area_m2: 0.3,
             residual_cap_m: 0.6,
@@ -458,8 +461,10 @@ pub fn reconstruct(input: &BuildingInput, params: &Params) -> Result<Reconstruct
                 spacing_m: spacing,
                 step_min_m: params.step_min_m,
                 max_lines: params.max_lines,
+                anchor_m: params.anchor_m,
             };
-            let roof_lines = lines::detect(&pts, &pl, &line_cfg, &directions);
+            let anchors: Vec<[f64; 2]> = fp_graph.verts.clone();
+            let roof_lines = lines::detect(&pts, &pl, &line_cfg, &directions, &anchors);
             elapsed.lines = t.elapsed();
             let t = Instant::now();
             let segs: Vec<lines::Line2> = roof_lines.iter().map(|l| l.line).collect();

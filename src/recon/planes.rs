@@ -238,7 +238,8 @@ pub fn detect(pts: &[[f64; 3]], cfg: &PlaneConfig, directions: &[f64]) -> Planes
 /// their normal: points next to ridges and steps have normals mixing both sides, and
 /// without them the two planes would not touch and no line would be found between them.
 fn expand(pts: &[[f64; 3]], pl: &mut Planes, eps: f64) {
-    let mut queue: std::collections::VecDeque<usize> = (0..pts.len()).filter(|&i| pl.label[i] != NONE).collect();
+    let mut queue: std::collections::VecDeque<usize> =
+        (0..pts.len()).filter(|&i| pl.label[i] != NONE).collect();
     while let Some(p) = queue.pop_front() {
         let l = pl.label[p];
         for k in 0..pl.neighbours[p].len() {

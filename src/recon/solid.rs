@@ -465,33 +465,24 @@ pub fn extrude(
         }
     }
 
-    // Walls.
-    let mut crossings: BTreeMap<(usize, usize), Vec<Point3<f64>>> = BTreeMap::new();
+    // Inner walls, one per edge between cells of different planes.
     for (&(u, v), &cl) in &he {
-        let twin = he.get(&(v, u)).copied();
-        if let Some(cr) = twin {
-            if u > v || labels[cl] == labels[cr] {
-                continue;
-            }
+        let Some(cr) = he.get(&(v, u)).copied() else {
+            continue;
+        };
+        if u > v || labels[cl] == labels[cr] {
+            continue;
         }
         let (a, b) = (graph.verts[u], graph.verts[v]);
-        let top_u = lift(u, cl);
-        let top_v = lift(v, cl);
-        let (bot_u, bot_v, mid) = match twin {
-            Some(cr) => (lift(u, cr), lift(v, cr), Vec::new()),
-            None => {
-                let cs = ground.crossings(a, b);
-                crossings.insert((u, v), cs.clone());
-                (ground_pt(u), ground_pt(v), cs)
-            }
-        };
+        let (top_u, top_v) = (lift(u, cl), lift(v, cl));
+        let (bot_u, bot_v) = (lift(u, cr), lift(v, cr));
         if (top_u.z - bot_u.z).abs() < HEIGHT_TOL / 2.0
             && (top_v.z - bot_v.z).abs() < HEIGHT_TOL / 2.0
         {
             continue;
         }
         // Ring: up the side at u from the right cell to the left, along the left top to
-        // v, down the side at v, back along the right cell.
+        // v, down the side at v.
         let mut ring = vec![bot_u];
         for z in stacks.between(u, bot_u.z, top_u.z) {
             ring.push(Point3::new(a[0], a[1], z));
@@ -502,9 +493,6 @@ pub fn extrude(
             ring.push(Point3::new(b[0], b[1], z));
         }
         ring.push(bot_v);
-        for p in mid.iter().rev() {
-            ring.push(*p);
-        }
         dedup_ring(&mut ring);
         if ring.len() < 3 {
             continue;
@@ -520,13 +508,90 @@ pub fn extrude(
         });
     }
 
-    // Base.
+    // Outer walls: one per run of collinear boundary edges whose inner vertices carry
+    // only the ground and one roof height (so no other face needs the vertical there).
     let boundary: Vec<(usize, usize)> = he
         .keys()
         .filter(|(u, v)| !he.contains_key(&(*v, *u)))
         .copied()
         .collect();
+    let mut crossings: BTreeMap<(usize, usize), Vec<Point3<f64>>> = BTreeMap::new();
+    for &(u, v) in &boundary {
+        crossings.insert((u, v), ground.crossings(graph.verts[u], graph.verts[v]));
+    }
     let rings = trace_rings(&boundary, &graph.verts);
+    for r in &rings {
+        let n = r.len();
+        let straight = |i: usize| -> bool {
+            let (p, v, q) = (
+                graph.verts[r[(i + n - 1) % n]],
+                graph.verts[r[i]],
+                graph.verts[r[(i + 1) % n]],
+            );
+            let (dx, dy) = (q[0] - p[0], q[1] - p[1]);
+            let l = dx.hypot(dy).max(1e-12);
+            ((v[0] - p[0]) * dy - (v[1] - p[1]) * dx).abs() / l < 1e-4
+                && stacks.levels[r[i]].len() == 2
+        };
+        let Some(start) = (0..n).find(|&i| !straight(i)) else {
+            return Err(SolidError::Partition(
+                "boundary ring without a corner".to_string(),
+            ));
+        };
+        let mut i = start;
+        loop {
+            // Run from r[i] to the next corner.
+            let mut run = vec![r[i]];
+            let mut j = (i + 1) % n;
+            while straight(j) && j != start {
+                run.push(r[j]);
+                j = (j + 1) % n;
+            }
+            run.push(r[j]);
+            let cell_of = |k: usize| he.get(&(run[k], run[k + 1])).copied().unwrap_or(0);
+            let last = run.len() - 1;
+            let mut ring: Vec<Point3<f64>> = Vec::new();
+            for k in 0..last {
+                ring.push(ground_pt(run[k]));
+                if let Some(cs) = crossings.get(&(run[k], run[k + 1])) {
+                    ring.extend(cs.iter().copied());
+                }
+            }
+            let end_g = ground_pt(run[last]);
+            ring.push(end_g);
+            let end_top = lift(run[last], cell_of(last - 1));
+            let ev = graph.verts[run[last]];
+            for z in stacks.between(run[last], end_g.z, end_top.z) {
+                ring.push(Point3::new(ev[0], ev[1], z));
+            }
+            ring.push(end_top);
+            for k in (1..last).rev() {
+                ring.push(lift(run[k], cell_of(k)));
+            }
+            let start_top = lift(run[0], cell_of(0));
+            ring.push(start_top);
+            let sv = graph.verts[run[0]];
+            for z in stacks.between(run[0], start_top.z, ground_pt(run[0]).z) {
+                ring.push(Point3::new(sv[0], sv[1], z));
+            }
+            dedup_ring(&mut ring);
+            let (a, b) = (graph.verts[run[0]], graph.verts[run[last]]);
+            let right = Vector3::new(b[1] - a[1], -(b[0] - a[0]), 0.0);
+            if ring.len() >= 3 {
+                faces.push(Face {
+                    kind: SurfaceKind::Wall,
+                    exterior: oriented(ring, right),
+                    interiors: vec![],
+                });
+            }
+            i = j;
+            if i == start {
+                break;
+            }
+        }
+    }
+
+    // Base.
     for (outer, holes) in group_rings(rings, &graph.verts) {
         let expand = |r: &[usize]| -> Vec<Point3<f64>> {
             let mut out = Vec::new();

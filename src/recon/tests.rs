@@ -203,7 +203,11 @@ fn check(case: &Case, name: &str, max_rmse: f64) -> Reconstruction {
     );
     assert_eq!(r.best, Lod::Lod22, "{name}: reason {:?}", r.lod_reason);
     let rmse = roof_rmse(case, s);
-    eprintln!("{name}: roof rmse {rmse:.4} m, volume {:.2}, faces {}", r.attributes.volume, s.faces.len());
+    eprintln!(
+        "{name}: roof rmse {rmse:.4} m, volume {:.2}, faces {}",
+        r.attributes.volume,
+        s.faces.len()
+    );
     assert!(rmse < max_rmse, "{name}: roof rmse {rmse:.4}");
     assert_eq!(r.attributes.roof_type, case.roof_type, "{name}: roof type");
     let tv = truth_volume(case);
@@ -381,9 +385,19 @@ fn courtyard_footprint_keeps_its_hole() {
 #[test]
 fn sloped_terrain_gives_one_tilted_base_on_the_ground() {
     let mut case = gable();
-    case.ground = Box::new(Sloped { a: 1.0, b: 0.03, c: -0.02, d: 0.0 });
+    case.ground = Box::new(Sloped {
+        a: 1.0,
+        b: 0.03,
+        c: -0.02,
+        d: 0.0,
+    });
     let r = check(&case, "gable on slope", 0.05);
-    let bases: Vec<&Face> = r.best_solid().faces.iter().filter(|f| f.kind == SurfaceKind::Ground).collect();
+    let bases: Vec<&Face> = r
+        .best_solid()
+        .faces
+        .iter()
+        .filter(|f| f.kind == SurfaceKind::Ground)
+        .collect();
     assert_eq!(bases.len(), 1, "a planar terrain gives one base face");
     // Densified at the 1 m grid: 13 + 8 crossings on each pair of sides, plus the
     // corners and the two ends of the ridge.
@@ -393,9 +407,19 @@ fn sloped_terrain_gives_one_tilted_base_on_the_ground() {
 #[test]
 fn twisted_terrain_gives_a_triangulated_base_on_the_ground() {
     let mut case = gable();
-    case.ground = Box::new(Sloped { a: 1.0, b: 0.03, c: -0.02, d: 0.004 });
+    case.ground = Box::new(Sloped {
+        a: 1.0,
+        b: 0.03,
+        c: -0.02,
+        d: 0.004,
+    });
     let r = check(&case, "gable on twisted terrain", 0.05);
-    let bases = r.best_solid().faces.iter().filter(|f| f.kind == SurfaceKind::Ground).count();
+    let bases = r
+        .best_solid()
+        .faces
+        .iter()
+        .filter(|f| f.kind == SurfaceKind::Ground)
+        .count();
     assert!(bases > 1, "base should be triangulated");
 }
 
@@ -454,3 +478,25 @@ fn params_hash_is_stable_and_value_sensitive() {
     assert_ne!(a.hash(), b.hash());
 }
 
+#[test]
+fn l_shape_with_wings_at_two_heights_steps_at_the_corner() {
+    let fp = poly(
+        vec![
+            (X0, Y0),
+            (X0 + 18.0, Y0),
+            (X0 + 18.0, Y0 + 16.0),
+            (X0 + 10.0, Y0 + 16.0),
+            (X0 + 10.0, Y0 + 7.0),
+            (X0, Y0 + 7.0),
+            (X0, Y0),
+        ],
+        vec![],
+    );
+    let case = Case {
+        fp,
+        roof: Box::new(|x, _| if x - X0 < 10.0 { 6.0 } else { 11.0 }),
+        ground: Box::new(FlatGround(0.0)),
+        roof_type: RoofType::Flat,
+    };
+    check(&case, "l-shape two heights", 0.05);
+}
