@@ -1,7 +1,11 @@
 //! The command line: one file per subcommand, each turning flags into configuration and
 //! calling the library. Errors are `anyhow` here and only here.
 
+mod bench;
 mod db;
+mod reprocess;
+mod status;
+mod work;
 
 use std::process::ExitCode;
 
@@ -43,6 +47,15 @@ enum Command {
     /// Set up and manage the database schema.
     #[command(subcommand)]
     Db(db::DbCommand),
+    /// Reconstruct queued buildings: claim, reconstruct, store, until stopped.
+    Work(work::WorkArgs),
+    /// Show the queue: jobs per state, rate, ETA and the commonest errors.
+    Status(status::StatusArgs),
+    /// Queue footprints again (by id, area, failed or all), optionally with new parameters.
+    Reprocess(reprocess::ReprocessArgs),
+    /// Measure throughput (not a test).
+    #[command(subcommand)]
+    Bench(bench::BenchCommand),
 }
 
 /// Parses the command line and runs the command.
@@ -52,6 +65,10 @@ pub fn run() -> anyhow::Result<ExitCode> {
     let global = Global { db: cli.db };
     match cli.command {
         Command::Db(cmd) => db::run(&global, cmd),
+        Command::Work(args) => work::run(&global, args),
+        Command::Status(args) => status::run(&global, args),
+        Command::Reprocess(args) => reprocess::run(&global, args),
+        Command::Bench(cmd) => bench::run(&global, cmd),
     }
 }
 

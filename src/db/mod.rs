@@ -4,8 +4,11 @@
 //! Statements live in `sql/`, one per file, and are included at build time.
 
 pub mod connect;
+pub mod inputs;
 pub mod migrate;
 pub mod points;
+pub mod queue;
+pub mod store;
 
 pub use connect::DbTarget;
 

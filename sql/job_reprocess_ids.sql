@@ -1,0 +1,7 @@
+-- job_reprocess_ids: queue these footprints again (tetto.reprocess(ids, params)).
+--
+-- $1 bigint[]  footprint ids
+-- $2 jsonb     new reconstruction parameters, or NULL to keep each job's own
+--
+-- Returns: queued integer
+SELECT tetto.reprocess($1::bigint[], $2::jsonb) AS queued

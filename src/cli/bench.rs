@@ -1,0 +1,218 @@
+//! `tetto bench queue`: queue throughput and claim latency, for the record (not a test).
+//!
+//! Creates a scratch database on the server given (`tetto_bench_<pid>`, dropped at the
+//! end), fills it with footprints, and runs in-process workers with a no-op
+//! reconstruction (the footprint's prism from 0 to 10 m, so the full store path runs:
+//! building row, six surfaces, job completion). Then measures the latency of a
+//! one-job claim with few and with very many done jobs in the table.
+
+use std::process::ExitCode;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use anyhow::Context;
+use clap::{Args, Subcommand};
+
+use super::{runtime, Global};
+use crate::db::inputs::BuildingInputs;
+use crate::db::queue;
+use crate::db::store::{BuildingAttrs, BuildingModel, Lod};
+use crate::db::DbTarget;
+use crate::worker::{self, extrude, JobError, Reconstruct, WorkConfig};
+
+#[derive(Debug, Subcommand)]
+pub(crate) enum BenchCommand {
+    /// Jobs per second through claim + store + complete, and claim latency.
+    Queue(QueueBench),
+}
+
+#[derive(Debug, Args)]
+pub(crate) struct QueueBench {
+    /// Jobs per throughput run.
+    #[arg(long, default_value_t = 10_000)]
+    jobs: usize,
+    /// Done jobs in the table for the small latency measurement.
+    #[arg(long, default_value_t = 10_000)]
+    done_small: usize,
+    /// Done jobs in the table for the large latency measurement (0 to skip).
+    #[arg(long, default_value_t = 1_000_000)]
+    done_large: usize,
+    /// Claims timed per latency measurement.
+    #[arg(long, default_value_t = 500)]
+    samples: usize,
+}
+
+/// Stores the footprint's prism without looking at points.
+struct NoopPrism;
+
+impl Reconstruct for NoopPrism {
+    fn reconstruct(
+        &self,
+        input: &BuildingInputs,
+        _params: &serde_json::Value,
+    ) -> Result<BuildingModel, JobError> {
+        let solid = extrude::extrude(&input.footprint, 0.0, 10.0).map_err(JobError::Permanent)?;
+        Ok(BuildingModel::new(
+            Lod::Lod12,
+            solid,
+            BuildingAttrs {
+                valid: true,
+                ..BuildingAttrs::default()
+            },
+        ))
+    }
+}
+
+pub(crate) fn run(global: &Global, cmd: BenchCommand) -> anyhow::Result<ExitCode> {
+    let BenchCommand::Queue(args) = cmd;
+    let admin = global.target()?;
+    runtime()?.block_on(async move {
+        let name = format!("tetto_bench_{}", std::process::id());
+        let admin_client = admin.connect().await?;
+        admin_client
+            .batch_execute(&format!("CREATE DATABASE {name}"))
+            .await
+            .with_context(|| format!("creating scratch database {name} on {admin}"))?;
+        let target = admin.with_dbname(&name);
+        let result = bench(&target, &args).await;
+        admin_client
+            .batch_execute(&format!("DROP DATABASE IF EXISTS {name} WITH (FORCE)"))
+            .await
+            .ok();
+        result?;
+        Ok(ExitCode::SUCCESS)
+    })
+}
+
+async fn bench(target: &DbTarget, args: &QueueBench) -> anyhow::Result<()> {
+    let mut client = target.connect().await?;
+    crate::db::migrate::migrate(&mut client, Some(28992)).await?;
+    add_footprints(&client, 0, args.jobs.max(args.done_small)).await?;
+    println!(
+        "throughput, no-op reconstruction, {} jobs per run (claim + inputs + store + complete):",
+        args.jobs
+    );
+    println!(
+        "{:>8} {:>6} {:>10} {:>10}",
+        "workers", "batch", "seconds", "jobs/s"
+    );
+    for (workers, batch) in [(1, 1), (1, 50), (4, 1), (4, 50)] {
+        reset(&client, args.jobs).await?;
+        let t = Instant::now();
+        let mut handles = Vec::new();
+        for _ in 0..workers {
+            let cfg = WorkConfig {
+                threads: 2,
+                batch,
+                until_empty: true,
+                poll_interval: Duration::from_millis(200),
+                ..WorkConfig::default()
+            };
+            handles.push(tokio::spawn(worker::run(
+                target.clone(),
+                cfg,
+                Arc::new(NoopPrism),
+                worker::Shutdown::never(),
+            )));
+        }
+        let mut stored = 0;
+        for h in handles {
+            stored += h.await??.stored;
+        }
+        let secs = t.elapsed().as_secs_f64();
+        anyhow::ensure!(
+            stored as usize == args.jobs,
+            "stored {stored} of {} jobs",
+            args.jobs
+        );
+        println!(
+            "{workers:>8} {batch:>6} {secs:>10.2} {:>10.0}",
+            args.jobs as f64 / secs
+        );
+    }
+
+    println!(
+        "claim latency (one job, claim then release), {} samples:",
+        args.samples
+    );
+    println!(
+        "{:>10} {:>10} {:>10} {:>10}",
+        "done jobs", "p50 ms", "p99 ms", "max ms"
+    );
+    let mut have = args.jobs.max(args.done_small);
+    for done in [args.done_small, args.done_large] {
+        if done == 0 {
+            continue;
+        }
+        if done + 1000 > have {
+            add_footprints(&client, have, done + 1000 - have).await?;
+            have = done + 1000;
+        }
+        client
+            .batch_execute(&format!(
+                "UPDATE tetto.job SET state = 'done', finished_at = now(), lease_owner = NULL, lease_until = NULL, lease_token = NULL;
+                 UPDATE tetto.job SET state = 'pending' WHERE footprint_id IN (SELECT footprint_id FROM tetto.job ORDER BY footprint_id LIMIT 1000);
+                 DELETE FROM tetto.job WHERE footprint_id IN (SELECT footprint_id FROM tetto.job WHERE state = 'done' ORDER BY footprint_id DESC OFFSET {done});"
+            ))
+            .await?;
+        client.batch_execute("VACUUM ANALYZE tetto.job").await?;
+        let owner = queue::worker_id();
+        let mut lat = Vec::with_capacity(args.samples);
+        for _ in 0..args.samples {
+            let t = Instant::now();
+            let c = queue::claim(&client, &owner, 1, Duration::from_secs(30), None).await?;
+            lat.push(t.elapsed().as_secs_f64() * 1000.0);
+            let leases: Vec<_> = c.iter().map(|c| c.lease).collect();
+            queue::release(&client, &leases).await?;
+        }
+        lat.sort_by(f64::total_cmp);
+        let q = |p: f64| lat[((lat.len() - 1) as f64 * p) as usize];
+        let n_done: i64 = client
+            .query_one("SELECT count(*) FROM tetto.job WHERE state = 'done'", &[])
+            .await?
+            .get(0);
+        println!(
+            "{n_done:>10} {:>10.3} {:>10.3} {:>10.3}",
+            q(0.5),
+            q(0.99),
+            q(1.0)
+        );
+    }
+    Ok(())
+}
+
+/// Adds `n` footprints after the first `from` (their jobs are queued by the trigger).
+async fn add_footprints(
+    client: &tokio_postgres::Client,
+    from: usize,
+    n: usize,
+) -> anyhow::Result<()> {
+    let (a, b) = (from as i64, (from + n) as i64 - 1);
+    client
+        .execute(
+            "INSERT INTO tetto.footprint (ref, geom)
+             SELECT 'B' || i, ST_Multi(ST_MakeEnvelope(85000 + (i % 1000) * 20, 447000 + (i / 1000) * 20,
+                    85010 + (i % 1000) * 20, 447008 + (i / 1000) * 20, 28992))
+             FROM generate_series($1::bigint, $2::bigint) AS i",
+            &[&a, &b],
+        )
+        .await
+        .context("adding footprints")?;
+    Ok(())
+}
+
+/// Makes the first `n` jobs pending and the rest done, and clears earlier results.
+async fn reset(client: &tokio_postgres::Client, n: usize) -> anyhow::Result<()> {
+    client
+        .batch_execute(&format!(
+            "TRUNCATE tetto.surface, tetto.building;
+             UPDATE tetto.job SET state = 'done', attempts = 0, finishes = 0, lease_owner = NULL, lease_until = NULL, lease_token = NULL;
+             UPDATE tetto.job SET state = 'pending', run_after = now()
+               WHERE footprint_id IN (SELECT footprint_id FROM tetto.job ORDER BY footprint_id LIMIT {n});"
+        ))
+        .await
+        .context("resetting the jobs")?;
+    // VACUUM refuses to run inside the implicit transaction of a multi-statement query.
+    client.batch_execute("VACUUM ANALYZE tetto.job").await?;
+    Ok(())
+}

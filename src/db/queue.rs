@@ -1,0 +1,403 @@
+//! The job queue: claim, heartbeat, fail, release, rescue and status, one SQL statement
+//! each (`sql/job_*.sql`).
+//!
+//! Every statement that changes a running job presents the lease token it was claimed
+//! with and touches the row only while that token is current, so a worker whose lease
+//! was rescued or requeued can never overwrite newer work (fencing). Completion lives in
+//! [`super::store::finish`], where it shares a transaction with the model write.
+//!
+//! Callers: `worker` (the claim loop, the heartbeat/rescue tick, shutdown) and the
+//! `status` command.
+
+use std::time::Duration;
+
+use tokio_postgres::Client;
+
+use super::DbError;
+
+const JOB_CLAIM: &str = include_str!("../../sql/job_claim.sql");
+const JOB_HEARTBEAT: &str = include_str!("../../sql/job_heartbeat.sql");
+pub(crate) const JOB_FAIL: &str = include_str!("../../sql/job_fail.sql");
+const JOB_RELEASE: &str = include_str!("../../sql/job_release.sql");
+const JOB_RESCUE_STUCK: &str = include_str!("../../sql/job_rescue_stuck.sql");
+const JOB_REMAINING: &str = include_str!("../../sql/job_remaining.sql");
+const JOB_STATUS: &str = include_str!("../../sql/job_status.sql");
+const JOB_STATUS_ERRORS: &str = include_str!("../../sql/job_status_errors.sql");
+const JOB_REPROCESS_IDS: &str = include_str!("../../sql/job_reprocess_ids.sql");
+const JOB_REPROCESS_BBOX: &str = include_str!("../../sql/job_reprocess_bbox.sql");
+const JOB_REPROCESS_FAILED: &str = include_str!("../../sql/job_reprocess_failed.sql");
+const JOB_REPROCESS_ALL: &str = include_str!("../../sql/job_reprocess_all.sql");
+pub(crate) const JOB_COMPLETE: &str = include_str!("../../sql/job_complete.sql");
+
+/// The channel `tetto.queue_footprints` notifies when jobs become pending.
+pub const CHANNEL: &str = "tetto_jobs";
+
+/// A job held under a lease: the footprint and the fencing token of this lease.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct Lease {
+    pub footprint_id: i64,
+    pub token: i64,
+}
+
+/// A job as claimed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Claim {
+    pub lease: Lease,
+    /// This attempt's number, from 1.
+    pub attempt: i32,
+    pub max_attempts: i32,
+    /// Reconstruction parameters set by `tetto.reprocess(..., params)`, if any.
+    pub params: Option<serde_json::Value>,
+}
+
+/// A failed attempt to record.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Failure {
+    pub lease: Lease,
+    pub error: String,
+    /// Retrying cannot help (no points, invalid footprint): fail at once.
+    pub permanent: bool,
+    /// Wait before the next attempt when the job is retried.
+    pub backoff: Duration,
+}
+
+/// Where a failed job went.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FailOutcome {
+    /// Back to pending, to be retried after the backoff.
+    Retried,
+    /// Failed for good.
+    Failed,
+    /// The lease was no longer ours; nothing was written.
+    LeaseLost,
+}
+
+/// What one rescue tick did.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Rescued {
+    /// Jobs made pending again.
+    pub requeued: Vec<i64>,
+    /// Jobs that had used all their attempts and are now failed.
+    pub failed: Vec<i64>,
+}
+
+/// Job counts and throughput, for `tetto status`.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+pub struct QueueStatus {
+    pub pending: i64,
+    /// Pending jobs claimable now (the others wait out a retry backoff).
+    pub ready: i64,
+    pub running: i64,
+    pub done: i64,
+    pub failed: i64,
+    /// Jobs completed in the last minute.
+    pub done_last_minute: i64,
+    /// The commonest reasons of failed jobs, with how many jobs have each.
+    pub top_errors: Vec<(String, i64)>,
+}
+
+impl QueueStatus {
+    /// Completions per second over the last minute.
+    pub fn rate_per_s(&self) -> f64 {
+        self.done_last_minute as f64 / 60.0
+    }
+
+    /// Time to finish the pending and running jobs at the current rate; `None` when
+    /// nothing completed in the last minute.
+    pub fn eta(&self) -> Option<Duration> {
+        let rate = self.rate_per_s();
+        let left = (self.pending + self.running) as f64;
+        (rate > 0.0).then(|| Duration::from_secs_f64(left / rate))
+    }
+}
+
+/// A worker id unique across hosts and restarts: `host:pid:uuid`.
+pub fn worker_id() -> String {
+    let host = std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .ok()
+        .or_else(|| std::env::var("HOSTNAME").ok())
+        .map(|h| h.trim().to_string())
+        .filter(|h| !h.is_empty())
+        .unwrap_or_else(|| "localhost".to_string());
+    format!(
+        "{host}:{}:{}",
+        std::process::id(),
+        uuid::Uuid::new_v4().simple()
+    )
+}
+
+/// Leases up to `limit` claimable jobs to `owner` for `lease`, in claim order
+/// (priority, then run_after, then footprint id). Commits before returning: nothing
+/// stays open while the buildings are reconstructed.
+///
+/// `max_attempts`, when given, replaces the limit stored on each claimed job.
+pub async fn claim(
+    client: &Client,
+    owner: &str,
+    limit: usize,
+    lease: Duration,
+    max_attempts: Option<i32>,
+) -> Result<Vec<Claim>, DbError> {
+    let rows = client
+        .query(
+            JOB_CLAIM,
+            &[&owner, &(limit as i64), &lease.as_secs_f64(), &max_attempts],
+        )
+        .await
+        .map_err(DbError::query("claiming jobs"))?;
+    let mut claims: Vec<Claim> = rows
+        .iter()
+        .map(|r| Claim {
+            lease: Lease {
+                footprint_id: r.get(0),
+                token: r.get(1),
+            },
+            attempt: r.get(2),
+            max_attempts: r.get(3),
+            params: r.get(4),
+        })
+        .collect();
+    // UPDATE ... RETURNING gives no order; keep claim order for logs and tests.
+    claims.sort_by_key(|c| c.lease.footprint_id);
+    Ok(claims)
+}
+
+fn split(leases: &[Lease]) -> (Vec<i64>, Vec<i64>) {
+    leases.iter().map(|l| (l.footprint_id, l.token)).unzip()
+}
+
+/// Extends the leases in hand by `lease` from now; returns the footprint ids whose lease
+/// is still ours (the others were rescued or requeued meanwhile).
+pub async fn heartbeat(
+    client: &Client,
+    leases: &[Lease],
+    lease: Duration,
+) -> Result<Vec<i64>, DbError> {
+    if leases.is_empty() {
+        return Ok(Vec::new());
+    }
+    let (ids, tokens) = split(leases);
+    let rows = client
+        .query(JOB_HEARTBEAT, &[&ids, &tokens, &lease.as_secs_f64()])
+        .await
+        .map_err(DbError::query("extending leases"))?;
+    let mut held: Vec<i64> = rows.iter().map(|r| r.get(0)).collect();
+    held.sort_unstable();
+    Ok(held)
+}
+
+/// Records failed attempts; returns where each went, in the order given.
+pub async fn fail(client: &Client, failures: &[Failure]) -> Result<Vec<FailOutcome>, DbError> {
+    if failures.is_empty() {
+        return Ok(Vec::new());
+    }
+    let rows = client
+        .query(JOB_FAIL, &fail_params(failures).as_refs())
+        .await
+        .map_err(DbError::query("recording failed jobs"))?;
+    Ok(fail_outcomes(failures, &rows))
+}
+
+/// The arrays `job_fail.sql` takes.
+pub(crate) struct FailParams {
+    ids: Vec<i64>,
+    tokens: Vec<i64>,
+    errors: Vec<String>,
+    permanent: Vec<bool>,
+    backoff: Vec<f64>,
+}
+
+impl FailParams {
+    pub(crate) fn as_refs(&self) -> [&(dyn tokio_postgres::types::ToSql + Sync); 5] {
+        [
+            &self.ids,
+            &self.tokens,
+            &self.errors,
+            &self.permanent,
+            &self.backoff,
+        ]
+    }
+}
+
+pub(crate) fn fail_params(failures: &[Failure]) -> FailParams {
+    FailParams {
+        ids: failures.iter().map(|f| f.lease.footprint_id).collect(),
+        tokens: failures.iter().map(|f| f.lease.token).collect(),
+        errors: failures.iter().map(|f| f.error.clone()).collect(),
+        permanent: failures.iter().map(|f| f.permanent).collect(),
+        backoff: failures.iter().map(|f| f.backoff.as_secs_f64()).collect(),
+    }
+}
+
+pub(crate) fn fail_outcomes(
+    failures: &[Failure],
+    rows: &[tokio_postgres::Row],
+) -> Vec<FailOutcome> {
+    let states: std::collections::BTreeMap<i64, String> = rows
+        .iter()
+        .map(|r| (r.get::<_, i64>(0), r.get::<_, JobState>(1).0))
+        .collect();
+    failures
+        .iter()
+        .map(
+            |f| match states.get(&f.lease.footprint_id).map(String::as_str) {
+                Some("failed") => FailOutcome::Failed,
+                Some(_) => FailOutcome::Retried,
+                None => FailOutcome::LeaseLost,
+            },
+        )
+        .collect()
+}
+
+/// Gives back leases not worked on (shutdown); returns the ids released.
+pub async fn release(client: &Client, leases: &[Lease]) -> Result<Vec<i64>, DbError> {
+    if leases.is_empty() {
+        return Ok(Vec::new());
+    }
+    let (ids, tokens) = split(leases);
+    let rows = client
+        .query(JOB_RELEASE, &[&ids, &tokens])
+        .await
+        .map_err(DbError::query("releasing jobs"))?;
+    Ok(rows.iter().map(|r| r.get(0)).collect())
+}
+
+/// One rescue tick: running jobs whose lease expired become pending again, or failed
+/// ("lease expired N times") when they have used all their attempts. At most `limit`.
+pub async fn rescue_stuck(client: &Client, limit: usize) -> Result<Rescued, DbError> {
+    let rows = client
+        .query(JOB_RESCUE_STUCK, &[&(limit as i64)])
+        .await
+        .map_err(DbError::query("rescuing expired leases"))?;
+    let mut out = Rescued::default();
+    for r in &rows {
+        let id: i64 = r.get(0);
+        if r.get::<_, JobState>(1).0 == "failed" {
+            out.failed.push(id);
+        } else {
+            out.requeued.push(id);
+        }
+    }
+    out.requeued.sort_unstable();
+    out.failed.sort_unstable();
+    Ok(out)
+}
+
+/// Whether any job is pending (now or after a backoff) or running.
+pub async fn remaining(client: &Client) -> Result<bool, DbError> {
+    Ok(client
+        .query_one(JOB_REMAINING, &[])
+        .await
+        .map_err(DbError::query("counting remaining jobs"))?
+        .get(0))
+}
+
+/// Counts per state, the completion rate and the `top` commonest errors.
+pub async fn status(client: &Client, top: usize) -> Result<QueueStatus, DbError> {
+    let top = top as i64;
+    let p: [&(dyn tokio_postgres::types::ToSql + Sync); 1] = [&top];
+    let (counts, errors) = tokio::try_join!(
+        client.query_one(JOB_STATUS, &[]),
+        client.query(JOB_STATUS_ERRORS, &p),
+    )
+    .map_err(DbError::query("reading the queue status"))?;
+    Ok(QueueStatus {
+        pending: counts.get("pending"),
+        ready: counts.get("ready"),
+        running: counts.get("running"),
+        done: counts.get("done"),
+        failed: counts.get("failed"),
+        done_last_minute: counts.get("done_last_minute"),
+        top_errors: errors.iter().map(|r| (r.get(0), r.get(1))).collect(),
+    })
+}
+
+/// Which footprints `tetto reprocess` queues again.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Selection {
+    Ids(Vec<i64>),
+    /// min x, min y, max x, max y in the database's SRID.
+    Bbox([f64; 4]),
+    Failed,
+    All,
+}
+
+/// Queues footprints again through `tetto.reprocess*`, optionally with new parameters;
+/// returns how many jobs were made pending.
+pub async fn reprocess(
+    client: &Client,
+    what: &Selection,
+    params: Option<&serde_json::Value>,
+) -> Result<i32, DbError> {
+    let row = match what {
+        Selection::Ids(ids) => client.query_one(JOB_REPROCESS_IDS, &[ids, &params]).await,
+        Selection::Bbox([x0, y0, x1, y1]) => {
+            client
+                .query_one(JOB_REPROCESS_BBOX, &[x0, y0, x1, y1, &params])
+                .await
+        }
+        Selection::Failed => client.query_one(JOB_REPROCESS_FAILED, &[&params]).await,
+        Selection::All => client.query_one(JOB_REPROCESS_ALL, &[&params]).await,
+    }
+    .map_err(DbError::query("queueing footprints again"))?;
+    Ok(row.get(0))
+}
+
+/// The backoff before retry number `attempt + 1`: `base * 2^(attempt-1)`, capped, then
+/// scaled by `0.5 + jitter/2` so that workers failing together (database restart) do not
+/// retry together. `jitter` is in `[0, 1)`.
+pub fn backoff(attempt: i32, base: Duration, cap: Duration, jitter: f64) -> Duration {
+    let exp = attempt.saturating_sub(1).clamp(0, 30) as u32;
+    let raw = base.saturating_mul(1u32 << exp).min(cap);
+    raw.mul_f64(0.5 + jitter.clamp(0.0, 1.0) / 2.0)
+}
+
+/// `tetto.job_state` read as its label.
+struct JobState(String);
+
+impl<'a> tokio_postgres::types::FromSql<'a> for JobState {
+    fn from_sql(
+        _ty: &tokio_postgres::types::Type,
+        raw: &'a [u8],
+    ) -> Result<Self, Box<dyn std::error::Error + Sync + Send>> {
+        Ok(JobState(std::str::from_utf8(raw)?.to_string()))
+    }
+    fn accepts(ty: &tokio_postgres::types::Type) -> bool {
+        ty.name() == "job_state"
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn backoff_doubles_up_to_the_cap_and_jitter_halves_at_most() {
+        let (base, cap) = (Duration::from_secs(1), Duration::from_secs(60));
+        assert_eq!(backoff(1, base, cap, 1.0), Duration::from_secs(1));
+        assert_eq!(backoff(3, base, cap, 1.0), Duration::from_secs(4));
+        assert_eq!(backoff(30, base, cap, 1.0), cap);
+        assert_eq!(backoff(3, base, cap, 0.0), Duration::from_secs(2));
+        assert_eq!(backoff(0, base, cap, 1.0), Duration::from_secs(1));
+    }
+
+    #[test]
+    fn worker_ids_are_unique_and_name_the_process() {
+        let (a, b) = (worker_id(), worker_id());
+        assert_ne!(a, b);
+        let pid = std::process::id().to_string();
+        assert_eq!(a.split(':').nth(1), Some(pid.as_str()));
+    }
+
+    #[test]
+    fn eta_follows_the_last_minute_rate() {
+        let s = QueueStatus {
+            pending: 500,
+            running: 100,
+            done_last_minute: 600,
+            ..QueueStatus::default()
+        };
+        assert_eq!(s.eta(), Some(Duration::from_secs(60)));
+        assert_eq!(QueueStatus::default().eta(), None);
+    }
+}

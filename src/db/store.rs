@@ -1,0 +1,629 @@
+//! Storing reconstructed models: the [`BuildingModel`] a reconstructor returns, its
+//! EWKB encoding, and [`finish`], which writes buildings and surfaces and settles their
+//! jobs in one token-checked transaction.
+//!
+//! The EWKB writer here is small and private to the store (MultiPolygonZ and PolygonZ
+//! with SRID); `geom::wkb` is being written elsewhere and the two should be merged when
+//! it lands. Callers: `worker` (finishing a batch).
+
+use nalgebra::{Point3, Vector3};
+use tokio_postgres::Client;
+
+use super::queue::{
+    fail_outcomes, fail_params, FailOutcome, Failure, Lease, JOB_COMPLETE, JOB_FAIL,
+};
+use super::DbError;
+use crate::geom::{Face, Solid, SurfaceKind};
+
+const BUILDING_UPSERT: &str = include_str!("../../sql/building_upsert.sql");
+const SURFACE_DELETE: &str = include_str!("../../sql/surface_delete.sql");
+const SURFACE_INSERT: &str = include_str!("../../sql/surface_insert.sql");
+
+/// The version written to `building.tetto_version`.
+pub const TETTO_VERSION: &str = env!("CARGO_PKG_VERSION");
+
+/// Below this slope (degrees) a face is horizontal and has no azimuth.
+const FLAT_SLOPE_DEG: f64 = 0.1;
+
+/// The level of detail of a model, as `building.lod` spells it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Lod {
+    /// One height: a prism.
+    Lod12,
+    /// Stepped flat roofs.
+    Lod13,
+    /// Roof planes.
+    Lod22,
+}
+
+impl Lod {
+    /// `"1.2"`, `"1.3"` or `"2.2"`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Lod::Lod12 => "1.2",
+            Lod::Lod13 => "1.3",
+            Lod::Lod22 => "2.2",
+        }
+    }
+}
+
+/// Area, slope and azimuth of one face, as `tetto.surface` stores them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SurfaceAttrs {
+    pub kind: SurfaceKind,
+    /// m2, holes subtracted.
+    pub area: f64,
+    /// Degrees from horizontal, 0..=90.
+    pub slope: f64,
+    /// Degrees clockwise from north of the downhill (outward) direction; `None` when
+    /// the face is horizontal.
+    pub azimuth: Option<f64>,
+}
+
+impl SurfaceAttrs {
+    /// Measures a planar face (Newell's normal, so any simple ring works).
+    pub fn of(face: &Face) -> SurfaceAttrs {
+        let n = newell(&face.exterior);
+        let holes: f64 = face.interiors.iter().map(|r| newell(r).norm() / 2.0).sum();
+        let len = n.norm();
+        let area = (len / 2.0 - holes).max(0.0);
+        let (slope, azimuth) = if len > 0.0 {
+            let u = n / len;
+            let slope = u.z.abs().clamp(0.0, 1.0).acos().to_degrees();
+            let az = (slope >= FLAT_SLOPE_DEG).then(|| {
+                let a = u.x.atan2(u.y).to_degrees();
+                if a < 0.0 {
+                    a + 360.0
+                } else {
+                    a
+                }
+            });
+            (slope, az)
+        } else {
+            (0.0, None)
+        };
+        SurfaceAttrs {
+            kind: face.kind,
+            area,
+            slope,
+            azimuth,
+        }
+    }
+}
+
+/// Twice the area vector of a ring (Newell's method).
+fn newell(ring: &[Point3<f64>]) -> Vector3<f64> {
+    let mut n = Vector3::zeros();
+    for (i, a) in ring.iter().enumerate() {
+        let b = &ring[(i + 1) % ring.len()];
+        n.x += (a.y - b.y) * (a.z + b.z);
+        n.y += (a.z - b.z) * (a.x + b.x);
+        n.z += (a.x - b.x) * (a.y + b.y);
+    }
+    n
+}
+
+/// The attribute columns of `tetto.building` a reconstructor fills in; `None` is NULL.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct BuildingAttrs {
+    /// Why the LoD is lower than 2.2.
+    pub lod_reason: Option<String>,
+    /// flat, shed, gable, hip, pyramid or complex.
+    pub roof_type: Option<String>,
+    pub roof_planes: Option<i32>,
+    /// Lowest base height (m).
+    pub ground_height: Option<f64>,
+    /// dtm, ground points or fallback.
+    pub ground_source: Option<String>,
+    /// terrain, flat-min or flat-percentile.
+    pub base_mode: Option<String>,
+    /// Base vertices whose DTM cell had no data and was filled.
+    pub dtm_filled: Option<i32>,
+    pub h_min: Option<f64>,
+    pub h_50p: Option<f64>,
+    pub h_70p: Option<f64>,
+    pub h_max: Option<f64>,
+    /// m3.
+    pub volume: Option<f64>,
+    /// m2.
+    pub roof_area: Option<f64>,
+    /// RMS distance of the roof points to the model (m).
+    pub rmse: Option<f64>,
+    pub point_count: Option<i32>,
+    /// Roof points per m2.
+    pub point_density: Option<f64>,
+    /// The solid passed validation.
+    pub valid: bool,
+    /// val3dity error numbers of the LoD2.2 attempt.
+    pub val3dity_codes: Vec<i32>,
+}
+
+/// What a reconstruction produces for one footprint: the rows of `tetto.building` and
+/// `tetto.surface`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BuildingModel {
+    /// LoD of `solid`.
+    pub lod: Lod,
+    /// The best solid, stored in `building.geom` and, face by face, in `tetto.surface`.
+    pub solid: Solid,
+    pub lod12: Option<Solid>,
+    pub lod13: Option<Solid>,
+    pub lod22: Option<Solid>,
+    /// One per face of `solid`, same order.
+    pub surfaces: Vec<SurfaceAttrs>,
+    pub attrs: BuildingAttrs,
+}
+
+impl BuildingModel {
+    /// A model whose best (and only) solid is `solid` at `lod`; surfaces are measured.
+    pub fn new(lod: Lod, solid: Solid, attrs: BuildingAttrs) -> BuildingModel {
+        let surfaces = solid.faces.iter().map(SurfaceAttrs::of).collect();
+        let mut m = BuildingModel {
+            lod,
+            solid: solid.clone(),
+            lod12: None,
+            lod13: None,
+            lod22: None,
+            surfaces,
+            attrs,
+        };
+        *m.slot(lod) = Some(solid);
+        m
+    }
+
+    fn slot(&mut self, lod: Lod) -> &mut Option<Solid> {
+        match lod {
+            Lod::Lod12 => &mut self.lod12,
+            Lod::Lod13 => &mut self.lod13,
+            Lod::Lod22 => &mut self.lod22,
+        }
+    }
+
+    /// Checks what PostGIS would reject or store as garbage: faces with fewer than
+    /// three vertices, non-finite coordinates, surfaces not matching faces.
+    pub fn check(&self) -> Result<(), String> {
+        if self.solid.faces.is_empty() {
+            return Err("model has no faces".into());
+        }
+        if self.surfaces.len() != self.solid.faces.len() {
+            return Err(format!(
+                "model has {} faces but {} surface records",
+                self.solid.faces.len(),
+                self.surfaces.len()
+            ));
+        }
+        for solid in [
+            Some(&self.solid),
+            self.lod12.as_ref(),
+            self.lod13.as_ref(),
+            self.lod22.as_ref(),
+        ]
+        .into_iter()
+        .flatten()
+        {
+            for (i, f) in solid.faces.iter().enumerate() {
+                for ring in std::iter::once(&f.exterior).chain(&f.interiors) {
+                    if ring.len() < 3 {
+                        return Err(format!("face {i} has a ring of {} vertices", ring.len()));
+                    }
+                    if ring
+                        .iter()
+                        .any(|p| !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite()))
+                    {
+                        return Err(format!("face {i} has a non-finite coordinate"));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A model to store under the lease it was computed with.
+#[derive(Debug, Clone)]
+pub struct Finished {
+    pub lease: Lease,
+    pub model: BuildingModel,
+    /// Hash of the parameters used (`building.params_hash`).
+    pub params_hash: String,
+    /// Wall time of the reconstruction.
+    pub elapsed_ms: f64,
+}
+
+/// What [`finish`] did.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct FinishReport {
+    /// Buildings written, their jobs done.
+    pub stored: Vec<i64>,
+    /// Models refused because their lease was no longer current.
+    pub lost: Vec<i64>,
+    /// Failures recorded, in the order given.
+    pub failures: Vec<(i64, FailOutcome)>,
+}
+
+/// Stores models and records failures in ONE transaction: marks jobs done (only those
+/// whose token is still current), writes their building rows and replaces their
+/// surfaces, and records the failed attempts. A model whose lease was lost writes
+/// nothing and is reported in `lost`.
+pub async fn finish(
+    client: &mut Client,
+    srid: i32,
+    done: &[Finished],
+    failures: &[Failure],
+) -> Result<FinishReport, DbError> {
+    let tx = client
+        .transaction()
+        .await
+        .map_err(DbError::query("starting the finish transaction"))?;
+    let mut report = FinishReport::default();
+    if !done.is_empty() {
+        let ids: Vec<i64> = done.iter().map(|d| d.lease.footprint_id).collect();
+        let tokens: Vec<i64> = done.iter().map(|d| d.lease.token).collect();
+        let rows = tx
+            .query(JOB_COMPLETE, &[&ids, &tokens])
+            .await
+            .map_err(DbError::query("completing jobs"))?;
+        let held: std::collections::BTreeSet<i64> = rows.iter().map(|r| r.get(0)).collect();
+        let (keep, lost): (Vec<&Finished>, Vec<&Finished>) = done
+            .iter()
+            .partition(|d| held.contains(&d.lease.footprint_id));
+        report.lost = lost.iter().map(|d| d.lease.footprint_id).collect();
+        if !keep.is_empty() {
+            let b = BuildingColumns::new(&keep, srid);
+            let s = SurfaceColumns::new(&keep, srid);
+            tx.execute(BUILDING_UPSERT, &b.as_refs())
+                .await
+                .map_err(DbError::query("writing buildings"))?;
+            tx.execute(SURFACE_DELETE, &[&b.id])
+                .await
+                .map_err(DbError::query("deleting old surfaces"))?;
+            tx.execute(SURFACE_INSERT, &s.as_refs())
+                .await
+                .map_err(DbError::query("writing surfaces"))?;
+            report.stored = b.id.clone();
+        }
+    }
+    if !failures.is_empty() {
+        let rows = tx
+            .query(JOB_FAIL, &fail_params(failures).as_refs())
+            .await
+            .map_err(DbError::query("recording failed jobs"))?;
+        let outcomes = fail_outcomes(failures, &rows);
+        report.failures = failures
+            .iter()
+            .map(|f| f.lease.footprint_id)
+            .zip(outcomes)
+            .collect();
+    }
+    tx.commit()
+        .await
+        .map_err(DbError::query("committing the finish transaction"))?;
+    Ok(report)
+}
+
+/// Column arrays for `building_upsert.sql`.
+struct BuildingColumns {
+    id: Vec<i64>,
+    lod: Vec<&'static str>,
+    geom: Vec<Vec<u8>>,
+    g12: Vec<Option<Vec<u8>>>,
+    g13: Vec<Option<Vec<u8>>>,
+    g22: Vec<Option<Vec<u8>>>,
+    lod_reason: Vec<Option<String>>,
+    roof_type: Vec<Option<String>>,
+    roof_planes: Vec<Option<i32>>,
+    ground_height: Vec<Option<f64>>,
+    ground_source: Vec<Option<String>>,
+    base_mode: Vec<Option<String>>,
+    dtm_filled: Vec<Option<i32>>,
+    h_min: Vec<Option<f64>>,
+    h_50p: Vec<Option<f64>>,
+    h_70p: Vec<Option<f64>>,
+    h_max: Vec<Option<f64>>,
+    volume: Vec<Option<f64>>,
+    roof_area: Vec<Option<f64>>,
+    rmse: Vec<Option<f64>>,
+    point_count: Vec<Option<i32>>,
+    point_density: Vec<Option<f64>>,
+    valid: Vec<bool>,
+    codes: Vec<String>,
+    params_hash: Vec<String>,
+    version: Vec<&'static str>,
+    elapsed_ms: Vec<f64>,
+    token: Vec<i64>,
+}
+
+impl BuildingColumns {
+    fn new(items: &[&Finished], srid: i32) -> BuildingColumns {
+        let a = |f: &dyn Fn(&BuildingAttrs) -> Option<f64>| -> Vec<Option<f64>> {
+            items.iter().map(|d| f(&d.model.attrs)).collect()
+        };
+        let t = |f: &dyn Fn(&BuildingAttrs) -> &Option<String>| -> Vec<Option<String>> {
+            items.iter().map(|d| f(&d.model.attrs).clone()).collect()
+        };
+        let g = |s: &dyn Fn(&BuildingModel) -> &Option<Solid>| -> Vec<Option<Vec<u8>>> {
+            items
+                .iter()
+                .map(|d| {
+                    s(&d.model)
+                        .as_ref()
+                        .map(|x| ewkb_multipolygon_z(&x.faces, srid))
+                })
+                .collect()
+        };
+        BuildingColumns {
+            id: items.iter().map(|d| d.lease.footprint_id).collect(),
+            lod: items.iter().map(|d| d.model.lod.as_str()).collect(),
+            geom: items
+                .iter()
+                .map(|d| ewkb_multipolygon_z(&d.model.solid.faces, srid))
+                .collect(),
+            g12: g(&|m| &m.lod12),
+            g13: g(&|m| &m.lod13),
+            g22: g(&|m| &m.lod22),
+            lod_reason: t(&|x| &x.lod_reason),
+            roof_type: t(&|x| &x.roof_type),
+            roof_planes: items.iter().map(|d| d.model.attrs.roof_planes).collect(),
+            ground_height: a(&|x| x.ground_height),
+            ground_source: t(&|x| &x.ground_source),
+            base_mode: t(&|x| &x.base_mode),
+            dtm_filled: items.iter().map(|d| d.model.attrs.dtm_filled).collect(),
+            h_min: a(&|x| x.h_min),
+            h_50p: a(&|x| x.h_50p),
+            h_70p: a(&|x| x.h_70p),
+            h_max: a(&|x| x.h_max),
+            volume: a(&|x| x.volume),
+            roof_area: a(&|x| x.roof_area),
+            rmse: a(&|x| x.rmse),
+            point_count: items.iter().map(|d| d.model.attrs.point_count).collect(),
+            point_density: a(&|x| x.point_density),
+            valid: items.iter().map(|d| d.model.attrs.valid).collect(),
+            codes: items
+                .iter()
+                .map(|d| int_array_literal(&d.model.attrs.val3dity_codes))
+                .collect(),
+            params_hash: items.iter().map(|d| d.params_hash.clone()).collect(),
+            version: items.iter().map(|_| TETTO_VERSION).collect(),
+            elapsed_ms: items.iter().map(|d| d.elapsed_ms).collect(),
+            token: items.iter().map(|d| d.lease.token).collect(),
+        }
+    }
+
+    fn as_refs(&self) -> [&(dyn tokio_postgres::types::ToSql + Sync); 28] {
+        [
+            &self.id,
+            &self.lod,
+            &self.geom,
+            &self.g12,
+            &self.g13,
+            &self.g22,
+            &self.lod_reason,
+            &self.roof_type,
+            &self.roof_planes,
+            &self.ground_height,
+            &self.ground_source,
+            &self.base_mode,
+            &self.dtm_filled,
+            &self.h_min,
+            &self.h_50p,
+            &self.h_70p,
+            &self.h_max,
+            &self.volume,
+            &self.roof_area,
+            &self.rmse,
+            &self.point_count,
+            &self.point_density,
+            &self.valid,
+            &self.codes,
+            &self.params_hash,
+            &self.version,
+            &self.elapsed_ms,
+            &self.token,
+        ]
+    }
+}
+
+/// Column arrays for `surface_insert.sql`: one row per face of each best solid.
+struct SurfaceColumns {
+    id: Vec<i64>,
+    lod: Vec<&'static str>,
+    face: Vec<i32>,
+    kind: Vec<&'static str>,
+    geom: Vec<Vec<u8>>,
+    area: Vec<f64>,
+    slope: Vec<f64>,
+    azimuth: Vec<Option<f64>>,
+}
+
+impl SurfaceColumns {
+    fn new(items: &[&Finished], srid: i32) -> SurfaceColumns {
+        let n: usize = items.iter().map(|d| d.model.solid.faces.len()).sum();
+        let mut c = SurfaceColumns {
+            id: Vec::with_capacity(n),
+            lod: Vec::with_capacity(n),
+            face: Vec::with_capacity(n),
+            kind: Vec::with_capacity(n),
+            geom: Vec::with_capacity(n),
+            area: Vec::with_capacity(n),
+            slope: Vec::with_capacity(n),
+            azimuth: Vec::with_capacity(n),
+        };
+        for d in items {
+            for (i, (face, s)) in d
+                .model
+                .solid
+                .faces
+                .iter()
+                .zip(&d.model.surfaces)
+                .enumerate()
+            {
+                c.id.push(d.lease.footprint_id);
+                c.lod.push(d.model.lod.as_str());
+                c.face.push(i as i32);
+                c.kind.push(face.kind.as_str());
+                c.geom.push(ewkb_polygon_z(face, srid));
+                c.area.push(s.area);
+                c.slope.push(s.slope);
+                c.azimuth.push(s.azimuth);
+            }
+        }
+        c
+    }
+
+    fn as_refs(&self) -> [&(dyn tokio_postgres::types::ToSql + Sync); 8] {
+        [
+            &self.id,
+            &self.lod,
+            &self.face,
+            &self.kind,
+            &self.geom,
+            &self.area,
+            &self.slope,
+            &self.azimuth,
+        ]
+    }
+}
+
+fn int_array_literal(v: &[i32]) -> String {
+    let items: Vec<String> = v.iter().map(|c| c.to_string()).collect();
+    format!("{{{}}}", items.join(","))
+}
+
+const WKB_POLYGON: u32 = 3;
+const WKB_MULTIPOLYGON: u32 = 6;
+const EWKB_Z: u32 = 0x8000_0000;
+const EWKB_SRID: u32 = 0x2000_0000;
+
+/// EWKB (little endian) of one face as a PolygonZ with SRID; rings are closed.
+pub fn ewkb_polygon_z(face: &Face, srid: i32) -> Vec<u8> {
+    let mut b = Vec::with_capacity(13 + ring_bytes(face));
+    b.push(1);
+    b.extend_from_slice(&(WKB_POLYGON | EWKB_Z | EWKB_SRID).to_le_bytes());
+    b.extend_from_slice(&srid.to_le_bytes());
+    polygon_body(&mut b, face);
+    b
+}
+
+/// EWKB (little endian) of faces as a MultiPolygonZ with SRID.
+pub fn ewkb_multipolygon_z(faces: &[Face], srid: i32) -> Vec<u8> {
+    let size: usize = faces.iter().map(|f| 9 + ring_bytes(f)).sum();
+    let mut b = Vec::with_capacity(13 + size);
+    b.push(1);
+    b.extend_from_slice(&(WKB_MULTIPOLYGON | EWKB_Z | EWKB_SRID).to_le_bytes());
+    b.extend_from_slice(&srid.to_le_bytes());
+    b.extend_from_slice(&(faces.len() as u32).to_le_bytes());
+    for f in faces {
+        b.push(1);
+        b.extend_from_slice(&(WKB_POLYGON | EWKB_Z).to_le_bytes());
+        polygon_body(&mut b, f);
+    }
+    b
+}
+
+fn ring_bytes(face: &Face) -> usize {
+    std::iter::once(&face.exterior)
+        .chain(&face.interiors)
+        .map(|r| 4 + (r.len() + 1) * 24)
+        .sum()
+}
+
+fn polygon_body(b: &mut Vec<u8>, face: &Face) {
+    b.extend_from_slice(&(1 + face.interiors.len() as u32).to_le_bytes());
+    for ring in std::iter::once(&face.exterior).chain(&face.interiors) {
+        b.extend_from_slice(&(ring.len() as u32 + 1).to_le_bytes());
+        for p in ring.iter().chain(ring.first()) {
+            for v in [p.x, p.y, p.z] {
+                b.extend_from_slice(&v.to_le_bytes());
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn face(kind: SurfaceKind, pts: &[[f64; 3]]) -> Face {
+        Face {
+            kind,
+            exterior: pts.iter().map(|p| Point3::new(p[0], p[1], p[2])).collect(),
+            interiors: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn a_south_facing_roof_has_its_slope_and_azimuth() {
+        // Rises northwards by 1 m over 1 m: 45 degrees, downhill towards the south.
+        let f = face(
+            SurfaceKind::Roof,
+            &[
+                [0.0, 0.0, 0.0],
+                [2.0, 0.0, 0.0],
+                [2.0, 1.0, 1.0],
+                [0.0, 1.0, 1.0],
+            ],
+        );
+        let s = SurfaceAttrs::of(&f);
+        assert!((s.area - 2.0 * 2f64.sqrt()).abs() < 1e-9, "{s:?}");
+        assert!((s.slope - 45.0).abs() < 1e-9, "{s:?}");
+        assert!((s.azimuth.unwrap() - 180.0).abs() < 1e-9, "{s:?}");
+    }
+
+    #[test]
+    fn a_flat_face_has_no_azimuth_and_holes_reduce_its_area() {
+        let mut f = face(
+            SurfaceKind::Ground,
+            &[
+                [0.0, 0.0, 5.0],
+                [0.0, 4.0, 5.0],
+                [4.0, 4.0, 5.0],
+                [4.0, 0.0, 5.0],
+            ],
+        );
+        f.interiors.push(
+            [
+                [1.0, 1.0, 5.0],
+                [2.0, 1.0, 5.0],
+                [2.0, 2.0, 5.0],
+                [1.0, 2.0, 5.0],
+            ]
+            .iter()
+            .map(|p| Point3::new(p[0], p[1], p[2]))
+            .collect(),
+        );
+        let s = SurfaceAttrs::of(&f);
+        assert_eq!(s.azimuth, None);
+        assert!(s.slope.abs() < 1e-9);
+        assert!((s.area - 15.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn ewkb_polygon_z_has_the_srid_flag_and_a_closed_ring() {
+        let f = face(
+            SurfaceKind::Wall,
+            &[[1.0, 2.0, 3.0], [4.0, 5.0, 6.0], [7.0, 8.0, 9.0]],
+        );
+        let b = ewkb_polygon_z(&f, 28992);
+        assert_eq!(b[0], 1);
+        assert_eq!(u32::from_le_bytes([b[1], b[2], b[3], b[4]]), 0xA000_0003);
+        assert_eq!(i32::from_le_bytes([b[5], b[6], b[7], b[8]]), 28992);
+        assert_eq!(u32::from_le_bytes([b[9], b[10], b[11], b[12]]), 1);
+        assert_eq!(u32::from_le_bytes([b[13], b[14], b[15], b[16]]), 4);
+        assert_eq!(b.len(), 17 + 4 * 24);
+        assert_eq!(&b[17..41], &b[17 + 3 * 24..]);
+    }
+
+    #[test]
+    fn a_model_with_a_nan_is_refused_before_the_database_sees_it() {
+        let f = face(
+            SurfaceKind::Roof,
+            &[[0.0, 0.0, f64::NAN], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0]],
+        );
+        let m = BuildingModel::new(
+            Lod::Lod12,
+            Solid { faces: vec![f] },
+            BuildingAttrs::default(),
+        );
+        assert!(m.check().unwrap_err().contains("non-finite"));
+    }
+}

@@ -1,0 +1,78 @@
+//! TEST-ONLY fault injection for the integration tests of `tetto work`; never set in
+//! production. Enabled by the hidden environment variable `TETTO_TEST_HOOKS`, a comma
+//! list of:
+//!
+//! - `attrs`: honour footprint attributes `{"tetto_test_panic": true}` (the
+//!   reconstruction panics) and `{"tetto_test_sleep_ms": N}` (it first sleeps N ms);
+//! - `sleep-ms=N`: every reconstruction first sleeps N ms.
+//!
+//! Without the variable `tetto work` uses its reconstructor unwrapped.
+
+use std::time::Duration;
+
+use super::{JobError, Reconstruct};
+use crate::db::inputs::BuildingInputs;
+use crate::db::store::BuildingModel;
+
+/// The environment variable that enables the hooks.
+pub const ENV: &str = "TETTO_TEST_HOOKS";
+
+/// A reconstructor wrapped with the test hooks.
+#[derive(Debug, Clone)]
+pub struct TestHooks<R> {
+    inner: R,
+    attrs: bool,
+    sleep: Duration,
+}
+
+impl<R> TestHooks<R> {
+    /// Parses a `TETTO_TEST_HOOKS` value; unknown words are an error.
+    pub fn parse(inner: R, spec: &str) -> Result<TestHooks<R>, String> {
+        let mut h = TestHooks {
+            inner,
+            attrs: false,
+            sleep: Duration::ZERO,
+        };
+        for word in spec.split(',').map(str::trim).filter(|w| !w.is_empty()) {
+            if word == "attrs" {
+                h.attrs = true;
+            } else if let Some(ms) = word.strip_prefix("sleep-ms=") {
+                let ms: u64 = ms
+                    .parse()
+                    .map_err(|_| format!("{ENV}: bad sleep-ms value '{ms}'"))?;
+                h.sleep = Duration::from_millis(ms);
+            } else {
+                return Err(format!("{ENV}: unknown hook '{word}'"));
+            }
+        }
+        Ok(h)
+    }
+}
+
+impl<R: Reconstruct> Reconstruct for TestHooks<R> {
+    fn reconstruct(
+        &self,
+        input: &BuildingInputs,
+        params: &serde_json::Value,
+    ) -> Result<BuildingModel, JobError> {
+        std::thread::sleep(self.sleep);
+        if self.attrs {
+            if let Some(ms) = input
+                .attrs
+                .get("tetto_test_sleep_ms")
+                .and_then(|v| v.as_u64())
+            {
+                std::thread::sleep(Duration::from_millis(ms));
+            }
+            if input
+                .attrs
+                .get("tetto_test_panic")
+                .and_then(|v| v.as_bool())
+                == Some(true)
+            {
+                panic!("tetto test panic in footprint {}", input.footprint_id);
+            }
+        }
+        self.inner.reconstruct(input, params)
+    }
+}

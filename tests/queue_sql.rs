@@ -1,0 +1,296 @@
+//! The queue statements against a real PostGIS: claim order and disjointness, fenced
+//! completion, failures with retry and backoff, heartbeats, rescue, release.
+
+mod common;
+#[path = "common/queue.rs"]
+mod q;
+
+use std::time::Duration;
+
+use common::TestDb;
+use tetto::db::queue::{self, FailOutcome, Failure, Lease};
+use tetto::db::store::{self, BuildingAttrs, BuildingModel, Finished, Lod};
+
+const LEASE: Duration = Duration::from_secs(30);
+
+fn model(z: f64) -> BuildingModel {
+    BuildingModel::new(
+        Lod::Lod12,
+        q::box_solid(85000.0, 447000.0, 0.0, 85010.0, 447008.0, z),
+        BuildingAttrs {
+            h_70p: Some(z),
+            valid: true,
+            ..BuildingAttrs::default()
+        },
+    )
+}
+
+fn finished(lease: Lease, z: f64) -> Finished {
+    Finished {
+        lease,
+        model: model(z),
+        params_hash: "test".into(),
+        elapsed_ms: 1.0,
+    }
+}
+
+#[tokio::test]
+async fn concurrent_claims_take_disjoint_batches_in_claim_order() {
+    let db = TestDb::migrated(28992).await;
+    let c = db.connect().await;
+    let ids = q::seed(&c, 30, "{}", false).await;
+    c.execute(
+        "UPDATE tetto.job SET priority = 5 WHERE footprint_id = $1",
+        &[&ids[29]],
+    )
+    .await
+    .unwrap();
+    let (c1, c2) = (db.connect().await, db.connect().await);
+    let (a, b) = tokio::join!(
+        queue::claim(&c1, "w1", 10, LEASE, None),
+        queue::claim(&c2, "w2", 10, LEASE, None)
+    );
+    let (a, b) = (a.unwrap(), b.unwrap());
+    assert_eq!((a.len(), b.len()), (10, 10));
+    let mut all: Vec<i64> = a.iter().chain(&b).map(|c| c.lease.footprint_id).collect();
+    all.sort_unstable();
+    all.dedup();
+    assert_eq!(all.len(), 20, "no job claimed twice");
+    // The high-priority job goes first, then the oldest by id.
+    let mut expected = vec![ids[29]];
+    expected.extend(&ids[..19]);
+    expected.sort_unstable();
+    assert_eq!(all, expected);
+    let r = c
+        .query_one(
+            "SELECT count(*) FILTER (WHERE state = 'running' AND attempts = 1 AND lease_owner IN ('w1','w2')
+                                     AND lease_until > now() + interval '25 s'),
+                    count(DISTINCT lease_token)
+             FROM tetto.job WHERE state = 'running'",
+            &[],
+        )
+        .await
+        .unwrap();
+    assert_eq!((r.get::<_, i64>(0), r.get::<_, i64>(1)), (20, 20));
+}
+
+#[tokio::test]
+async fn a_finish_with_a_stale_token_writes_nothing_and_a_rebuild_replaces_rows() {
+    let db = TestDb::migrated(28992).await;
+    let mut c = db.connect().await;
+    q::seed(&c, 1, "{}", false).await;
+    let first = queue::claim(&c, "w1", 5, LEASE, None).await.unwrap();
+    let lease = first[0].lease;
+    // Requeued meanwhile (a user edited the footprint) and claimed by another worker.
+    c.execute(
+        "SELECT tetto.reprocess(ARRAY[$1::bigint])",
+        &[&lease.footprint_id],
+    )
+    .await
+    .unwrap();
+    let second = queue::claim(&c, "w2", 5, LEASE, None).await.unwrap();
+    assert!(second[0].lease.token > lease.token);
+
+    let stale = store::finish(&mut c, 28992, &[finished(lease, 9.0)], &[])
+        .await
+        .unwrap();
+    assert_eq!(
+        (stale.stored.len(), stale.lost.clone()),
+        (0, vec![lease.footprint_id])
+    );
+    let n: i64 = c
+        .query_one("SELECT count(*) FROM tetto.building", &[])
+        .await
+        .unwrap()
+        .get(0);
+    assert_eq!(n, 0, "a stale finish wrote a building");
+
+    let ok = store::finish(&mut c, 28992, &[finished(second[0].lease, 12.0)], &[])
+        .await
+        .unwrap();
+    assert_eq!(ok.stored, vec![lease.footprint_id]);
+    // Rebuild with another height: still one building row, six surfaces, new values.
+    c.execute(
+        "SELECT tetto.reprocess(ARRAY[$1::bigint])",
+        &[&lease.footprint_id],
+    )
+    .await
+    .unwrap();
+    let third = queue::claim(&c, "w3", 5, LEASE, None).await.unwrap();
+    store::finish(&mut c, 28992, &[finished(third[0].lease, 15.0)], &[])
+        .await
+        .unwrap();
+    let r = c
+        .query_one(
+            "SELECT (SELECT count(*) FROM tetto.building), (SELECT count(*) FROM tetto.surface),
+                    b.h_70p, ST_ZMax(b.geom), b.lease_token, b.lod, ST_NumGeometries(b.geom),
+                    j.state::text, j.finishes, j.lease_token IS NULL, b.ref
+             FROM tetto.building b JOIN tetto.job j USING (footprint_id)",
+            &[],
+        )
+        .await
+        .unwrap();
+    assert_eq!(r.get::<_, i64>(0), 1);
+    assert_eq!(r.get::<_, i64>(1), 6);
+    assert_eq!(r.get::<_, f64>(2), 15.0);
+    assert_eq!(r.get::<_, f64>(3), 15.0);
+    assert_eq!(r.get::<_, i64>(4), third[0].lease.token);
+    assert_eq!(r.get::<_, &str>(5), "1.2");
+    assert_eq!(r.get::<_, i32>(6), 6);
+    assert_eq!(r.get::<_, &str>(7), "done");
+    assert_eq!(r.get::<_, i32>(8), 2);
+    assert!(r.get::<_, bool>(9));
+    assert_eq!(r.get::<_, &str>(10), "B0");
+    let roof: (f64, f64) = {
+        let r = c
+            .query_one(
+                "SELECT area, slope FROM tetto.surface WHERE kind = 'RoofSurface'",
+                &[],
+            )
+            .await
+            .unwrap();
+        (r.get(0), r.get(1))
+    };
+    assert_eq!(roof, (80.0, 0.0));
+}
+
+#[tokio::test]
+async fn a_retryable_failure_backs_off_then_fails_on_the_last_attempt() {
+    let db = TestDb::migrated(28992).await;
+    let c = db.connect().await;
+    let ids = q::seed(&c, 1, "{}", false).await;
+    let fail = |lease: Lease, permanent: bool| Failure {
+        lease,
+        error: "database timeout".into(),
+        permanent,
+        backoff: Duration::from_millis(300),
+    };
+    let a = queue::claim(&c, "w", 1, LEASE, Some(2)).await.unwrap();
+    assert_eq!(a[0].max_attempts, 2);
+    assert_eq!(
+        queue::fail(&c, &[fail(a[0].lease, false)]).await.unwrap(),
+        vec![FailOutcome::Retried]
+    );
+    // Not claimable during the backoff, claimable after it.
+    assert!(queue::claim(&c, "w", 1, LEASE, None)
+        .await
+        .unwrap()
+        .is_empty());
+    tokio::time::sleep(Duration::from_millis(350)).await;
+    let b = queue::claim(&c, "w", 1, LEASE, None).await.unwrap();
+    assert_eq!(b[0].attempt, 2);
+    // The old lease cannot record anything any more.
+    assert_eq!(
+        queue::fail(&c, &[fail(a[0].lease, false)]).await.unwrap(),
+        vec![FailOutcome::LeaseLost]
+    );
+    assert_eq!(
+        queue::fail(&c, &[fail(b[0].lease, false)]).await.unwrap(),
+        vec![FailOutcome::Failed]
+    );
+    let r = c
+        .query_one(
+            "SELECT state::text, last_error, attempts FROM tetto.job WHERE footprint_id = $1",
+            &[&ids[0]],
+        )
+        .await
+        .unwrap();
+    assert_eq!(
+        (r.get::<_, &str>(0), r.get::<_, &str>(1), r.get::<_, i32>(2)),
+        ("failed", "database timeout", 2)
+    );
+}
+
+#[tokio::test]
+async fn a_permanent_failure_ends_failed_at_once() {
+    let db = TestDb::migrated(28992).await;
+    let c = db.connect().await;
+    q::seed(&c, 1, "{}", false).await;
+    let a = queue::claim(&c, "w", 1, LEASE, None).await.unwrap();
+    let f = Failure {
+        lease: a[0].lease,
+        error: "footprint 1: no points".into(),
+        permanent: true,
+        backoff: Duration::from_secs(10),
+    };
+    assert_eq!(
+        queue::fail(&c, &[f]).await.unwrap(),
+        vec![FailOutcome::Failed]
+    );
+    let s = queue::status(&c, 5).await.unwrap();
+    assert_eq!((s.failed, s.pending, s.running), (1, 0, 0));
+    assert_eq!(
+        s.top_errors,
+        vec![("footprint 1: no points".to_string(), 1)]
+    );
+}
+
+#[tokio::test]
+async fn heartbeats_keep_leases_and_expired_ones_are_rescued_or_failed() {
+    let db = TestDb::migrated(28992).await;
+    let c = db.connect().await;
+    q::seed(&c, 3, "{}", false).await;
+    let short = Duration::from_millis(300);
+    let claims = queue::claim(&c, "w", 3, short, None).await.unwrap();
+    let leases: Vec<Lease> = claims.iter().map(|c| c.lease).collect();
+    // Job 3 has no attempts left: its expiry fails it.
+    c.execute(
+        "UPDATE tetto.job SET max_attempts = 1 WHERE footprint_id = $1",
+        &[&leases[2].footprint_id],
+    )
+    .await
+    .unwrap();
+    // Keep only the first lease alive.
+    for _ in 0..4 {
+        tokio::time::sleep(Duration::from_millis(150)).await;
+        let held = queue::heartbeat(&c, &leases[..1], short).await.unwrap();
+        assert_eq!(held, vec![leases[0].footprint_id]);
+    }
+    let r = queue::rescue_stuck(&c, 100).await.unwrap();
+    assert_eq!(r.requeued, vec![leases[1].footprint_id]);
+    assert_eq!(r.failed, vec![leases[2].footprint_id]);
+    let err: String = c
+        .query_one(
+            "SELECT last_error FROM tetto.job WHERE footprint_id = $1",
+            &[&leases[2].footprint_id],
+        )
+        .await
+        .unwrap()
+        .get(0);
+    assert_eq!(err, "lease expired 1 times");
+    // The rescued lease is gone: its heartbeat no longer extends anything.
+    assert!(queue::heartbeat(&c, &leases[1..2], short)
+        .await
+        .unwrap()
+        .is_empty());
+    let again = queue::claim(&c, "w2", 5, LEASE, None).await.unwrap();
+    assert_eq!(again.len(), 1);
+    assert_eq!(
+        (again[0].lease.footprint_id, again[0].attempt),
+        (leases[1].footprint_id, 2)
+    );
+}
+
+#[tokio::test]
+async fn released_jobs_are_pending_again_without_an_attempt_counted() {
+    let db = TestDb::migrated(28992).await;
+    let c = db.connect().await;
+    q::seed(&c, 2, "{}", false).await;
+    let claims = queue::claim(&c, "w", 2, LEASE, None).await.unwrap();
+    let leases: Vec<Lease> = claims.iter().map(|c| c.lease).collect();
+    let stale = Lease {
+        token: leases[1].token + 1000,
+        ..leases[1]
+    };
+    let released = queue::release(&c, &[leases[0], stale]).await.unwrap();
+    assert_eq!(released, vec![leases[0].footprint_id]);
+    let r = c
+        .query_one(
+            "SELECT state::text, attempts FROM tetto.job WHERE footprint_id = $1",
+            &[&leases[0].footprint_id],
+        )
+        .await
+        .unwrap();
+    assert_eq!((r.get::<_, &str>(0), r.get::<_, i32>(1)), ("pending", 0));
+    assert!(queue::remaining(&c).await.unwrap());
+}
