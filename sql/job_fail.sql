@@ -9,7 +9,7 @@
 -- $4 boolean[]  true when retrying cannot help
 -- $5 float8[]   backoff in seconds before the next attempt (jitter already applied)
 --
--- Returns: footprint_id bigint, state tetto.job_state (the new state)
+-- Returns: footprint_id bigint, state text (the new state)
 UPDATE tetto.job j
 SET state = CASE WHEN f.permanent OR j.attempts >= j.max_attempts
                  THEN 'failed'::tetto.job_state ELSE 'pending'::tetto.job_state END,
@@ -27,4 +27,4 @@ FROM unnest($1::bigint[], $2::bigint[], $3::text[], $4::boolean[], $5::float8[])
 WHERE j.footprint_id = f.id
   AND j.state = 'running'
   AND j.lease_token = f.token
-RETURNING j.footprint_id, j.state
+RETURNING j.footprint_id, j.state::text

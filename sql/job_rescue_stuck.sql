@@ -6,7 +6,7 @@
 --
 -- $1 bigint  at most this many jobs per tick
 --
--- Returns: footprint_id bigint, state tetto.job_state (the new state)
+-- Returns: footprint_id bigint, state text (the new state)
 WITH stuck AS (
     SELECT footprint_id
     FROM tetto.job
@@ -29,4 +29,4 @@ SET state = CASE WHEN j.attempts >= j.max_attempts
     updated_at = now()
 FROM stuck s
 WHERE j.footprint_id = s.footprint_id
-RETURNING j.footprint_id, j.state
+RETURNING j.footprint_id, j.state::text

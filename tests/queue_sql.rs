@@ -77,7 +77,7 @@ async fn concurrent_claims_take_disjoint_batches_in_claim_order() {
 #[tokio::test]
 async fn a_finish_with_a_stale_token_writes_nothing_and_a_rebuild_replaces_rows() {
     let db = TestDb::migrated(28992).await;
-    let mut c = db.connect().await;
+    let c = db.connect().await;
     q::seed(&c, 1, "{}", false).await;
     let first = queue::claim(&c, "w1", 5, LEASE, None).await.unwrap();
     let lease = first[0].lease;
@@ -91,7 +91,7 @@ async fn a_finish_with_a_stale_token_writes_nothing_and_a_rebuild_replaces_rows(
     let second = queue::claim(&c, "w2", 5, LEASE, None).await.unwrap();
     assert!(second[0].lease.token > lease.token);
 
-    let stale = store::finish(&mut c, 28992, &[finished(lease, 9.0)], &[])
+    let stale = store::finish(&c, 28992, &[finished(lease, 9.0)], &[])
         .await
         .unwrap();
     assert_eq!(
@@ -105,7 +105,7 @@ async fn a_finish_with_a_stale_token_writes_nothing_and_a_rebuild_replaces_rows(
         .get(0);
     assert_eq!(n, 0, "a stale finish wrote a building");
 
-    let ok = store::finish(&mut c, 28992, &[finished(second[0].lease, 12.0)], &[])
+    let ok = store::finish(&c, 28992, &[finished(second[0].lease, 12.0)], &[])
         .await
         .unwrap();
     assert_eq!(ok.stored, vec![lease.footprint_id]);
@@ -117,7 +117,7 @@ async fn a_finish_with_a_stale_token_writes_nothing_and_a_rebuild_replaces_rows(
     .await
     .unwrap();
     let third = queue::claim(&c, "w3", 5, LEASE, None).await.unwrap();
-    store::finish(&mut c, 28992, &[finished(third[0].lease, 15.0)], &[])
+    store::finish(&c, 28992, &[finished(third[0].lease, 15.0)], &[])
         .await
         .unwrap();
     let r = c
@@ -293,4 +293,58 @@ async fn released_jobs_are_pending_again_without_an_attempt_counted() {
         .unwrap();
     assert_eq!((r.get::<_, &str>(0), r.get::<_, i32>(1)), ("pending", 0));
     assert!(queue::remaining(&c).await.unwrap());
+}
+
+#[tokio::test]
+async fn a_group_with_a_stale_and_a_current_result_keeps_the_current_and_old_faces_go() {
+    let db = TestDb::migrated(28992).await;
+    let c = db.connect().await;
+    q::seed(&c, 1, "{}", false).await;
+    let a = queue::claim(&c, "w", 1, LEASE, None).await.unwrap()[0].lease;
+    store::finish(&c, 28992, &[finished(a, 9.0)], &[])
+        .await
+        .unwrap();
+    c.execute(
+        "SELECT tetto.reprocess(ARRAY[$1::bigint])",
+        &[&a.footprint_id],
+    )
+    .await
+    .unwrap();
+    let b = queue::claim(&c, "w", 1, LEASE, None).await.unwrap()[0].lease;
+    // The new model has three faces fewer (a different solid): the old extra faces go.
+    let mut small = finished(b, 20.0);
+    small.model = BuildingModel::new(
+        Lod::Lod12,
+        tetto::geom::Solid {
+            faces: small.model.solid.faces[..3].to_vec(),
+        },
+        BuildingAttrs {
+            valid: true,
+            ..BuildingAttrs::default()
+        },
+    );
+    let stale = finished(
+        Lease {
+            token: a.token,
+            ..b
+        },
+        30.0,
+    );
+    let r = store::finish(&c, 28992, &[stale, small], &[])
+        .await
+        .unwrap();
+    assert_eq!(r.stored, vec![b.footprint_id]);
+    assert_eq!(r.lost, vec![b.footprint_id]);
+    let row = c
+        .query_one(
+            "SELECT (SELECT count(*) FROM tetto.surface), (SELECT max(face) FROM tetto.surface),
+                    (SELECT lease_token FROM tetto.building), (SELECT finishes FROM tetto.job)",
+            &[],
+        )
+        .await
+        .unwrap();
+    assert_eq!(row.get::<_, i64>(0), 3);
+    assert_eq!(row.get::<_, i32>(1), 2);
+    assert_eq!(row.get::<_, i64>(2), b.token);
+    assert_eq!(row.get::<_, i32>(3), 2);
 }

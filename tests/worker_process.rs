@@ -21,7 +21,10 @@ impl Worker {
     fn start(db: &TestDb, args: &[&str], hooks: Option<&str>) -> Worker {
         let log = tempfile::NamedTempFile::new().unwrap();
         let mut cmd = tetto_cmd();
+        // A backtrace takes long to symbolize in a debug build; the timing tests don't
+        // want it counted.
         cmd.env("DATABASE_URL", &db.url)
+            .env("RUST_BACKTRACE", "0")
             .arg("work")
             .args(args)
             .stdout(Stdio::null())
@@ -253,7 +256,7 @@ async fn a_panicking_building_fails_with_its_message_and_the_others_finish() {
             "--threads",
             "2",
             "--building-timeout-secs",
-            "0.5",
+            "1.5",
         ],
         Some("attrs"),
     );
@@ -276,7 +279,7 @@ async fn a_panicking_building_fails_with_its_message_and_the_others_finish() {
         err(bad).await,
         format!("panic in reconstruct: tetto test panic in footprint {bad}")
     );
-    assert_eq!(err(slow).await, "timed out after 0.5 s");
+    assert_eq!(err(slow).await, "timed out after 1.5 s");
 }
 
 #[tokio::test(flavor = "multi_thread")]

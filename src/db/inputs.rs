@@ -11,7 +11,7 @@ use std::collections::BTreeMap;
 use std::sync::Arc;
 
 use geo::{Coord, LineString, MultiPolygon, Polygon};
-use tokio_postgres::types::ToSql;
+use tokio_postgres::types::{ToSql, Type};
 use tokio_postgres::Client;
 
 use super::points::unpack_into;
@@ -65,12 +65,13 @@ pub async fn load(
     dtm_margin: f64,
 ) -> Result<Vec<(i64, Result<BuildingInputs, InputError>)>, DbError> {
     let ids_vec = ids.to_vec();
-    let (p1, p2): ([&(dyn ToSql + Sync); 1], [&(dyn ToSql + Sync); 2]) =
-        ([&ids_vec], [&ids_vec, &dtm_margin]);
+    let p1: [(&(dyn ToSql + Sync), Type); 1] = [(&ids_vec, Type::INT8_ARRAY)];
+    let p2: [(&(dyn ToSql + Sync), Type); 2] =
+        [(&ids_vec, Type::INT8_ARRAY), (&dtm_margin, Type::FLOAT8)];
     let (fps, pts, dtm) = tokio::try_join!(
-        client.query(INPUTS_FOOTPRINT, &p1),
-        client.query(INPUTS_POINTS, &p1),
-        client.query(INPUTS_DTM, &p2),
+        client.query_typed(INPUTS_FOOTPRINT, &p1),
+        client.query_typed(INPUTS_POINTS, &p1),
+        client.query_typed(INPUTS_DTM, &p2),
     )
     .map_err(DbError::query("loading building inputs"))?;
 

@@ -1,6 +1,10 @@
 //! The job queue: claim, heartbeat, fail, release, rescue and status, one SQL statement
 //! each (`sql/job_*.sql`).
 //!
+//! Statements go out with `query_typed` (parameter types given, unnamed statement):
+//! one round trip each instead of prepare + execute, and no named prepared statements,
+//! so they also work through a transaction-pooling PgBouncer.
+//!
 //! Every statement that changes a running job presents the lease token it was claimed
 //! with and touches the row only while that token is current, so a worker whose lease
 //! was rescued or requeued can never overwrite newer work (fencing). Completion lives in
@@ -11,6 +15,7 @@
 
 use std::time::Duration;
 
+use tokio_postgres::types::{ToSql, Type};
 use tokio_postgres::Client;
 
 use super::DbError;
@@ -27,7 +32,6 @@ const JOB_REPROCESS_IDS: &str = include_str!("../../sql/job_reprocess_ids.sql");
 const JOB_REPROCESS_BBOX: &str = include_str!("../../sql/job_reprocess_bbox.sql");
 const JOB_REPROCESS_FAILED: &str = include_str!("../../sql/job_reprocess_failed.sql");
 const JOB_REPROCESS_ALL: &str = include_str!("../../sql/job_reprocess_all.sql");
-pub(crate) const JOB_COMPLETE: &str = include_str!("../../sql/job_complete.sql");
 
 /// The channel `tetto.queue_footprints` notifies when jobs become pending.
 pub const CHANNEL: &str = "tetto_jobs";
@@ -139,9 +143,14 @@ pub async fn claim(
     max_attempts: Option<i32>,
 ) -> Result<Vec<Claim>, DbError> {
     let rows = client
-        .query(
+        .query_typed(
             JOB_CLAIM,
-            &[&owner, &(limit as i64), &lease.as_secs_f64(), &max_attempts],
+            &[
+                (&owner, Type::TEXT),
+                (&(limit as i64), Type::INT8),
+                (&lease.as_secs_f64(), Type::FLOAT8),
+                (&max_attempts, Type::INT4),
+            ],
         )
         .await
         .map_err(DbError::query("claiming jobs"))?;
@@ -178,7 +187,14 @@ pub async fn heartbeat(
     }
     let (ids, tokens) = split(leases);
     let rows = client
-        .query(JOB_HEARTBEAT, &[&ids, &tokens, &lease.as_secs_f64()])
+        .query_typed(
+            JOB_HEARTBEAT,
+            &[
+                (&ids, Type::INT8_ARRAY),
+                (&tokens, Type::INT8_ARRAY),
+                (&lease.as_secs_f64(), Type::FLOAT8),
+            ],
+        )
         .await
         .map_err(DbError::query("extending leases"))?;
     let mut held: Vec<i64> = rows.iter().map(|r| r.get(0)).collect();
@@ -192,7 +208,7 @@ pub async fn fail(client: &Client, failures: &[Failure]) -> Result<Vec<FailOutco
         return Ok(Vec::new());
     }
     let rows = client
-        .query(JOB_FAIL, &fail_params(failures).as_refs())
+        .query_typed(JOB_FAIL, &fail_params(failures).typed())
         .await
         .map_err(DbError::query("recording failed jobs"))?;
     Ok(fail_outcomes(failures, &rows))
@@ -208,13 +224,13 @@ pub(crate) struct FailParams {
 }
 
 impl FailParams {
-    pub(crate) fn as_refs(&self) -> [&(dyn tokio_postgres::types::ToSql + Sync); 5] {
+    pub(crate) fn typed(&self) -> [(&(dyn ToSql + Sync), Type); 5] {
         [
-            &self.ids,
-            &self.tokens,
-            &self.errors,
-            &self.permanent,
-            &self.backoff,
+            (&self.ids, Type::INT8_ARRAY),
+            (&self.tokens, Type::INT8_ARRAY),
+            (&self.errors, Type::TEXT_ARRAY),
+            (&self.permanent, Type::BOOL_ARRAY),
+            (&self.backoff, Type::FLOAT8_ARRAY),
         ]
     }
 }
@@ -235,7 +251,7 @@ pub(crate) fn fail_outcomes(
 ) -> Vec<FailOutcome> {
     let states: std::collections::BTreeMap<i64, String> = rows
         .iter()
-        .map(|r| (r.get::<_, i64>(0), r.get::<_, JobState>(1).0))
+        .map(|r| (r.get::<_, i64>(0), r.get::<_, String>(1)))
         .collect();
     failures
         .iter()
@@ -256,7 +272,10 @@ pub async fn release(client: &Client, leases: &[Lease]) -> Result<Vec<i64>, DbEr
     }
     let (ids, tokens) = split(leases);
     let rows = client
-        .query(JOB_RELEASE, &[&ids, &tokens])
+        .query_typed(
+            JOB_RELEASE,
+            &[(&ids, Type::INT8_ARRAY), (&tokens, Type::INT8_ARRAY)],
+        )
         .await
         .map_err(DbError::query("releasing jobs"))?;
     Ok(rows.iter().map(|r| r.get(0)).collect())
@@ -266,13 +285,13 @@ pub async fn release(client: &Client, leases: &[Lease]) -> Result<Vec<i64>, DbEr
 /// ("lease expired N times") when they have used all their attempts. At most `limit`.
 pub async fn rescue_stuck(client: &Client, limit: usize) -> Result<Rescued, DbError> {
     let rows = client
-        .query(JOB_RESCUE_STUCK, &[&(limit as i64)])
+        .query_typed(JOB_RESCUE_STUCK, &[(&(limit as i64), Type::INT8)])
         .await
         .map_err(DbError::query("rescuing expired leases"))?;
     let mut out = Rescued::default();
     for r in &rows {
         let id: i64 = r.get(0);
-        if r.get::<_, JobState>(1).0 == "failed" {
+        if r.get::<_, &str>(1) == "failed" {
             out.failed.push(id);
         } else {
             out.requeued.push(id);
@@ -286,7 +305,7 @@ pub async fn rescue_stuck(client: &Client, limit: usize) -> Result<Rescued, DbEr
 /// Whether any job is pending (now or after a backoff) or running.
 pub async fn remaining(client: &Client) -> Result<bool, DbError> {
     Ok(client
-        .query_one(JOB_REMAINING, &[])
+        .query_typed_one(JOB_REMAINING, &[])
         .await
         .map_err(DbError::query("counting remaining jobs"))?
         .get(0))
@@ -295,10 +314,10 @@ pub async fn remaining(client: &Client) -> Result<bool, DbError> {
 /// Counts per state, the completion rate and the `top` commonest errors.
 pub async fn status(client: &Client, top: usize) -> Result<QueueStatus, DbError> {
     let top = top as i64;
-    let p: [&(dyn tokio_postgres::types::ToSql + Sync); 1] = [&top];
+    let p: [(&(dyn ToSql + Sync), Type); 1] = [(&top, Type::INT8)];
     let (counts, errors) = tokio::try_join!(
-        client.query_one(JOB_STATUS, &[]),
-        client.query(JOB_STATUS_ERRORS, &p),
+        client.query_typed_one(JOB_STATUS, &[]),
+        client.query_typed(JOB_STATUS_ERRORS, &p),
     )
     .map_err(DbError::query("reading the queue status"))?;
     Ok(QueueStatus {
@@ -329,15 +348,30 @@ pub async fn reprocess(
     what: &Selection,
     params: Option<&serde_json::Value>,
 ) -> Result<i32, DbError> {
+    let p = (&params as &(dyn ToSql + Sync), Type::JSONB);
     let row = match what {
-        Selection::Ids(ids) => client.query_one(JOB_REPROCESS_IDS, &[ids, &params]).await,
-        Selection::Bbox([x0, y0, x1, y1]) => {
+        Selection::Ids(ids) => {
             client
-                .query_one(JOB_REPROCESS_BBOX, &[x0, y0, x1, y1, &params])
+                .query_typed_one(JOB_REPROCESS_IDS, &[(ids, Type::INT8_ARRAY), p])
                 .await
         }
-        Selection::Failed => client.query_one(JOB_REPROCESS_FAILED, &[&params]).await,
-        Selection::All => client.query_one(JOB_REPROCESS_ALL, &[&params]).await,
+        Selection::Bbox([x0, y0, x1, y1]) => {
+            let f = Type::FLOAT8;
+            client
+                .query_typed_one(
+                    JOB_REPROCESS_BBOX,
+                    &[
+                        (x0, f.clone()),
+                        (y0, f.clone()),
+                        (x1, f.clone()),
+                        (y1, f),
+                        p,
+                    ],
+                )
+                .await
+        }
+        Selection::Failed => client.query_typed_one(JOB_REPROCESS_FAILED, &[p]).await,
+        Selection::All => client.query_typed_one(JOB_REPROCESS_ALL, &[p]).await,
     }
     .map_err(DbError::query("queueing footprints again"))?;
     Ok(row.get(0))
@@ -350,21 +384,6 @@ pub fn backoff(attempt: i32, base: Duration, cap: Duration, jitter: f64) -> Dura
     let exp = attempt.saturating_sub(1).clamp(0, 30) as u32;
     let raw = base.saturating_mul(1u32 << exp).min(cap);
     raw.mul_f64(0.5 + jitter.clamp(0.0, 1.0) / 2.0)
-}
-
-/// `tetto.job_state` read as its label.
-struct JobState(String);
-
-impl<'a> tokio_postgres::types::FromSql<'a> for JobState {
-    fn from_sql(
-        _ty: &tokio_postgres::types::Type,
-        raw: &'a [u8],
-    ) -> Result<Self, Box<dyn std::error::Error + Sync + Send>> {
-        Ok(JobState(std::str::from_utf8(raw)?.to_string()))
-    }
-    fn accepts(ty: &tokio_postgres::types::Type) -> bool {
-        ty.name() == "job_state"
-    }
 }
 
 #[cfg(test)]

@@ -1,23 +1,20 @@
 //! Storing reconstructed models: the [`BuildingModel`] a reconstructor returns, its
-//! EWKB encoding, and [`finish`], which writes buildings and surfaces and settles their
-//! jobs in one token-checked transaction.
+//! EWKB encoding, and [`finish`], which writes buildings and surfaces together with their
+//! jobs' completion in one token-checked statement.
 //!
 //! The EWKB writer here is small and private to the store (MultiPolygonZ and PolygonZ
 //! with SRID); `geom::wkb` is being written elsewhere and the two should be merged when
 //! it lands. Callers: `worker` (finishing a batch).
 
 use nalgebra::{Point3, Vector3};
+use tokio_postgres::types::{ToSql, Type};
 use tokio_postgres::Client;
 
-use super::queue::{
-    fail_outcomes, fail_params, FailOutcome, Failure, Lease, JOB_COMPLETE, JOB_FAIL,
-};
+use super::queue::{fail_outcomes, fail_params, FailOutcome, Failure, Lease, JOB_FAIL};
 use super::DbError;
 use crate::geom::{Face, Solid, SurfaceKind};
 
-const BUILDING_UPSERT: &str = include_str!("../../sql/building_upsert.sql");
-const SURFACE_DELETE: &str = include_str!("../../sql/surface_delete.sql");
-const SURFACE_INSERT: &str = include_str!("../../sql/surface_insert.sql");
+const BUILDING_STORE: &str = include_str!("../../sql/building_store.sql");
 
 /// The version written to `building.tetto_version`.
 pub const TETTO_VERSION: &str = env!("CARGO_PKG_VERSION");
@@ -241,67 +238,59 @@ pub struct FinishReport {
     pub failures: Vec<(i64, FailOutcome)>,
 }
 
-/// Stores models and records failures in ONE transaction: marks jobs done (only those
-/// whose token is still current), writes their building rows and replaces their
-/// surfaces, and records the failed attempts. A model whose lease was lost writes
-/// nothing and is reported in `lost`.
+/// Stores models and records failures. Each model is written with its job's completion
+/// in one statement (`building_store.sql`), so atomically, and only while its lease is
+/// current; a model whose lease was lost writes nothing and is reported in `lost`.
+/// The failures go in a second statement, pipelined with the first: one round trip.
 pub async fn finish(
-    client: &mut Client,
+    client: &Client,
     srid: i32,
     done: &[Finished],
     failures: &[Failure],
 ) -> Result<FinishReport, DbError> {
-    let tx = client
-        .transaction()
-        .await
-        .map_err(DbError::query("starting the finish transaction"))?;
-    let mut report = FinishReport::default();
-    if !done.is_empty() {
-        let ids: Vec<i64> = done.iter().map(|d| d.lease.footprint_id).collect();
-        let tokens: Vec<i64> = done.iter().map(|d| d.lease.token).collect();
-        let rows = tx
-            .query(JOB_COMPLETE, &[&ids, &tokens])
+    let store_models = async {
+        if done.is_empty() {
+            return Ok(Vec::new());
+        }
+        let b = BuildingColumns::new(done, srid);
+        let s = SurfaceColumns::new(done, srid);
+        let mut params = b.typed().to_vec();
+        params.extend(s.typed());
+        client
+            .query_typed(BUILDING_STORE, &params)
             .await
-            .map_err(DbError::query("completing jobs"))?;
-        let held: std::collections::BTreeSet<i64> = rows.iter().map(|r| r.get(0)).collect();
-        let (keep, lost): (Vec<&Finished>, Vec<&Finished>) = done
-            .iter()
-            .partition(|d| held.contains(&d.lease.footprint_id));
-        report.lost = lost.iter().map(|d| d.lease.footprint_id).collect();
-        if !keep.is_empty() {
-            let b = BuildingColumns::new(&keep, srid);
-            let s = SurfaceColumns::new(&keep, srid);
-            tx.execute(BUILDING_UPSERT, &b.as_refs())
-                .await
-                .map_err(DbError::query("writing buildings"))?;
-            tx.execute(SURFACE_DELETE, &[&b.id])
-                .await
-                .map_err(DbError::query("deleting old surfaces"))?;
-            tx.execute(SURFACE_INSERT, &s.as_refs())
-                .await
-                .map_err(DbError::query("writing surfaces"))?;
-            report.stored = b.id.clone();
+            .map_err(DbError::query("storing buildings"))
+    };
+    let record_failures = async {
+        if failures.is_empty() {
+            return Ok(Vec::new());
+        }
+        client
+            .query_typed(JOB_FAIL, &fail_params(failures).typed())
+            .await
+            .map_err(DbError::query("recording failed jobs"))
+    };
+    let (stored, failed) = tokio::try_join!(store_models, record_failures)?;
+    let held: std::collections::BTreeSet<(i64, i64)> =
+        stored.iter().map(|r| (r.get(0), r.get(1))).collect();
+    let mut report = FinishReport::default();
+    for d in done {
+        let id = d.lease.footprint_id;
+        if held.contains(&(id, d.lease.token)) {
+            report.stored.push(id);
+        } else {
+            report.lost.push(id);
         }
     }
-    if !failures.is_empty() {
-        let rows = tx
-            .query(JOB_FAIL, &fail_params(failures).as_refs())
-            .await
-            .map_err(DbError::query("recording failed jobs"))?;
-        let outcomes = fail_outcomes(failures, &rows);
-        report.failures = failures
-            .iter()
-            .map(|f| f.lease.footprint_id)
-            .zip(outcomes)
-            .collect();
-    }
-    tx.commit()
-        .await
-        .map_err(DbError::query("committing the finish transaction"))?;
+    report.failures = failures
+        .iter()
+        .map(|f| f.lease.footprint_id)
+        .zip(fail_outcomes(failures, &failed))
+        .collect();
     Ok(report)
 }
 
-/// Column arrays for `building_upsert.sql`.
+/// Building column arrays for `building_store.sql` ($1..$28).
 struct BuildingColumns {
     id: Vec<i64>,
     lod: Vec<&'static str>,
@@ -334,7 +323,7 @@ struct BuildingColumns {
 }
 
 impl BuildingColumns {
-    fn new(items: &[&Finished], srid: i32) -> BuildingColumns {
+    fn new(items: &[Finished], srid: i32) -> BuildingColumns {
         let a = |f: &dyn Fn(&BuildingAttrs) -> Option<f64>| -> Vec<Option<f64>> {
             items.iter().map(|d| f(&d.model.attrs)).collect()
         };
@@ -389,44 +378,45 @@ impl BuildingColumns {
         }
     }
 
-    fn as_refs(&self) -> [&(dyn tokio_postgres::types::ToSql + Sync); 28] {
+    fn typed(&self) -> [(&(dyn ToSql + Sync), Type); 28] {
+        use Type as T;
         [
-            &self.id,
-            &self.lod,
-            &self.geom,
-            &self.g12,
-            &self.g13,
-            &self.g22,
-            &self.lod_reason,
-            &self.roof_type,
-            &self.roof_planes,
-            &self.ground_height,
-            &self.ground_source,
-            &self.base_mode,
-            &self.dtm_filled,
-            &self.h_min,
-            &self.h_50p,
-            &self.h_70p,
-            &self.h_max,
-            &self.volume,
-            &self.roof_area,
-            &self.rmse,
-            &self.point_count,
-            &self.point_density,
-            &self.valid,
-            &self.codes,
-            &self.params_hash,
-            &self.version,
-            &self.elapsed_ms,
-            &self.token,
+            (&self.id, T::INT8_ARRAY),
+            (&self.lod, T::TEXT_ARRAY),
+            (&self.geom, T::BYTEA_ARRAY),
+            (&self.g12, T::BYTEA_ARRAY),
+            (&self.g13, T::BYTEA_ARRAY),
+            (&self.g22, T::BYTEA_ARRAY),
+            (&self.lod_reason, T::TEXT_ARRAY),
+            (&self.roof_type, T::TEXT_ARRAY),
+            (&self.roof_planes, T::INT4_ARRAY),
+            (&self.ground_height, T::FLOAT8_ARRAY),
+            (&self.ground_source, T::TEXT_ARRAY),
+            (&self.base_mode, T::TEXT_ARRAY),
+            (&self.dtm_filled, T::INT4_ARRAY),
+            (&self.h_min, T::FLOAT8_ARRAY),
+            (&self.h_50p, T::FLOAT8_ARRAY),
+            (&self.h_70p, T::FLOAT8_ARRAY),
+            (&self.h_max, T::FLOAT8_ARRAY),
+            (&self.volume, T::FLOAT8_ARRAY),
+            (&self.roof_area, T::FLOAT8_ARRAY),
+            (&self.rmse, T::FLOAT8_ARRAY),
+            (&self.point_count, T::INT4_ARRAY),
+            (&self.point_density, T::FLOAT8_ARRAY),
+            (&self.valid, T::BOOL_ARRAY),
+            (&self.codes, T::TEXT_ARRAY),
+            (&self.params_hash, T::TEXT_ARRAY),
+            (&self.version, T::TEXT_ARRAY),
+            (&self.elapsed_ms, T::FLOAT8_ARRAY),
+            (&self.token, T::INT8_ARRAY),
         ]
     }
 }
 
-/// Column arrays for `surface_insert.sql`: one row per face of each best solid.
+/// Face column arrays for `building_store.sql` ($29..$36): one per face of each best solid.
 struct SurfaceColumns {
     id: Vec<i64>,
-    lod: Vec<&'static str>,
+    token: Vec<i64>,
     face: Vec<i32>,
     kind: Vec<&'static str>,
     geom: Vec<Vec<u8>>,
@@ -436,11 +426,11 @@ struct SurfaceColumns {
 }
 
 impl SurfaceColumns {
-    fn new(items: &[&Finished], srid: i32) -> SurfaceColumns {
+    fn new(items: &[Finished], srid: i32) -> SurfaceColumns {
         let n: usize = items.iter().map(|d| d.model.solid.faces.len()).sum();
         let mut c = SurfaceColumns {
             id: Vec::with_capacity(n),
-            lod: Vec::with_capacity(n),
+            token: Vec::with_capacity(n),
             face: Vec::with_capacity(n),
             kind: Vec::with_capacity(n),
             geom: Vec::with_capacity(n),
@@ -458,7 +448,7 @@ impl SurfaceColumns {
                 .enumerate()
             {
                 c.id.push(d.lease.footprint_id);
-                c.lod.push(d.model.lod.as_str());
+                c.token.push(d.lease.token);
                 c.face.push(i as i32);
                 c.kind.push(face.kind.as_str());
                 c.geom.push(ewkb_polygon_z(face, srid));
@@ -470,16 +460,16 @@ impl SurfaceColumns {
         c
     }
 
-    fn as_refs(&self) -> [&(dyn tokio_postgres::types::ToSql + Sync); 8] {
+    fn typed(&self) -> [(&(dyn ToSql + Sync), Type); 8] {
         [
-            &self.id,
-            &self.lod,
-            &self.face,
-            &self.kind,
-            &self.geom,
-            &self.area,
-            &self.slope,
-            &self.azimuth,
+            (&self.id, Type::INT8_ARRAY),
+            (&self.token, Type::INT8_ARRAY),
+            (&self.face, Type::INT4_ARRAY),
+            (&self.kind, Type::TEXT_ARRAY),
+            (&self.geom, Type::BYTEA_ARRAY),
+            (&self.area, Type::FLOAT8_ARRAY),
+            (&self.slope, Type::FLOAT8_ARRAY),
+            (&self.azimuth, Type::FLOAT8_ARRAY),
         ]
     }
 }

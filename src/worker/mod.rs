@@ -14,8 +14,8 @@
 //!   Skipped with `poll_only` (transaction-pooling PgBouncer).
 //! - the **ticker**: every heartbeat interval extends all leases in hand (one
 //!   statement) and rescues expired leases of any worker (`job_rescue_stuck`).
-//! - the **finisher**: drains finished buildings and writes them with their job
-//!   completion in one token-checked transaction per group ([`crate::db::store::finish`]).
+//! - the **finisher**: drains finished buildings and writes each group with its jobs'
+//!   completion in one token-checked statement ([`crate::db::store::finish`]).
 //!
 //! A building that fails, panics or overruns its time limit is recorded on its job and
 //! the worker goes on. Lost connections are reopened with exponential backoff.
@@ -27,7 +27,7 @@ mod listen;
 pub mod shutdown;
 pub mod testhooks;
 
-use std::collections::BTreeMap;
+use std::collections::BTreeSet;
 use std::panic::AssertUnwindSafe;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
@@ -170,9 +170,10 @@ struct Shared {
     cfg: WorkConfig,
     owner: String,
     srid: i32,
-    /// Leases in hand, footprint -> token. A std Mutex: held for map operations only,
-    /// never across an await.
-    in_hand: Mutex<BTreeMap<i64, i64>>,
+    /// Leases in hand. A footprint may appear under two tokens when its job was
+    /// rescued and claimed here again while the first attempt still runs. A std Mutex:
+    /// held for set operations only, never across an await.
+    in_hand: Mutex<BTreeSet<Lease>>,
     /// Signalled when the finisher frees room in hand.
     room: Notify,
     /// Signalled by NOTIFY tetto_jobs and by rescues.
@@ -190,23 +191,15 @@ impl Shared {
     }
 
     fn leases(&self) -> Vec<Lease> {
-        self.in_hand.lock().map_or_else(
-            |_| Vec::new(),
-            |m| {
-                m.iter()
-                    .map(|(&footprint_id, &token)| Lease {
-                        footprint_id,
-                        token,
-                    })
-                    .collect()
-            },
-        )
+        self.in_hand
+            .lock()
+            .map_or_else(|_| Vec::new(), |m| m.iter().copied().collect())
     }
 
-    fn settle(&self, ids: impl IntoIterator<Item = i64>) {
+    fn settle(&self, leases: impl IntoIterator<Item = Lease>) {
         if let Ok(mut m) = self.in_hand.lock() {
-            for id in ids {
-                m.remove(&id);
+            for l in leases {
+                m.remove(&l);
             }
         }
         self.room.notify_waiters();
@@ -254,7 +247,7 @@ pub async fn run<R: Reconstruct>(
     let shared = Arc::new(Shared {
         owner: queue::worker_id(),
         srid,
-        in_hand: Mutex::new(BTreeMap::new()),
+        in_hand: Mutex::new(BTreeSet::new()),
         room: Notify::new(),
         wake: Notify::new(),
         claimed: AtomicU64::new(0),
@@ -387,7 +380,7 @@ async fn claim_loop<R: Reconstruct>(
             .fetch_add(claims.len() as u64, Ordering::Relaxed);
         if let Ok(mut m) = shared.in_hand.lock() {
             for c in &claims {
-                m.insert(c.lease.footprint_id, c.lease.token);
+                m.insert(c.lease);
             }
         }
         tracing::debug!(n = claims.len(), "claimed");
@@ -595,7 +588,7 @@ async fn finisher(
                 if client.as_ref().is_none_or(|c| c.is_closed()) {
                     client = conn::connect_backoff(&target, "finish", &mut hard).await;
                 }
-                let Some(c) = client.as_mut() else { return };
+                let Some(c) = client.as_ref() else { return };
                 match write_group(c, &shared, &g).await {
                     Ok(()) => {
                         retry.reset();
@@ -629,7 +622,7 @@ async fn finisher(
                             }
                             other => {
                                 tracing::error!(footprint_id = other.lease().footprint_id, error = %e, "cannot record the job's outcome; its lease will expire");
-                                shared.settle([other.lease().footprint_id]);
+                                shared.settle([other.lease()]);
                             }
                         }
                         break;
@@ -641,7 +634,7 @@ async fn finisher(
 }
 
 async fn write_group(
-    client: &mut tokio_postgres::Client,
+    client: &tokio_postgres::Client,
     shared: &Shared,
     group: &[Outcome],
 ) -> Result<(), DbError> {
@@ -699,7 +692,7 @@ async fn write_group(
     if !report.stored.is_empty() {
         tracing::debug!(n = report.stored.len(), "stored");
     }
-    shared.settle(group.iter().map(|o| o.lease().footprint_id));
+    shared.settle(group.iter().map(Outcome::lease));
     Ok(())
 }
 

@@ -76,3 +76,19 @@ impl<R: Reconstruct> Reconstruct for TestHooks<R> {
         self.inner.reconstruct(input, params)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hooks_parse_and_unknown_words_are_refused() {
+        let h = TestHooks::parse((), "attrs, sleep-ms=250").unwrap();
+        assert!(h.attrs);
+        assert_eq!(h.sleep, Duration::from_millis(250));
+        assert!(TestHooks::parse((), "panic")
+            .unwrap_err()
+            .contains("unknown hook 'panic'"));
+        assert!(TestHooks::parse((), "sleep-ms=x").is_err());
+    }
+}
