@@ -6,8 +6,11 @@
 pub mod cluster;
 pub mod connect;
 pub mod import;
+pub mod inputs;
 pub mod migrate;
 pub mod points;
+pub mod queue;
+pub mod store;
 pub mod tls;
 
 pub use connect::DbTarget;
