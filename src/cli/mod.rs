@@ -2,6 +2,7 @@
 //! calling the library. Errors are `anyhow` here and only here.
 
 mod db;
+mod qgis;
 
 use std::process::ExitCode;
 
@@ -43,6 +44,12 @@ enum Command {
     /// Set up and manage the database schema.
     #[command(subcommand)]
     Db(db::DbCommand),
+    /// Write a QGIS project (.qgs) that opens the results from this database.
+    ///
+    /// Layers: buildings (3D solids), surfaces (roofs by slope), roofs by azimuth and
+    /// footprints, refreshed on NOTIFY qgis. The project holds host, port, database and
+    /// user, never the password (QGIS asks, or uses PGPASSWORD or ~/.pgpass).
+    QgisProject(qgis::QgisProjectArgs),
 }
 
 /// Parses the command line and runs the command.
@@ -52,6 +59,7 @@ pub fn run() -> anyhow::Result<ExitCode> {
     let global = Global { db: cli.db };
     match cli.command {
         Command::Db(cmd) => db::run(&global, cmd),
+        Command::QgisProject(args) => qgis::run(&global, args),
     }
 }
 

@@ -7,3 +7,4 @@ pub mod geotiff;
 pub mod las;
 pub mod obj;
 pub mod pgraster;
+pub mod qgis_project;

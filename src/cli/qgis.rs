@@ -1,0 +1,192 @@
+//! `tetto qgis-project OUT.qgs`: a QGIS project opening the results from the database
+//! this command connects to.
+//!
+//! Reads the SRID (`tetto.settings`), its definition (`spatial_ref_sys`) and the extent
+//! of the results (else of the footprints), then hands them to
+//! [`crate::io::qgis_project`]. The project names host, port, database and user, never
+//! the password.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::{bail, Context};
+use clap::Args;
+use tokio_postgres::config::{Host, SslMode};
+
+use super::{runtime, Global};
+use crate::db::DbTarget;
+use crate::io::qgis_project::{project_xml, Crs, Extent, PgSource, QgisProject};
+
+#[derive(Debug, Args)]
+pub(crate) struct QgisProjectArgs {
+    /// The project file to write (.qgs).
+    out: PathBuf,
+    /// Project title (default: "tetto: DBNAME").
+    #[arg(long)]
+    title: Option<String>,
+}
+
+const SQL_CRS: &str =
+    "SELECT s.srid, coalesce(r.auth_name, 'EPSG'), coalesce(r.auth_srid, s.srid), \
+     coalesce(r.proj4text, ''), coalesce(r.srtext, ''), r.srid IS NOT NULL \
+     FROM tetto.settings s LEFT JOIN spatial_ref_sys r ON r.srid = s.srid";
+
+/// Exact extent of a table's geometries (a full scan, but of a GiST-indexed column, and
+/// only once per project).
+fn sql_extent(table: &str) -> String {
+    format!(
+        "SELECT ST_XMin(e), ST_YMin(e), ST_XMax(e), ST_YMax(e) \
+         FROM (SELECT ST_Extent(geom) AS e FROM tetto.{table}) x WHERE e IS NOT NULL"
+    )
+}
+
+pub(crate) fn run(global: &Global, args: QgisProjectArgs) -> anyhow::Result<ExitCode> {
+    let target = global.target()?;
+    let project = runtime()?.block_on(read_project(&target, args.title))?;
+    std::fs::write(&args.out, project_xml(&project))
+        .with_context(|| format!("writing {}", args.out.display()))?;
+    tracing::info!(
+        path = %args.out.display(),
+        srid = project.crs.srid,
+        db = %target,
+        "QGIS project written"
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+async fn read_project(target: &DbTarget, title: Option<String>) -> anyhow::Result<QgisProject> {
+    let client = target.connect().await?;
+    let has_schema = client
+        .query_one("SELECT to_regclass('tetto.settings') IS NOT NULL", &[])
+        .await
+        .with_context(|| format!("reading the schema of {target}"))?;
+    if !has_schema.get::<_, bool>(0) {
+        bail!("{target}: the tetto schema is missing: run `tetto db migrate --srid N` first");
+    }
+    let row = client
+        .query_one(SQL_CRS, &[])
+        .await
+        .with_context(|| format!("reading the SRID of {target}"))?;
+    let srid: i32 = row.get(0);
+    if !row.get::<_, bool>(5) {
+        bail!("{target}: SRID {srid} of tetto.settings is not in spatial_ref_sys");
+    }
+    let wkt: String = row.get(4);
+    let auth_name: String = row.get(1);
+    let auth_srid: i32 = row.get(2);
+    let description = wkt_name(&wkt).unwrap_or_else(|| format!("{auth_name}:{auth_srid}"));
+    let crs = Crs {
+        srid,
+        auth_name,
+        auth_srid,
+        proj4: row.get(3),
+        wkt,
+        description,
+    };
+    let mut extent = None;
+    for table in ["building", "footprint"] {
+        let rows = client
+            .query(&sql_extent(table), &[])
+            .await
+            .with_context(|| format!("reading the extent of tetto.{table} in {target}"))?;
+        if let Some(r) = rows.first() {
+            extent = Some(pad(Extent {
+                xmin: r.get(0),
+                ymin: r.get(1),
+                xmax: r.get(2),
+                ymax: r.get(3),
+            }));
+            break;
+        }
+    }
+    Ok(QgisProject {
+        title: title.unwrap_or_else(|| format!("tetto: {}", target.dbname())),
+        source: pg_source(target),
+        crs,
+        extent,
+    })
+}
+
+/// The connection keywords QGIS needs, from the target; the password stays behind.
+fn pg_source(target: &DbTarget) -> PgSource {
+    let config = target.config();
+    let host = config.get_hosts().first().map(|h| match h {
+        Host::Tcp(s) => s.clone(),
+        #[cfg(unix)]
+        Host::Unix(p) => p.display().to_string(),
+    });
+    let sslmode = match config.get_ssl_mode() {
+        SslMode::Disable => Some("disable".to_string()),
+        SslMode::Require => Some("require".to_string()),
+        _ => None,
+    };
+    PgSource {
+        host,
+        port: config.get_ports().first().copied().unwrap_or(5432),
+        dbname: target.dbname().to_string(),
+        user: config.get_user().map(str::to_string),
+        sslmode,
+    }
+}
+
+/// The name in a WKT definition: `PROJCS["Amersfoort / RD New",...` gives the quoted
+/// string.
+fn wkt_name(wkt: &str) -> Option<String> {
+    let start = wkt.find('"')? + 1;
+    let len = wkt[start..].find('"')?;
+    Some(wkt[start..start + len].to_string()).filter(|s| !s.is_empty())
+}
+
+/// Five percent margin around the data, at least 10 units, so a single building does
+/// not fill the window edge to edge.
+fn pad(e: Extent) -> Extent {
+    let m = (0.05 * (e.xmax - e.xmin).max(e.ymax - e.ymin)).max(10.0);
+    Extent {
+        xmin: e.xmin - m,
+        ymin: e.ymin - m,
+        xmax: e.xmax + m,
+        ymax: e.ymax + m,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_source_keeps_host_port_db_user_and_drops_the_password() {
+        let t = DbTarget::parse("postgres://alice:s3cret@db.example:6543/city?sslmode=disable")
+            .unwrap();
+        let s = pg_source(&t);
+        assert_eq!(
+            s,
+            PgSource {
+                host: Some("db.example".to_string()),
+                port: 6543,
+                dbname: "city".to_string(),
+                user: Some("alice".to_string()),
+                sslmode: Some("disable".to_string()),
+            }
+        );
+    }
+
+    #[test]
+    fn wkt_name_is_the_first_quoted_string() {
+        assert_eq!(
+            wkt_name("PROJCS[\"Amersfoort / RD New\",GEOGCS[\"Amersfoort\"]]").as_deref(),
+            Some("Amersfoort / RD New")
+        );
+        assert_eq!(wkt_name(""), None);
+    }
+
+    #[test]
+    fn a_single_building_gets_a_margin_of_at_least_ten_metres() {
+        let e = pad(Extent {
+            xmin: 0.0,
+            ymin: 0.0,
+            xmax: 8.0,
+            ymax: 6.0,
+        });
+        assert_eq!((e.xmin, e.ymax), (-10.0, 16.0));
+    }
+}
