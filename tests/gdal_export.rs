@@ -12,7 +12,6 @@
 //! Without them the tests say so and pass, except under `CI=true` where they fail.
 
 mod common;
-#[allow(dead_code)]
 #[path = "qgis_fixture.rs"]
 mod fixture;
 

@@ -8,7 +8,6 @@
 //! where they fail.
 
 mod common;
-#[allow(dead_code)]
 #[path = "qgis_fixture.rs"]
 mod fixture;
 
@@ -184,8 +183,8 @@ async fn qgis_opens_buildings_and_surfaces_from_the_database_and_the_generated_p
     );
 }
 
-/// Renders the street for the README; with `TETTO_UPDATE_DOCS_IMG=1` the picture is
-/// copied to docs/img/buildings.png.
+/// Renders an oblique view of the street for the README (tests/clients/qgis_picture.py);
+/// with `TETTO_UPDATE_DOCS_IMG=1` the picture is copied to docs/img/buildings.png.
 #[tokio::test(flavor = "multi_thread")]
 async fn qgis_renders_the_readme_picture_of_the_street() {
     if !pyqgis_available() {
@@ -193,9 +192,28 @@ async fn qgis_renders_the_readme_picture_of_the_street() {
     }
     let (db, street) = street_db().await;
     let dir = tempfile::tempdir().expect("tempdir");
-    let summary = run_qgis_check(&db, &street, dir.path(), [900, 600]);
-    let png = PathBuf::from(summary["png"].as_str().unwrap_or_default());
-    let size = std::fs::metadata(&png).expect("rendered map").len();
+    run_qgis_check(&db, &street, dir.path(), [900, 600]);
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/clients/qgis_picture.py");
+    let out = Command::new(PYTHON)
+        .arg(script)
+        .arg(dir.path().join("spec.json"))
+        .env("QT_QPA_PLATFORM", "offscreen")
+        .env("XDG_RUNTIME_DIR", dir.path())
+        .env("HOME", dir.path())
+        .output()
+        .expect("running qgis_picture.py");
+    assert!(
+        out.status.success(),
+        "qgis_picture.py: {}",
+        output_text(&out)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let summary: serde_json::Value = serde_json::from_str(stdout.lines().last().unwrap_or(""))
+        .unwrap_or_else(|e| panic!("qgis_picture.py output {stdout:?}: {e}"));
+    let (roofs, walls, grounds) = fixture::face_counts(&street);
+    assert_eq!(summary["features"], roofs + walls + grounds, "{summary}");
+    let png = dir.path().join("oblique.png");
+    let size = std::fs::metadata(&png).expect("the oblique picture").len();
     assert!(size <= 300 * 1024, "the picture is {size} bytes");
     if std::env::var("TETTO_UPDATE_DOCS_IMG").as_deref() == Ok("1") {
         let dest = concat!(env!("CARGO_MANIFEST_DIR"), "/docs/img/buildings.png");

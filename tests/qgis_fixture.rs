@@ -223,44 +223,53 @@ pub fn footprint_wkt(b: &Building) -> String {
     format!("MULTIPOLYGON ((({})))", pts.join(","))
 }
 
-/// A small street in EPSG:28992 (Rijksdriehoek) near Delft: two gable houses, a hip
-/// house and a flat block.
+/// A small street in EPSG:28992 (Rijksdriehoek) near Delft: a steep and a medium gable
+/// house, a hip house, a flat block and a shed with a shallow roof: one roof slope
+/// class each.
 pub fn street() -> Vec<Building> {
     let (x, y) = (84_900.0, 447_500.0);
-    vec![
-        house(
+    // (ref, offset, size, ground, eave height, roof)
+    let houses = [
+        (
             "G1",
-            (x, y),
+            (0.0, 0.0),
             (10.0, 8.0),
             1.0,
             3.0,
             Roof::Gable { ridge: 8.0 },
         ),
-        house(
+        (
             "G2",
-            (x + 13.0, y),
+            (13.0, 0.0),
             (9.0, 9.0),
             1.2,
             5.5,
             Roof::Gable { ridge: 8.5 },
         ),
-        house(
+        (
             "H1",
-            (x, y + 14.0),
+            (0.0, 14.0),
             (12.0, 9.0),
             0.8,
             3.0,
             Roof::Hip { ridge: 7.5 },
         ),
-        house(
-            "F1",
-            (x + 16.0, y + 13.0),
-            (14.0, 11.0),
-            1.1,
-            9.0,
-            Roof::Flat,
+        ("F1", (16.0, 13.0), (14.0, 11.0), 1.1, 9.0, Roof::Flat),
+        (
+            "S1",
+            (25.0, 1.0),
+            (6.0, 6.0),
+            1.3,
+            2.5,
+            Roof::Gable { ridge: 3.3 },
         ),
-    ]
+    ];
+    houses
+        .iter()
+        .map(|&(r, (dx, dy), size, ground, eave, roof)| {
+            house(r, (x + dx, y + dy), size, ground, eave, roof)
+        })
+        .collect()
 }
 
 /// SQL inserting `buildings` as footprints, LoD2.2 results and semantic surfaces in

@@ -171,6 +171,10 @@ def main():
               f"tetto_roof_solar: renderer {solar_renderer.type()}, expected graduated")
         check(len(solar_renderer.ranges()) == 6, "tetto_roof_solar: expected 6 azimuth ranges")
         summary["layers"] = {lid: l.featureCount() for lid, l in layers.items()}
+        view = project.viewSettings().defaultViewExtent()
+        data = layers["tetto_footprint"].extent()
+        check(not view.isEmpty() and view.contains(data),
+              f"project: default view {view.toString()} does not show the data {data.toString()}")
 
         # 3. Render what the project shows (its checked layers) over the data.
         root = project.layerTreeRoot()
