@@ -54,6 +54,7 @@ async fn street_db() -> (TestDb, Vec<fixture::Building>) {
 fn host_of(db: &TestDb) -> String {
     match db.target.config().get_hosts().first() {
         Some(Host::Tcp(h)) => h.clone(),
+        #[cfg(unix)]
         Some(Host::Unix(p)) => p.display().to_string(),
         None => "localhost".to_string(),
     }

@@ -31,12 +31,15 @@ const SQL_CRS: &str =
      coalesce(r.proj4text, ''), coalesce(r.srtext, ''), r.srid IS NOT NULL \
      FROM tetto.settings s LEFT JOIN spatial_ref_sys r ON r.srid = s.srid";
 
-/// Exact extent of a table's geometries (a full scan, but of a GiST-indexed column, and
-/// only once per project).
+/// Extent of a table's geometries: the planner's estimate when the table has been
+/// analysed (instant on millions of rows), else the exact extent (a full scan, which
+/// only an unanalysed, hence new or small, table gets).
 fn sql_extent(table: &str) -> String {
     format!(
         "SELECT ST_XMin(e), ST_YMin(e), ST_XMax(e), ST_YMax(e) \
-         FROM (SELECT ST_Extent(geom) AS e FROM tetto.{table}) x WHERE e IS NOT NULL"
+         FROM (SELECT coalesce(ST_EstimatedExtent('tetto', '{table}', 'geom'), \
+                               (SELECT ST_Extent(geom) FROM tetto.{table})) AS e) x \
+         WHERE e IS NOT NULL"
     )
 }
 
