@@ -1,7 +1,7 @@
 //! QGIS (PyQGIS 3.22, headless) opens the results straight from PostGIS and through the
 //! project `tetto qgis-project` writes: geometry types, counts, attributes, CRS,
-//! renderers, 3D renderers, refresh on NOTIFY, and a rendered map that shows each roof
-//! in its slope class colour.
+//! renderers, 3D renderers, a rendered map that shows each roof in its slope class
+//! colour, and a repaint of every layer on `NOTIFY qgis`.
 //!
 //! Needs /usr/bin/python3 with the `qgis` module (Debian `python3-qgis`, installed by
 //! scripts/deps.sh). Without it the tests say so and pass, except under `CI=true`
@@ -175,6 +175,17 @@ async fn qgis_opens_buildings_and_surfaces_from_the_database_and_the_generated_p
         Some(roofs),
         "{summary}"
     );
+    for layer in [
+        "tetto_building",
+        "tetto_surface",
+        "tetto_roof_solar",
+        "tetto_footprint",
+    ] {
+        assert!(
+            summary["repaints"][layer].as_u64() >= Some(1),
+            "{layer} not repainted on NOTIFY qgis: {summary}"
+        );
+    }
     let png = PathBuf::from(summary["png"].as_str().unwrap_or_default());
     let bytes = std::fs::read(&png).expect("reading the rendered map");
     assert!(

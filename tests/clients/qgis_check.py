@@ -13,7 +13,9 @@ Checks, each failing with a message naming the layer:
 2. the project reads back (QgsProject.read): CRS, the four layers valid, types,
    counts, refresh on notification, the renderers, 3D renderers on building and surface;
 3. the project's layers render to a PNG that is not blank, and probe points on roofs
-   show their slope class colour.
+   show their slope class colour;
+4. `NOTIFY qgis` on the database repaints every project layer (and nothing does
+   before it).
 
 Prints a JSON summary on stdout; exits 1 on the first failed check.
 """
@@ -21,6 +23,7 @@ Prints a JSON summary on stdout; exits 1 on the first failed check.
 import json
 import os
 import sys
+import time
 
 from qgis.core import (
     QgsApplication,
@@ -29,6 +32,7 @@ from qgis.core import (
     QgsMapSettings,
     QgsPointXY,
     QgsProject,
+    QgsProviderRegistry,
     QgsReadWriteContext,
     QgsRectangle,
     QgsVectorLayer,
@@ -38,7 +42,7 @@ try:
     from qgis._3d import Qgs3D
 except ImportError:  # QGIS built without 3D
     Qgs3D = None
-from qgis.PyQt.QtCore import QSize
+from qgis.PyQt.QtCore import QEventLoop, QSize, QTimer
 from qgis.PyQt.QtGui import QColor, QImage
 from qgis.PyQt.QtXml import QDomDocument
 
@@ -105,6 +109,13 @@ def painted_pixels(image):
             if image.pixel(x, y) != bg:
                 n += 1
     return n
+
+
+def spin(seconds):
+    """Runs the Qt event loop for a while (notifications arrive as queued signals)."""
+    loop = QEventLoop()
+    QTimer.singleShot(int(seconds * 1000), loop.quit)
+    loop.exec_()
 
 
 def main():
@@ -203,6 +214,21 @@ def main():
             probes.append({"what": probe["what"], "rgb": got})
         summary["probes"] = probes
         summary["png"] = png
+
+        # 4. `NOTIFY qgis` (what the worker sends after each batch) repaints every layer.
+        repaints = {lid: 0 for lid in layers}
+        for lid, layer in layers.items():
+            layer.repaintRequested.connect(lambda *_, lid=lid: repaints.__setitem__(lid, repaints[lid] + 1))
+        spin(1.0)  # the provider's LISTEN starts in its own thread
+        check(not any(repaints.values()), f"notify: repaints before any NOTIFY: {repaints}")
+        conn = QgsProviderRegistry.instance().providerMetadata("postgres").createConnection(
+            layers["tetto_building"].source(), {})
+        conn.executeSql("NOTIFY qgis, 'batch committed'")
+        deadline = time.monotonic() + 10.0
+        while not all(repaints.values()) and time.monotonic() < deadline:
+            spin(0.1)
+        check(all(repaints.values()), f"notify: layers not repainted after NOTIFY qgis: {repaints}")
+        summary["repaints"] = repaints
     except CheckFailed as e:
         print(json.dumps({"error": str(e)}))
         app.exitQgis()
