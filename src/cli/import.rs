@@ -31,6 +31,45 @@ pub(crate) enum ImportCommand {
     /// Points within --buffer of a footprint are kept with it. Re-importing a file
     /// replaces its points; the footprints concerned are queued again.
     Points(PointArgs),
+    /// Import a DTM from GeoTIFF files, or build one from LiDAR ground points.
+    ///
+    /// Tiles are stored as raster2pgsql stores them (one row per tile in tetto.dtm,
+    /// with the file name). Re-importing a file replaces its tiles; the footprints under
+    /// them are queued again.
+    Dtm(DtmArgs),
+}
+
+#[derive(Debug, Args)]
+pub(crate) struct DtmArgs {
+    /// GeoTIFF files (float32/64, int16, uint16; none, DEFLATE or LZW), or with
+    /// --from-points, LAS/LAZ files.
+    #[arg(required = true)]
+    files: Vec<PathBuf>,
+    /// Build the DTM from ground-class points (a TIN, rasterised); clouds without a
+    /// ground class are filtered first (progressive morphological filter).
+    #[arg(long)]
+    from_points: bool,
+    /// Cell size of a DTM built from points, metres.
+    #[arg(long, default_value_t = 0.5)]
+    cell: f64,
+    /// EPSG code for files without one.
+    #[arg(long)]
+    srid: Option<i32>,
+    /// Tile size in cells, like raster2pgsql -t.
+    #[arg(long, default_value = "256x256", value_parser = parse_tile)]
+    tile: (usize, usize),
+}
+
+fn parse_tile(s: &str) -> Result<(usize, usize), String> {
+    let (w, h) = s
+        .split_once('x')
+        .ok_or_else(|| format!("'{s}': expected WIDTHxHEIGHT, e.g. 256x256"))?;
+    let w: usize = w.trim().parse().map_err(|_| format!("'{s}': bad width"))?;
+    let h: usize = h.trim().parse().map_err(|_| format!("'{s}': bad height"))?;
+    if w == 0 || h == 0 || w > 10_000 || h > 10_000 {
+        return Err(format!("'{s}': tile sides must be 1-10000 cells"));
+    }
+    Ok((w, h))
 }
 
 #[derive(Debug, Args)]
@@ -79,6 +118,7 @@ pub(crate) fn run(global: &Global, cmd: ImportCommand) -> anyhow::Result<ExitCod
     match cmd {
         ImportCommand::Footprints(args) => rt.block_on(import_footprints(&target, args)),
         ImportCommand::Points(args) => rt.block_on(import_points(&target, args)),
+        ImportCommand::Dtm(args) => rt.block_on(import_dtm(&target, args)),
     }
 }
 
@@ -116,14 +156,21 @@ async fn import_footprints(target: &DbTarget, args: FootprintArgs) -> anyhow::Re
         InvalidPolicy::Reject
     };
     let mut client = target.connect().await?;
-    let report = import::import_footprints(&mut client, &records, file_srid, args.reproject, policy)
-        .await
-        .with_context(|| file.clone())?;
+    let report =
+        import::import_footprints(&mut client, &records, file_srid, args.reproject, policy)
+            .await
+            .with_context(|| file.clone())?;
     for n in &report.repaired {
-        println!("{file}: feature {} ('{}') repaired: {}", n.index, n.reference, n.reason);
+        println!(
+            "{file}: feature {} ('{}') repaired: {}",
+            n.index, n.reference, n.reason
+        );
     }
     for n in &report.skipped {
-        println!("{file}: feature {} ('{}') skipped: {}", n.index, n.reference, n.reason);
+        println!(
+            "{file}: feature {} ('{}') skipped: {}",
+            n.index, n.reference, n.reason
+        );
     }
     println!(
         "{file}: {} footprints: {} new, {} updated, {} unchanged{}{}",
@@ -131,8 +178,16 @@ async fn import_footprints(target: &DbTarget, args: FootprintArgs) -> anyhow::Re
         report.inserted,
         report.updated,
         report.unchanged,
-        if report.repaired.is_empty() { String::new() } else { format!(", {} repaired", report.repaired.len()) },
-        if report.skipped.is_empty() { String::new() } else { format!(", {} skipped", report.skipped.len()) },
+        if report.repaired.is_empty() {
+            String::new()
+        } else {
+            format!(", {} repaired", report.repaired.len())
+        },
+        if report.skipped.is_empty() {
+            String::new()
+        } else {
+            format!(", {} skipped", report.skipped.len())
+        },
     );
     Ok(ExitCode::SUCCESS)
 }
@@ -161,8 +216,10 @@ async fn import_points(target: &DbTarget, args: PointArgs) -> anyhow::Result<Exi
     let total: u64 = sources.iter().map(|s| s.point_count).sum();
     let bar = ProgressBar::new(total);
     bar.set_style(
-        ProgressStyle::with_template("{spinner} points {human_pos}/{human_len} {per_sec} eta {eta} {msg}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        ProgressStyle::with_template(
+            "{spinner} points {human_pos}/{human_len} {per_sec} eta {eta} {msg}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     let buffer = args.buffer;
     let reports: Vec<PointFileReport> = stream::iter(sources)
@@ -178,7 +235,10 @@ async fn import_points(target: &DbTarget, args: PointArgs) -> anyhow::Result<Exi
         if r.read == 0 {
             println!("{}: the file holds no points; nothing imported", r.file);
         } else {
-            println!("{}: {} points read, {} stored for {} footprints", r.file, r.read, r.kept, r.footprints);
+            println!(
+                "{}: {} points read, {} stored for {} footprints",
+                r.file, r.read, r.kept, r.footprints
+            );
         }
     }
     let secs = started.elapsed().as_secs_f64();
@@ -228,18 +288,25 @@ const READ_POINTS: usize = 1_000_000;
 
 async fn import_point_file(
     target: &DbTarget,
-    mut src: io::las::LasSource,
+    src: io::las::LasSource,
     buffer: f64,
     bar: ProgressBar,
 ) -> anyhow::Result<PointFileReport> {
     let file = src.path.display().to_string();
     let canonical = std::fs::canonicalize(&src.path).unwrap_or_else(|_| src.path.clone());
-    let size = std::fs::metadata(&src.path).map(|m| m.len() as i64).unwrap_or(0);
+    let size = std::fs::metadata(&src.path)
+        .map(|m| m.len() as i64)
+        .unwrap_or(0);
     let b = src.bounds;
     let mut client = target.connect().await?;
     let footprints = import::footprints_in_box(
         &client,
-        [b.min[0] - buffer, b.min[1] - buffer, b.max[0] + buffer, b.max[1] + buffer],
+        [
+            b.min[0] - buffer,
+            b.min[1] - buffer,
+            b.max[0] + buffer,
+            b.max[1] + buffer,
+        ],
     )
     .await?;
     let footprints = footprints
@@ -253,9 +320,18 @@ async fn import_point_file(
     // The channel's small capacity is what bounds memory.
     let (tx, mut rx) = tokio::sync::mpsc::channel::<Vec<(i64, PackedChunk)>>(2);
     let point_count = src.point_count as i64;
+    // The LAS reader is not Send: it is opened again on the thread that reads it.
+    let path = src.path.clone();
+    drop(src);
     let reader = tokio::task::spawn_blocking(move || -> anyhow::Result<(u64, [f64; 4])> {
+        let mut src = io::las::open(&path)?;
         let mut binner = PointBinner::new(CHUNK_POINTS, MAX_BUFFERED_POINTS);
-        let mut extent = [f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY];
+        let mut extent = [
+            f64::INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NEG_INFINITY,
+        ];
         let mut owners: Vec<(usize, i64)> = Vec::new();
         let mut read = 0u64;
         while let Some(points) = src.next_chunk(READ_POINTS)? {
@@ -266,7 +342,12 @@ async fn import_point_file(
                 binner.push(id, &points[i], &mut out);
             }
             for p in points {
-                extent = [extent[0].min(p.x), extent[1].min(p.y), extent[2].max(p.x), extent[3].max(p.y)];
+                extent = [
+                    extent[0].min(p.x),
+                    extent[1].min(p.y),
+                    extent[2].max(p.x),
+                    extent[3].max(p.y),
+                ];
             }
             bar.inc(points.len() as u64);
             if !out.is_empty() && tx.blocking_send(out).is_err() {
@@ -281,9 +362,14 @@ async fn import_point_file(
         Ok((read, extent))
     });
 
-    let mut writer = import::PointFileWriter::begin(&mut client, &canonical.display().to_string(), size, point_count)
-        .await
-        .with_context(|| file.clone())?;
+    let mut writer = import::PointFileWriter::begin(
+        &mut client,
+        &canonical.display().to_string(),
+        size,
+        point_count,
+    )
+    .await
+    .with_context(|| file.clone())?;
     let mut write_result = Ok(());
     while let Some(batch) = rx.recv().await {
         for (id, chunk) in &batch {
@@ -299,9 +385,18 @@ async fn import_point_file(
     drop(rx);
     let (read, extent) = reader.await.context("point reader thread")??;
     write_result.with_context(|| file.clone())?;
-    let extent = if read == 0 { [b.min[0], b.min[1], b.max[0], b.max[1]] } else { extent };
+    let extent = if read == 0 {
+        [b.min[0], b.min[1], b.max[0], b.max[1]]
+    } else {
+        extent
+    };
     let (footprints, kept) = writer.finish(extent).await.with_context(|| file.clone())?;
-    Ok(PointFileReport { file, read, kept, footprints })
+    Ok(PointFileReport {
+        file,
+        read,
+        kept,
+        footprints,
+    })
 }
 
 /// `(point index, footprint id)` for every point and footprint it belongs to, in point
@@ -323,3 +418,109 @@ fn assign(index: &FootprintIndex, points: &[LidarPoint], owners: &mut Vec<(usize
     owners.extend(parts.into_iter().flatten());
 }
 
+async fn import_dtm(target: &DbTarget, args: DtmArgs) -> anyhow::Result<ExitCode> {
+    let mut client = target.connect().await?;
+    let db_srid = import::database_srid(&client).await?;
+    let (tw, th) = args.tile;
+    // (name the tiles are stored under, the raster, its EPSG code)
+    let mut rasters = Vec::new();
+    if args.from_points {
+        let name = format!(
+            "points:{}",
+            args.files
+                .iter()
+                .map(|f| f.display().to_string())
+                .collect::<Vec<_>>()
+                .join(",")
+        );
+        let files = args.files.clone();
+        let srid = args.srid;
+        let cell = args.cell;
+        let (raster, epsg, ground, classified) =
+            tokio::task::spawn_blocking(move || dtm_from_point_files(&files, srid, db_srid, cell))
+                .await
+                .context("DTM builder thread")??;
+        let how = if classified {
+            "classified by the ground filter"
+        } else {
+            "class 2"
+        };
+        println!(
+            "{name}: {ground} ground points ({how}) -> {}x{} cells of {cell} m",
+            raster.width, raster.height
+        );
+        rasters.push((name, raster, epsg));
+    } else {
+        for path in &args.files {
+            let p = path.clone();
+            let tif = tokio::task::spawn_blocking(move || io::geotiff::read(&p))
+                .await
+                .context("GeoTIFF reader thread")??;
+            let epsg = match (tif.epsg, args.srid) {
+                (Some(e), _) => e as i32,
+                (None, Some(s)) => s,
+                (None, None) => bail!(
+                    "{}: the GeoTIFF has no EPSG code; pass --srid N",
+                    path.display()
+                ),
+            };
+            let name = path
+                .file_name()
+                .map(|n| n.to_string_lossy().to_string())
+                .unwrap_or_else(|| path.display().to_string());
+            rasters.push((name, tif.raster, epsg));
+        }
+    }
+    for (name, raster, epsg) in rasters {
+        if epsg != db_srid {
+            bail!("{name}: the DTM is in EPSG:{epsg}, the database in EPSG:{db_srid}; reproject it first (gdalwarp -t_srs EPSG:{db_srid})");
+        }
+        let tiles = io::pgraster::tiles(&raster, tw, th)
+            .iter()
+            .map(|t| io::pgraster::encode(t, epsg))
+            .collect::<Result<Vec<_>, _>>()
+            .with_context(|| name.clone())?;
+        let n = import::import_dtm_tiles(&mut client, &name, &tiles)
+            .await
+            .with_context(|| name.clone())?;
+        println!("{name}: {n} tiles of {tw}x{th} cells stored in tetto.dtm");
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Reads every point of `files`, keeps the ground (classifying it first when no point
+/// is class 2) and rasterises its TIN. Returns the raster, its EPSG code, the number of
+/// ground points and whether the ground filter ran.
+fn dtm_from_point_files(
+    files: &[PathBuf],
+    srid: Option<i32>,
+    db_srid: i32,
+    cell: f64,
+) -> anyhow::Result<(crate::geom::Raster, i32, usize, bool)> {
+    let mut points: Vec<LidarPoint> = Vec::new();
+    for path in files {
+        let mut src = io::las::open(path)?;
+        check_crs(&src, srid, db_srid)?;
+        while let Some(chunk) = src.next_chunk(READ_POINTS)? {
+            points.extend(chunk.iter().filter(|p| {
+                p.class != crate::geom::class::LOW_NOISE
+                    && p.class != crate::geom::class::HIGH_NOISE
+            }));
+        }
+    }
+    let mut classified = false;
+    if !points.iter().any(|p| p.class == crate::geom::class::GROUND) {
+        crate::terrain::classify_ground(
+            &mut points,
+            &crate::terrain::GroundFilterConfig::default(),
+        )?;
+        classified = true;
+    }
+    points.retain(|p| p.class == crate::geom::class::GROUND);
+    let opts = crate::terrain::DtmOptions {
+        extent: None,
+        outside_hull: crate::terrain::OutsideHull::Nodata,
+    };
+    let raster = crate::terrain::dtm_from_points(&points, cell, &opts)?;
+    Ok((raster, db_srid, points.len(), classified))
+}

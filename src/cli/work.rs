@@ -9,7 +9,7 @@ use anyhow::Context;
 use clap::Args;
 
 use super::{runtime, Global};
-use crate::worker::{self, testhooks, Lod12Extrusion, WorkConfig};
+use crate::worker::{self, testhooks, Lod22, WorkConfig};
 
 #[derive(Debug, Args)]
 pub(crate) struct WorkArgs {
@@ -99,12 +99,12 @@ pub(crate) fn run(global: &Global, args: WorkArgs) -> anyhow::Result<ExitCode> {
         worker::shutdown::on_signals(trigger);
         let report = match std::env::var(testhooks::ENV) {
             Ok(spec) => {
-                let hooked = testhooks::TestHooks::parse(Lod12Extrusion, &spec)
-                    .map_err(anyhow::Error::msg)?;
+                let hooked =
+                    testhooks::TestHooks::parse(Lod22, &spec).map_err(anyhow::Error::msg)?;
                 tracing::warn!("{} is set: test hooks enabled", testhooks::ENV);
                 worker::run(target.clone(), cfg, Arc::new(hooked), shutdown).await
             }
-            Err(_) => worker::run(target.clone(), cfg, Arc::new(Lod12Extrusion), shutdown).await,
+            Err(_) => worker::run(target.clone(), cfg, Arc::new(Lod22), shutdown).await,
         }
         .with_context(|| format!("working on {target}"))?;
         tracing::info!(

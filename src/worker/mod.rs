@@ -24,6 +24,7 @@
 mod conn;
 pub mod extrude;
 mod listen;
+pub mod lod22;
 pub mod shutdown;
 pub mod testhooks;
 
@@ -43,6 +44,7 @@ use crate::db::store::{self, BuildingModel, Finished};
 use crate::db::{DbError, DbTarget};
 
 pub use extrude::Lod12Extrusion;
+pub use lod22::Lod22;
 pub use shutdown::Shutdown;
 
 /// Turns one footprint's inputs into a model. Implementations are pure and may run on
