@@ -44,20 +44,20 @@ pub(crate) struct DtmArgs {
     /// GeoTIFF files (float32/64, int16, uint16; none, DEFLATE or LZW), or with
     /// --from-points, LAS/LAZ files.
     #[arg(required = true)]
-    files: Vec<PathBuf>,
+    pub(crate) files: Vec<PathBuf>,
     /// Build the DTM from ground-class points (a TIN, rasterised); clouds without a
     /// ground class are filtered first (progressive morphological filter).
     #[arg(long)]
-    from_points: bool,
+    pub(crate) from_points: bool,
     /// Cell size of a DTM built from points, metres.
     #[arg(long, default_value_t = 0.5)]
-    cell: f64,
+    pub(crate) cell: f64,
     /// EPSG code for files without one.
     #[arg(long)]
-    srid: Option<i32>,
+    pub(crate) srid: Option<i32>,
     /// Tile size in cells, like raster2pgsql -t.
     #[arg(long, default_value = "256x256", value_parser = parse_tile)]
-    tile: (usize, usize),
+    pub(crate) tile: (usize, usize),
 }
 
 fn parse_tile(s: &str) -> Result<(usize, usize), String> {
@@ -75,41 +75,41 @@ fn parse_tile(s: &str) -> Result<(usize, usize), String> {
 #[derive(Debug, Args)]
 pub(crate) struct FootprintArgs {
     /// GeoJSON (.geojson, .json) or GeoPackage (.gpkg) file.
-    file: PathBuf,
+    pub(crate) file: PathBuf,
     /// Property or column holding the source identifier (default: the feature id).
     #[arg(long, value_name = "NAME")]
-    ref_field: Option<String>,
+    pub(crate) ref_field: Option<String>,
     /// GeoPackage layer (default: the first features table).
     #[arg(long)]
-    layer: Option<String>,
+    pub(crate) layer: Option<String>,
     /// EPSG code of a file that does not say (GeoJSON without `crs` is EPSG:4326).
     #[arg(long)]
-    srid: Option<i32>,
+    pub(crate) srid: Option<i32>,
     /// Transform from the file's CRS to the database's (ST_Transform).
     #[arg(long)]
-    reproject: bool,
+    pub(crate) reproject: bool,
     /// Repair invalid footprints with ST_MakeValid (each one is reported).
     #[arg(long, conflicts_with = "skip_invalid")]
-    repair: bool,
+    pub(crate) repair: bool,
     /// Leave invalid footprints out (each one is reported).
     #[arg(long)]
-    skip_invalid: bool,
+    pub(crate) skip_invalid: bool,
 }
 
 #[derive(Debug, Args)]
 pub(crate) struct PointArgs {
     /// LAS or LAZ files (LAS 1.2-1.4, point formats 0-10).
     #[arg(required = true)]
-    files: Vec<PathBuf>,
+    pub(crate) files: Vec<PathBuf>,
     /// EPSG code for files without a CRS record.
     #[arg(long)]
-    srid: Option<i32>,
+    pub(crate) srid: Option<i32>,
     /// Distance around a footprint within which points are kept (walls, eaves), metres.
     #[arg(long, default_value_t = 0.5)]
-    buffer: f64,
+    pub(crate) buffer: f64,
     /// Files imported at once.
     #[arg(long, default_value_t = 2)]
-    jobs: usize,
+    pub(crate) jobs: usize,
 }
 
 pub(crate) fn run(global: &Global, cmd: ImportCommand) -> anyhow::Result<ExitCode> {
@@ -122,7 +122,7 @@ pub(crate) fn run(global: &Global, cmd: ImportCommand) -> anyhow::Result<ExitCod
     }
 }
 
-async fn import_footprints(target: &DbTarget, args: FootprintArgs) -> anyhow::Result<ExitCode> {
+pub(crate) async fn import_footprints(target: &DbTarget, args: FootprintArgs) -> anyhow::Result<ExitCode> {
     let file = args.file.display().to_string();
     let opts = io::footprints::ReadOptions {
         ref_field: args.ref_field.clone(),
@@ -200,7 +200,7 @@ struct PointFileReport {
     footprints: usize,
 }
 
-async fn import_points(target: &DbTarget, args: PointArgs) -> anyhow::Result<ExitCode> {
+pub(crate) async fn import_points(target: &DbTarget, args: PointArgs) -> anyhow::Result<ExitCode> {
     let started = Instant::now();
     let db_srid = {
         let client = target.connect().await?;
@@ -418,7 +418,7 @@ fn assign(index: &FootprintIndex, points: &[LidarPoint], owners: &mut Vec<(usize
     owners.extend(parts.into_iter().flatten());
 }
 
-async fn import_dtm(target: &DbTarget, args: DtmArgs) -> anyhow::Result<ExitCode> {
+pub(crate) async fn import_dtm(target: &DbTarget, args: DtmArgs) -> anyhow::Result<ExitCode> {
     let mut client = target.connect().await?;
     let db_srid = import::database_srid(&client).await?;
     let (tw, th) = args.tile;

@@ -3,6 +3,8 @@
 
 mod bench;
 mod db;
+mod demo;
+mod export;
 mod import;
 mod qgis;
 mod reprocess;
@@ -49,6 +51,14 @@ enum Command {
     /// Set up and manage the database schema.
     #[command(subcommand)]
     Db(db::DbCommand),
+    /// Run the whole pipeline on a generated town in a private PostGIS and summarise it.
+    ///
+    /// Without --db or DATABASE_URL a private cluster is started under --dir and left
+    /// running for QGIS; running the demo again rebuilds it from scratch.
+    Demo(demo::DemoArgs),
+    /// Write the results as CityJSON, CityJSONSeq or OBJ.
+    #[command(subcommand)]
+    Export(export::ExportCommand),
     /// Load footprints, points or a DTM into the database.
     #[command(subcommand)]
     Import(import::ImportCommand),
@@ -77,6 +87,8 @@ pub fn run() -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Db(cmd) => db::run(&global, cmd),
         Command::Import(cmd) => import::run(&global, cmd),
+        Command::Demo(args) => demo::run(&global, args),
+        Command::Export(cmd) => export::run(&global, cmd),
         Command::Work(args) => work::run(&global, args),
         Command::Status(args) => status::run(&global, args),
         Command::Reprocess(args) => reprocess::run(&global, args),
@@ -88,7 +100,7 @@ pub fn run() -> anyhow::Result<ExitCode> {
 /// Options every subcommand may use.
 #[derive(Debug, Clone)]
 pub(crate) struct Global {
-    db: Option<String>,
+    pub(crate) db: Option<String>,
 }
 
 impl Global {

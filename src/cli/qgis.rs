@@ -45,16 +45,21 @@ fn sql_extent(table: &str) -> String {
 
 pub(crate) fn run(global: &Global, args: QgisProjectArgs) -> anyhow::Result<ExitCode> {
     let target = global.target()?;
-    let project = runtime()?.block_on(read_project(&target, args.title))?;
-    std::fs::write(&args.out, project_xml(&project))
-        .with_context(|| format!("writing {}", args.out.display()))?;
+    runtime()?.block_on(write_project(&target, &args.out, args.title))?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Writes the project for the database at `target` to `out`.
+pub(crate) async fn write_project(target: &DbTarget, out: &std::path::Path, title: Option<String>) -> anyhow::Result<()> {
+    let project = read_project(target, title).await?;
+    std::fs::write(out, project_xml(&project)).with_context(|| format!("writing {}", out.display()))?;
     tracing::info!(
-        path = %args.out.display(),
+        path = %out.display(),
         srid = project.crs.srid,
         db = %target,
         "QGIS project written"
     );
-    Ok(ExitCode::SUCCESS)
+    Ok(())
 }
 
 async fn read_project(target: &DbTarget, title: Option<String>) -> anyhow::Result<QgisProject> {

@@ -5,11 +5,13 @@
 
 pub mod cluster;
 pub mod connect;
+pub mod export;
 pub mod import;
 pub mod inputs;
 pub mod migrate;
 pub mod points;
 pub mod queue;
+pub mod report;
 pub mod store;
 pub mod tls;
 

@@ -133,6 +133,37 @@ pub fn read_multipolygon(bytes: &[u8]) -> Result<(MultiPolygon<f64>, Option<i32>
     Ok((mp, srid))
 }
 
+/// The rings of every polygon of a 3D `Polygon`/`MultiPolygon` (WKB, EWKB or ISO),
+/// as read back from `tetto.building` for exports. Rings come as stored: closed.
+/// Geometries without Z are an error ([`WkbError::UnsupportedType`]).
+pub fn read_polygons_z(bytes: &[u8]) -> Result<Vec<Vec<Vec<Point3<f64>>>>, WkbError> {
+    let mut r = WkbReader { bytes, pos: 0 };
+    let (kind, dims, _, le, has_z) = r.geometry_header_z()?;
+    let polygons = match kind {
+        WKB_POLYGON if has_z => vec![r.polygon_body_z(dims, le)?],
+        WKB_MULTIPOLYGON if has_z => {
+            let n = r.count(le, 9, "polygons")?;
+            let mut polygons = Vec::with_capacity(n);
+            for _ in 0..n {
+                let offset = r.pos;
+                let (k, d, _, le, z) = r.geometry_header_z()?;
+                if k != WKB_POLYGON || !z {
+                    return Err(WkbError::UnsupportedType { offset, type_code: k });
+                }
+                polygons.push(r.polygon_body_z(d, le)?);
+            }
+            polygons
+        }
+        other => return Err(WkbError::UnsupportedType { offset: 0, type_code: other }),
+    };
+    if r.pos != bytes.len() {
+        return Err(WkbError::TrailingBytes {
+            extra: bytes.len() - r.pos,
+        });
+    }
+    Ok(polygons)
+}
+
 fn header(out: &mut Vec<u8>, type_code: u32, srid: Option<i32>) {
     out.push(1);
     match srid {
@@ -304,6 +335,40 @@ impl WkbReader<'_> {
         Ok((base, dims + iso_dims, srid, le))
     }
 
+    /// [`Self::geometry_header`] plus whether the third ordinate is Z (not M).
+    fn geometry_header_z(&mut self) -> Result<(u32, usize, Option<i32>, bool, bool), WkbError> {
+        let start = self.pos;
+        let (base, dims, srid, le) = self.geometry_header()?;
+        let raw_at = start + 1;
+        let raw_bytes: [u8; 4] = self
+            .bytes
+            .get(raw_at..raw_at + 4)
+            .and_then(|b| b.try_into().ok())
+            .unwrap_or([0; 4]);
+        let raw = if le { u32::from_le_bytes(raw_bytes) } else { u32::from_be_bytes(raw_bytes) };
+        let iso = (raw & 0x0fff_ffff) / 1000;
+        let has_z = raw & EWKB_Z != 0 || iso == 1 || iso == 3;
+        Ok((base, dims, srid, le, has_z))
+    }
+
+    fn polygon_body_z(&mut self, dims: usize, le: bool) -> Result<Vec<Vec<Point3<f64>>>, WkbError> {
+        let n_rings = self.count(le, 4, "rings")?;
+        let mut rings = Vec::with_capacity(n_rings);
+        for _ in 0..n_rings {
+            let n = self.count(le, 8 * dims, "points")?;
+            let mut ring = Vec::with_capacity(n);
+            for _ in 0..n {
+                let (x, y, z) = (self.f64(le)?, self.f64(le)?, self.f64(le)?);
+                for _ in 3..dims {
+                    self.f64(le)?;
+                }
+                ring.push(Point3::new(x, y, z));
+            }
+            rings.push(ring);
+        }
+        Ok(rings)
+    }
+
     fn polygon_body(&mut self, dims: usize, le: bool) -> Result<Polygon<f64>, WkbError> {
         let n_rings = self.count(le, 4, "rings")?;
         let mut rings = Vec::with_capacity(n_rings);
@@ -334,6 +399,22 @@ mod tests {
 
     fn p3(x: f64, y: f64, z: f64) -> Point3<f64> {
         Point3::new(x, y, z)
+    }
+
+    #[test]
+    fn a_solid_reads_back_in_3d() {
+        let face = Face {
+            kind: SurfaceKind::Roof,
+            exterior: vec![p3(0.0, 0.0, 5.0), p3(4.0, 0.0, 5.0), p3(4.0, 3.0, 6.5)],
+            interiors: vec![],
+        };
+        let solid = Solid { faces: vec![face.clone(), face] };
+        let polys = read_polygons_z(&solid_to_ewkb(&solid, Some(28992))).unwrap();
+        assert_eq!(polys.len(), 2);
+        assert_eq!(polys[0][0].len(), 4, "closed ring");
+        assert_eq!(polys[1][0][2], p3(4.0, 3.0, 6.5));
+        let flat = multipolygon_to_ewkb(&MultiPolygon(vec![polygon![(x: 0.0, y: 0.0), (x: 1.0, y: 0.0), (x: 1.0, y: 1.0)]]), None);
+        assert!(read_polygons_z(&flat).is_err(), "2D is refused");
     }
 
     /// Byte layout checked by hand against the EWKB spec (and `ST_AsEWKB` output).

@@ -1,0 +1,178 @@
+//! `tetto demo`: the whole mission on an embedded default. Without a database given it
+//! starts a private PostGIS cluster, generates a small town with exact truth, imports
+//! it, reconstructs every building and prints a summary and where to look.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::Arc;
+use std::time::Instant;
+
+use anyhow::Context;
+use clap::Args;
+
+use super::import::{self, DtmArgs, FootprintArgs, PointArgs};
+use super::{qgis, runtime, Global};
+use crate::db::cluster::PrivateCluster;
+use crate::db::DbTarget;
+use crate::synth::{self, TownParams};
+use crate::worker::{self, Lod22, WorkConfig};
+
+#[derive(Debug, Args)]
+pub(crate) struct DemoArgs {
+    /// Directory for the generated town, the private cluster and the outputs.
+    #[arg(long, default_value = "tetto-demo")]
+    dir: PathBuf,
+    /// Buildings in the town.
+    #[arg(long, default_value_t = 120)]
+    buildings: usize,
+    /// Seed of the town generator (same seed, same town).
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// LiDAR density, points per m2.
+    #[arg(long, default_value_t = 8.0)]
+    density: f64,
+}
+
+const DEMO_DB: &str = "tetto_demo";
+
+pub(crate) fn run(global: &Global, args: DemoArgs) -> anyhow::Result<ExitCode> {
+    let started = Instant::now();
+    std::fs::create_dir_all(&args.dir).with_context(|| format!("creating {}", args.dir.display()))?;
+    let given = global.db.is_some() || std::env::var_os("DATABASE_URL").is_some();
+    let (target, cluster) = if given {
+        (global.target()?, None)
+    } else {
+        let cluster = PrivateCluster::start(&args.dir.join("pg")).context("starting the private PostGIS cluster")?;
+        let admin = DbTarget::parse(&cluster.url("postgres"))?;
+        runtime()?.block_on(async {
+            let client = admin.connect().await?;
+            // A fresh database each run: running the demo again is safe and gives the same result.
+            client
+                .batch_execute(&format!("DROP DATABASE IF EXISTS {DEMO_DB} WITH (FORCE)"))
+                .await
+                .context("resetting the demo database")?;
+            client
+                .batch_execute(&format!("CREATE DATABASE {DEMO_DB}"))
+                .await
+                .context("creating the demo database")?;
+            anyhow::Ok(())
+        })?;
+        (DbTarget::parse(&cluster.url(DEMO_DB))?, Some(cluster))
+    };
+    println!("tetto demo: database {target}");
+
+    let town_dir = args.dir.join("town");
+    let params = TownParams {
+        seed: args.seed,
+        buildings: args.buildings,
+        density_pts_m2: args.density,
+        ..TownParams::default()
+    };
+    let t = Instant::now();
+    let town = synth::generate_town(&params);
+    let files = synth::write_town(&town, &town_dir).context("writing the generated town")?;
+    let dtm_path = match files.dtm.clone() {
+        Some(p) => p,
+        None => {
+            let p = town_dir.join("dtm.tif");
+            crate::io::geotiff::write(&p, &town.dtm, town.epsg).context("writing the town's DTM")?;
+            p
+        }
+    };
+    println!(
+        "generated {} buildings, {} points, a {}x{} DTM in {:.1} s ({})",
+        town.buildings.len(),
+        files.point_count,
+        town.dtm.width,
+        town.dtm.height,
+        t.elapsed().as_secs_f64(),
+        town_dir.display()
+    );
+
+    let rt = runtime()?;
+    let summary = rt.block_on(async {
+        let mut client = target.connect().await?;
+        crate::db::migrate::migrate(&mut client, Some(town.epsg as i32)).await?;
+        import::import_footprints(
+            &target,
+            FootprintArgs {
+                file: files.footprints.clone(),
+                ref_field: Some("ref".into()),
+                layer: None,
+                srid: None,
+                reproject: false,
+                repair: false,
+                skip_invalid: false,
+            },
+        )
+        .await?;
+        import::import_dtm(
+            &target,
+            DtmArgs {
+                files: vec![dtm_path.clone()],
+                from_points: false,
+                cell: 0.5,
+                srid: None,
+                tile: (256, 256),
+            },
+        )
+        .await?;
+        import::import_points(
+            &target,
+            PointArgs {
+                files: vec![files.points.clone()],
+                srid: None,
+                buffer: 0.5,
+                jobs: 1,
+            },
+        )
+        .await?;
+        let t = Instant::now();
+        let cfg = WorkConfig {
+            until_empty: true,
+            ..WorkConfig::default()
+        };
+        let report = worker::run(target.clone(), cfg, Arc::new(Lod22), worker::Shutdown::never()).await?;
+        let work_secs = t.elapsed().as_secs_f64();
+        println!(
+            "reconstructed {} buildings in {:.1} s ({:.0} buildings/s), {} failed",
+            report.stored,
+            work_secs,
+            report.stored as f64 / work_secs.max(1e-9),
+            report.failed
+        );
+        qgis::write_project(&target, &args.dir.join("tetto.qgs"), Some("tetto demo".into())).await?;
+        anyhow::Ok(crate::db::report::summary(&client).await?)
+    })?;
+
+    let pct = |n: i64| 100.0 * n as f64 / summary.buildings.max(1) as f64;
+    println!();
+    println!("summary");
+    println!("  footprints        {}", summary.footprints);
+    println!(
+        "  buildings         {} (LoD2.2 {}, LoD1.3 {}, LoD1.2 {}), {} failed",
+        summary.buildings, summary.lod22, summary.lod13, summary.lod12, summary.failed
+    );
+    println!("  valid solids      {} ({:.0}%)", summary.valid, pct(summary.valid));
+    if let (Some(p50), Some(p90)) = (summary.rmse_p50, summary.rmse_p90) {
+        println!("  RMSE points-model median {p50:.3} m, p90 {p90:.3} m");
+    }
+    if summary.typed > 0 {
+        println!(
+            "  roof type right   {} of {} ({:.0}%)",
+            summary.typed_right,
+            summary.typed,
+            100.0 * summary.typed_right as f64 / summary.typed as f64
+        );
+    }
+    println!("  total time        {:.1} s", started.elapsed().as_secs_f64());
+    println!();
+    println!("where to look");
+    println!("  QGIS project      {}", args.dir.join("tetto.qgs").display());
+    println!("  tables            tetto.building, tetto.surface, tetto.roof_solar in {target}");
+    if let Some(c) = &cluster {
+        println!("  psql              psql {}", c.url(DEMO_DB));
+        println!("  stop the cluster  {}", c.stop_command());
+    }
+    Ok(ExitCode::SUCCESS)
+}

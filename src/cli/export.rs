@@ -1,0 +1,136 @@
+//! `tetto export cityjson|cityjsonseq|obj`: results to files other tools read.
+//!
+//! Buildings are streamed from the database one at a time. The output is written to a
+//! temporary file beside the target and renamed at the end, so a failed export leaves
+//! no half-written file.
+
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::Context;
+use clap::{Args, Subcommand};
+
+use super::{runtime, Global};
+use crate::db::export::{for_each_building, ExportFilter};
+use crate::db::import::database_srid;
+use crate::io::cityjson::{CityJsonSeqWriter, CityJsonWriter};
+use crate::io::obj::{ObjOptions, ObjWriter};
+
+#[derive(Debug, Subcommand)]
+pub(crate) enum ExportCommand {
+    /// CityJSON 2.0: one Building per footprint with LoD0 and every LoD produced,
+    /// semantic surfaces and the building attributes.
+    Cityjson(ExportArgs),
+    /// CityJSONSeq (.city.jsonl): a header line, then one CityJSONFeature per building.
+    Cityjsonseq(ExportArgs),
+    /// Wavefront OBJ: one object per building, groups per surface kind.
+    Obj(ObjArgs),
+}
+
+#[derive(Debug, Args)]
+pub(crate) struct ExportArgs {
+    /// Output file.
+    out: PathBuf,
+    #[command(flatten)]
+    filter: FilterArgs,
+}
+
+#[derive(Debug, Args)]
+pub(crate) struct ObjArgs {
+    /// Output file.
+    out: PathBuf,
+    /// LoD to write: 1.2, 1.3 or 2.2 (default: each building's best).
+    #[arg(long)]
+    lod: Option<String>,
+    #[command(flatten)]
+    filter: FilterArgs,
+}
+
+#[derive(Debug, Args)]
+pub(crate) struct FilterArgs {
+    /// Only buildings meeting this box: xmin,ymin,xmax,ymax.
+    #[arg(long, value_name = "XMIN,YMIN,XMAX,YMAX", value_parser = parse_bbox, allow_hyphen_values = true)]
+    bbox: Option<[f64; 4]>,
+    /// EPSG code of --bbox (default: the database's).
+    #[arg(long, requires = "bbox")]
+    bbox_srid: Option<i32>,
+    /// Only buildings for which this SQL expression is true, over tetto.building
+    /// (alias b) and tetto.footprint (alias f), e.g. "b.lod = '2.2'". Runs read-only.
+    #[arg(long = "where", value_name = "SQL")]
+    where_sql: Option<String>,
+}
+
+fn parse_bbox(s: &str) -> Result<[f64; 4], String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f64>().map_err(|_| format!("'{p}' is not a number")))
+        .collect::<Result<_, _>>()?;
+    match v.as_slice() {
+        [a, b, c, d] if a < c && b < d && v.iter().all(|x| x.is_finite()) => Ok([*a, *b, *c, *d]),
+        [_, _, _, _] => Err("expected xmin < xmax and ymin < ymax".into()),
+        _ => Err(format!("expected 4 numbers, got {}", v.len())),
+    }
+}
+
+pub(crate) fn run(global: &Global, cmd: ExportCommand) -> anyhow::Result<ExitCode> {
+    let target = global.target()?;
+    runtime()?.block_on(async {
+        let mut client = target.connect().await?;
+        let srid = database_srid(&client).await?;
+        let (out, filter_args) = match &cmd {
+            ExportCommand::Cityjson(a) | ExportCommand::Cityjsonseq(a) => (a.out.clone(), &a.filter),
+            ExportCommand::Obj(a) => (a.out.clone(), &a.filter),
+        };
+        let filter = ExportFilter {
+            bbox: filter_args.bbox.map(|b| (b, filter_args.bbox_srid.unwrap_or(srid))),
+            where_sql: filter_args.where_sql.clone(),
+        };
+        let tmp = temp_path(&out);
+        let file = BufWriter::new(File::create(&tmp).with_context(|| format!("creating {}", tmp.display()))?);
+        let written = match &cmd {
+            ExportCommand::Cityjson(_) => {
+                let mut w = CityJsonWriter::new(file, Some(srid as u32), 0.001)?;
+                let n = for_each_building(&mut client, &filter, |b| Ok(w.add(&b)?)).await;
+                n.and_then(|n| Ok((n, w.finish().map(|_| ()))))
+            }
+            ExportCommand::Cityjsonseq(_) => {
+                let mut w = CityJsonSeqWriter::new(file, Some(srid as u32), 0.001)?;
+                let n = for_each_building(&mut client, &filter, |b| Ok(w.add(&b)?)).await;
+                n.and_then(|n| Ok((n, w.finish().map(|_| ()))))
+            }
+            ExportCommand::Obj(a) => {
+                let opts = ObjOptions {
+                    lod: a.lod.clone(),
+                    origin: [0.0; 3],
+                };
+                let mut w = ObjWriter::new(file, opts)?;
+                let n = for_each_building(&mut client, &filter, |b| Ok(w.add(&b)?)).await;
+                n.and_then(|n| Ok((n, w.finish().map(|_| ()).map_err(|e| e.into()))))
+            }
+        };
+        let result = match written {
+            Ok((0, _)) => Err(anyhow::anyhow!("no buildings match: nothing exported")),
+            Ok((n, Ok(()))) => Ok(n),
+            Ok((_, Err(e))) => Err(e.into()),
+            Err(e) => Err(e.into()),
+        };
+        let n = match result {
+            Ok(n) => n,
+            Err(e) => {
+                let _ = std::fs::remove_file(&tmp);
+                return Err(e.context(out.display().to_string()));
+            }
+        };
+        std::fs::rename(&tmp, &out).with_context(|| format!("renaming {} to {}", tmp.display(), out.display()))?;
+        println!("{}: {n} buildings", out.display());
+        Ok(ExitCode::SUCCESS)
+    })
+}
+
+fn temp_path(out: &Path) -> PathBuf {
+    let name = out.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_else(|| "export".into());
+    out.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
+}
+
