@@ -30,8 +30,11 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 
 use geo::algorithm::Validation;
+use geo::coordinate_position::{CoordPos, CoordinatePosition};
 use geo::line_intersection::{line_intersection, LineIntersection};
-use geo::{Area, Coord, Line, LineString, MultiPolygon, Polygon};
+use geo::{
+    Area, BoundingRect, Coord, CoordsIter, Intersects, Line, LineString, MultiPolygon, Polygon,
+};
 use serde_json::{Map, Value};
 
 use crate::geom::wkb;
@@ -647,6 +650,10 @@ pub enum GeometryProblem {
 const MIN_AREA: f64 = 1e-6;
 /// Turning angle below which a vertex is a spike (radians; about 0.06 degrees).
 const SPIKE_ANGLE: f64 = 1e-3;
+/// Footprints with more coordinates skip geo's `Validation` pass, which is
+/// quadratic (10 s for one 4,000-vertex ring); tetto's own checks above it are
+/// near-linear and cover the same rules except interior connectivity.
+const GEO_CHECK_MAX_COORDS: usize = 1_000;
 
 /// Checks that a footprint is a valid (OGC simple features) multipolygon, naming
 /// the first problem and a coordinate near it. Spikes (a vertex where the ring
@@ -721,6 +728,43 @@ pub fn validate(f: &FootprintFeature) -> Result<(), InvalidGeometry> {
                 }
             }
         }
+        for (h, hole) in poly.interiors().iter().enumerate() {
+            let exterior = Polygon::new(poly.exterior().clone(), vec![]);
+            if let Some(c) = position_of(hole, &exterior, CoordPos::Outside) {
+                return Err(fail(
+                    GeometryProblem::HoleOutside {
+                        polygon: pi,
+                        hole: h,
+                    },
+                    Some(c),
+                ));
+            }
+            for (g, other) in poly.interiors().iter().enumerate() {
+                let other = Polygon::new(other.clone(), vec![]);
+                if g != h {
+                    if let Some(c) = position_of(hole, &other, CoordPos::Inside) {
+                        return Err(fail(
+                            GeometryProblem::RingsIntersect(
+                                RingId {
+                                    polygon: pi,
+                                    ring: g + 1,
+                                },
+                                RingId {
+                                    polygon: pi,
+                                    ring: h + 1,
+                                },
+                            ),
+                            Some(c),
+                        ));
+                    }
+                }
+            }
+        }
+        let small =
+            f.geom.0.iter().map(|p| p.coords_count()).sum::<usize>() <= GEO_CHECK_MAX_COORDS;
+        if !small {
+            continue;
+        }
         if let Err(e) = poly.check_validation() {
             use geo::algorithm::validation::{InvalidPolygon as P, RingRole};
             let ring_index = |r: &RingRole| match r {
@@ -768,6 +812,26 @@ pub fn validate(f: &FootprintFeature) -> Result<(), InvalidGeometry> {
             return Err(fail(problem, poly.exterior().0.first().copied()));
         }
     }
+    for (i, a) in f.geom.0.iter().enumerate() {
+        for (j, b) in f.geom.0.iter().enumerate().skip(i + 1) {
+            let (Some(ra), Some(rb)) = (a.bounding_rect(), b.bounding_rect()) else {
+                continue;
+            };
+            if !ra.intersects(&rb) {
+                continue;
+            }
+            let at = rings_cross(a.exterior(), b.exterior())
+                .or_else(|| position_of(b.exterior(), a, CoordPos::Inside))
+                .or_else(|| position_of(a.exterior(), b, CoordPos::Inside));
+            if at.is_some() {
+                return Err(fail(GeometryProblem::PolygonsOverlap(i, j), at));
+            }
+        }
+    }
+    let small = f.geom.0.iter().map(|p| p.coords_count()).sum::<usize>() <= GEO_CHECK_MAX_COORDS;
+    if !small {
+        return Ok(());
+    }
     if let Err(e) = f.geom.check_validation() {
         use geo::algorithm::validation::InvalidMultiPolygon as M;
         let problem = match e {
@@ -782,6 +846,14 @@ pub fn validate(f: &FootprintFeature) -> Result<(), InvalidGeometry> {
         return Err(fail(problem, None));
     }
     Ok(())
+}
+
+/// The first vertex of `ring` whose position relative to `area` is `pos`.
+fn position_of(ring: &LineString<f64>, area: &Polygon<f64>, pos: CoordPos) -> Option<Coord<f64>> {
+    ring.0
+        .iter()
+        .find(|c| area.coordinate_position(c) == pos)
+        .copied()
 }
 
 /// The ring's distinct consecutive points, without the closing repeat.
@@ -819,49 +891,71 @@ fn segments(ring: &LineString<f64>) -> Vec<Line<f64>> {
         .collect()
 }
 
-/// The first point where two non-neighbouring edges of a ring meet, or where
-/// neighbouring edges overlap.
-fn self_intersection(ring: &LineString<f64>) -> Option<Coord<f64>> {
-    let segs = segments(ring);
-    let n = segs.len();
-    for i in 0..n {
-        for j in i + 1..n {
-            let adjacent = j == i + 1 || (i == 0 && j == n - 1);
-            match line_intersection(segs[i], segs[j]) {
-                Some(LineIntersection::SinglePoint { intersection, .. }) if !adjacent => {
-                    return Some(intersection)
-                }
-                Some(LineIntersection::Collinear { intersection }) => {
-                    return Some(intersection.start)
-                }
-                _ => {}
+/// Calls `f(i, j)` (`i < j`) for the segment pairs whose x-ranges overlap, found by a
+/// sweep over x (near-linear for footprint rings, where a brute-force pair test is
+/// quadratic), and returns the first `Some`.
+fn sweep_pairs(
+    segs: &[Line<f64>],
+    mut f: impl FnMut(usize, usize) -> Option<Coord<f64>>,
+) -> Option<Coord<f64>> {
+    let min_x = |s: &Line<f64>| s.start.x.min(s.end.x);
+    let max_x = |s: &Line<f64>| s.start.x.max(s.end.x);
+    let mut order: Vec<usize> = (0..segs.len()).collect();
+    order.sort_by(|&a, &b| min_x(&segs[a]).total_cmp(&min_x(&segs[b])).then(a.cmp(&b)));
+    for (k, &i) in order.iter().enumerate() {
+        let hi = max_x(&segs[i]);
+        for &j in &order[k + 1..] {
+            if min_x(&segs[j]) > hi {
+                break;
+            }
+            if let Some(c) = f(i.min(j), i.max(j)) {
+                return Some(c);
             }
         }
     }
     None
 }
 
-/// The first proper crossing or shared stretch between two rings (touching at a
-/// point is allowed, as in OGC simple features).
-fn rings_cross(a: &LineString<f64>, b: &LineString<f64>) -> Option<Coord<f64>> {
-    let sb = segments(b);
-    for p in segments(a) {
-        for q in &sb {
-            match line_intersection(p, *q) {
-                Some(LineIntersection::SinglePoint {
-                    intersection,
-                    is_proper: true,
-                }) => return Some(intersection),
-                Some(LineIntersection::Collinear { intersection })
-                    if intersection.start != intersection.end =>
-                {
-                    return Some(intersection.start)
-                }
-                _ => {}
+/// A point where two non-neighbouring edges of a ring meet, or where neighbouring
+/// edges overlap.
+fn self_intersection(ring: &LineString<f64>) -> Option<Coord<f64>> {
+    let segs = segments(ring);
+    let n = segs.len();
+    sweep_pairs(&segs, |i, j| {
+        let adjacent = j == i + 1 || (i == 0 && j == n - 1);
+        match line_intersection(segs[i], segs[j]) {
+            Some(LineIntersection::SinglePoint { intersection, .. }) if !adjacent => {
+                Some(intersection)
             }
+            Some(LineIntersection::Collinear { intersection }) => Some(intersection.start),
+            _ => None,
         }
-    }
-    None
+    })
+}
+
+/// A proper crossing or shared stretch between two rings (touching at a point is
+/// allowed, as in OGC simple features).
+fn rings_cross(a: &LineString<f64>, b: &LineString<f64>) -> Option<Coord<f64>> {
+    let mut segs = segments(a);
+    let na = segs.len();
+    segs.extend(segments(b));
+    sweep_pairs(&segs, |i, j| {
+        if (i < na) == (j < na) {
+            return None;
+        }
+        match line_intersection(segs[i], segs[j]) {
+            Some(LineIntersection::SinglePoint {
+                intersection,
+                is_proper: true,
+            }) => Some(intersection),
+            Some(LineIntersection::Collinear { intersection })
+                if intersection.start != intersection.end =>
+            {
+                Some(intersection.start)
+            }
+            _ => None,
+        }
+    })
 }
 
 #[cfg(test)]
@@ -1134,6 +1228,34 @@ mod tests {
             e.to_string(),
             "footprint 'B12' (feature 4): polygon 0 exterior ring: self-intersection at (1.000, 1.000)"
         );
+    }
+
+    #[test]
+    fn large_rings_validate_quickly_and_crossings_are_found() {
+        // A 20,000-vertex circle: valid; then with a stretch reversed (two chords
+        // that cross): self-intersecting.
+        let n = 20_000;
+        let mut pts: Vec<(f64, f64)> = (0..n)
+            .map(|i| {
+                let a = i as f64 / n as f64 * std::f64::consts::TAU;
+                (85_000.0 + 50.0 * a.cos(), 447_000.0 + 50.0 * a.sin())
+            })
+            .collect();
+        let ring = |pts: &[(f64, f64)]| {
+            feature(MultiPolygon(vec![Polygon::new(
+                LineString::from(pts.to_vec()),
+                vec![],
+            )]))
+        };
+        let t = std::time::Instant::now();
+        validate(&ring(&pts)).unwrap();
+        pts[100..200].reverse();
+        let e = validate(&ring(&pts)).unwrap_err();
+        assert!(
+            matches!(e.problem, GeometryProblem::SelfIntersection(_)),
+            "{e}"
+        );
+        assert!(t.elapsed().as_secs_f64() < 20.0);
     }
 
     #[test]
