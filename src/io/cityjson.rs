@@ -878,6 +878,107 @@ pub(crate) mod tests {
         assert_valid_without_warnings(ok, &report);
     }
 
+    /// A footprint extruded to a flat-roofed prism, outward oriented, holes kept.
+    fn prism(fp: &MultiPolygon<f64>, ground: f64, top: f64) -> Solid {
+        use geo::orient::{Direction, Orient};
+        let mut faces = Vec::new();
+        for poly in &fp.orient(Direction::Default).0 {
+            let ring = |r: &geo::LineString<f64>, z: f64| -> Vec<Point3<f64>> {
+                let mut v: Vec<Point3<f64>> = r.0.iter().map(|c| p(c.x, c.y, z)).collect();
+                v.pop();
+                v
+            };
+            let rev = |mut v: Vec<Point3<f64>>| {
+                v.reverse();
+                v
+            };
+            faces.push(Face {
+                kind: SurfaceKind::Ground,
+                exterior: rev(ring(poly.exterior(), ground)),
+                interiors: poly
+                    .interiors()
+                    .iter()
+                    .map(|h| rev(ring(h, ground)))
+                    .collect(),
+            });
+            faces.push(Face {
+                kind: SurfaceKind::Roof,
+                exterior: ring(poly.exterior(), top),
+                interiors: poly.interiors().iter().map(|h| ring(h, top)).collect(),
+            });
+            for r in std::iter::once(poly.exterior()).chain(poly.interiors()) {
+                for w in r.0.windows(2) {
+                    let (a, b) = (w[0], w[1]);
+                    faces.push(face(
+                        SurfaceKind::Wall,
+                        &[
+                            (a.x, a.y, ground),
+                            (b.x, b.y, ground),
+                            (b.x, b.y, top),
+                            (a.x, a.y, top),
+                        ],
+                    ));
+                }
+            }
+        }
+        Solid { faces }
+    }
+
+    #[test]
+    fn delft_footprints_as_prisms_pass_cjval() {
+        let dir = std::env::var("TETTO_DATA")
+            .map(PathBuf::from)
+            .unwrap_or_else(|_| {
+                let beside = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
+                if beside.is_dir() {
+                    beside
+                } else {
+                    PathBuf::from("/work/shared/data")
+                }
+            });
+        let path = dir.join("delft-3dfier-ahn3-bgt/footprints_bgt_pand.geojson");
+        if !path.exists() {
+            assert_ne!(
+                std::env::var("CI").as_deref(),
+                Ok("true"),
+                "missing {path:?}"
+            );
+            return;
+        }
+        let opts = crate::io::footprints::ReadOptions {
+            ref_field: Some("identificatiebagpnd".into()),
+            ..Default::default()
+        };
+        let file = crate::io::footprints::read(&path, &opts).unwrap();
+        let buildings: Vec<ExportBuilding> = file
+            .features
+            .iter()
+            .map(|f| ExportBuilding {
+                id: f.index as i64,
+                reference: f.reference.clone(),
+                footprint: f.geom.clone(),
+                ground_z: -0.5,
+                lods: vec![(
+                    "1.2".into(),
+                    prism(&f.geom, -0.5, 8.0 + (f.index % 7) as f64),
+                )],
+                attributes: f.attrs.clone(),
+                face_attributes: vec![],
+            })
+            .collect();
+        let bytes = write_city_json(&buildings);
+        let v: Value = serde_json::from_slice(&bytes).unwrap();
+        assert_eq!(v["CityObjects"].as_object().unwrap().len(), 160);
+        let Some(cjval) = cjval() else {
+            return;
+        };
+        let tmp = tempfile::tempdir().unwrap();
+        let out = tmp.path().join("delft.city.json");
+        std::fs::write(&out, &bytes).unwrap();
+        let (ok, report) = cjval_reports(&cjval, Some(&out), b"");
+        assert_valid_without_warnings(ok, &report);
+    }
+
     #[test]
     fn cjval_catches_a_broken_file() {
         let Some(cjval) = cjval() else {

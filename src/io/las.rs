@@ -39,8 +39,10 @@
 //! end of the file, so a cut-off LAZ fails here, at open), a scale factor that is 0 or not finite, a header point
 //! count larger than the file can hold (LAS) or than the LAZ chunk table lists, and
 //! point data that cannot be decoded (truncated or corrupt LAZ). The LAZ decoder is
-//! run under `catch_unwind`: a panic inside `laz` on corrupt input becomes
-//! [`LasError::Corrupt`], never a crash of the importer.
+//! run under `catch_unwind`: a panic inside `laz` on corrupt input (its arithmetic
+//! decoder asserts, e.g. `sym < (1 << 16)`) becomes [`LasError::Corrupt`], never a
+//! crash of the importer. The default panic hook still prints that message to
+//! stderr; the CLI may install a quieter hook.
 
 use std::fmt;
 use std::fs::File;
@@ -212,6 +214,9 @@ pub enum LasError {
 }
 
 /// An opened LAS/LAZ file: header facts, CRS and the point stream.
+///
+/// Not `Send` (the `las` reader is a boxed trait object without a `Send` bound):
+/// open it on the thread that reads it, e.g. inside `spawn_blocking`.
 pub struct LasSource {
     pub path: PathBuf,
     /// LAS version as (major, minor).
