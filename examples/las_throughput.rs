@@ -2,7 +2,8 @@
 //!
 //! `cargo run --release --example las_throughput -- [--sequential] FILE...`
 //! Reads every file `--repeat N` times (default 3) in 100,000-point chunks and prints
-//! the best wall time per file and the total.
+//! the best wall time per file and the total. On a shared machine, compare with the
+//! process CPU time (`/usr/bin/time`) too.
 
 use std::time::Instant;
 
@@ -28,6 +29,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let mut n = 0;
         let mut checksum = 0f64;
         for _ in 0..repeat {
+            checksum = 0.0;
             let t = Instant::now();
             let mut src = tetto::io::las::open_with(f, parallel)?;
             n = src.read_chunks(100_000, |pts| {
