@@ -37,12 +37,14 @@ const DEMO_DB: &str = "tetto_demo";
 
 pub(crate) fn run(global: &Global, args: DemoArgs) -> anyhow::Result<ExitCode> {
     let started = Instant::now();
-    std::fs::create_dir_all(&args.dir).with_context(|| format!("creating {}", args.dir.display()))?;
+    std::fs::create_dir_all(&args.dir)
+        .with_context(|| format!("creating {}", args.dir.display()))?;
     let given = global.db.is_some() || std::env::var_os("DATABASE_URL").is_some();
     let (target, cluster) = if given {
         (global.target()?, None)
     } else {
-        let cluster = PrivateCluster::start(&args.dir.join("pg")).context("starting the private PostGIS cluster")?;
+        let cluster = PrivateCluster::start(&args.dir.join("pg"))
+            .context("starting the private PostGIS cluster")?;
         let admin = DbTarget::parse(&cluster.url("postgres"))?;
         runtime()?.block_on(async {
             let client = admin.connect().await?;
@@ -75,7 +77,8 @@ pub(crate) fn run(global: &Global, args: DemoArgs) -> anyhow::Result<ExitCode> {
         Some(p) => p,
         None => {
             let p = town_dir.join("dtm.tif");
-            crate::io::geotiff::write(&p, &town.dtm, town.epsg).context("writing the town's DTM")?;
+            crate::io::geotiff::write(&p, &town.dtm, town.epsg)
+                .context("writing the town's DTM")?;
             p
         }
     };
@@ -132,7 +135,13 @@ pub(crate) fn run(global: &Global, args: DemoArgs) -> anyhow::Result<ExitCode> {
             until_empty: true,
             ..WorkConfig::default()
         };
-        let report = worker::run(target.clone(), cfg, Arc::new(Lod22), worker::Shutdown::never()).await?;
+        let report = worker::run(
+            target.clone(),
+            cfg,
+            Arc::new(Lod22),
+            worker::Shutdown::never(),
+        )
+        .await?;
         let work_secs = t.elapsed().as_secs_f64();
         println!(
             "reconstructed {} buildings in {:.1} s ({:.0} buildings/s), {} failed",
@@ -141,7 +150,12 @@ pub(crate) fn run(global: &Global, args: DemoArgs) -> anyhow::Result<ExitCode> {
             report.stored as f64 / work_secs.max(1e-9),
             report.failed
         );
-        qgis::write_project(&target, &args.dir.join("tetto.qgs"), Some("tetto demo".into())).await?;
+        qgis::write_project(
+            &target,
+            &args.dir.join("tetto.qgs"),
+            Some("tetto demo".into()),
+        )
+        .await?;
         anyhow::Ok(crate::db::report::summary(&client).await?)
     })?;
 
@@ -153,7 +167,11 @@ pub(crate) fn run(global: &Global, args: DemoArgs) -> anyhow::Result<ExitCode> {
         "  buildings         {} (LoD2.2 {}, LoD1.3 {}, LoD1.2 {}), {} failed",
         summary.buildings, summary.lod22, summary.lod13, summary.lod12, summary.failed
     );
-    println!("  valid solids      {} ({:.0}%)", summary.valid, pct(summary.valid));
+    println!(
+        "  valid solids      {} ({:.0}%)",
+        summary.valid,
+        pct(summary.valid)
+    );
     if let (Some(p50), Some(p90)) = (summary.rmse_p50, summary.rmse_p90) {
         println!("  RMSE points-model median {p50:.3} m, p90 {p90:.3} m");
     }
@@ -165,10 +183,16 @@ pub(crate) fn run(global: &Global, args: DemoArgs) -> anyhow::Result<ExitCode> {
             100.0 * summary.typed_right as f64 / summary.typed as f64
         );
     }
-    println!("  total time        {:.1} s", started.elapsed().as_secs_f64());
+    println!(
+        "  total time        {:.1} s",
+        started.elapsed().as_secs_f64()
+    );
     println!();
     println!("where to look");
-    println!("  QGIS project      {}", args.dir.join("tetto.qgs").display());
+    println!(
+        "  QGIS project      {}",
+        args.dir.join("tetto.qgs").display()
+    );
     println!("  tables            tetto.building, tetto.surface, tetto.roof_solar in {target}");
     if let Some(c) = &cluster {
         println!("  psql              psql {}", c.url(DEMO_DB));

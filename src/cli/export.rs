@@ -65,7 +65,11 @@ pub(crate) struct FilterArgs {
 fn parse_bbox(s: &str) -> Result<[f64; 4], String> {
     let v: Vec<f64> = s
         .split(',')
-        .map(|p| p.trim().parse::<f64>().map_err(|_| format!("'{p}' is not a number")))
+        .map(|p| {
+            p.trim()
+                .parse::<f64>()
+                .map_err(|_| format!("'{p}' is not a number"))
+        })
         .collect::<Result<_, _>>()?;
     match v.as_slice() {
         [a, b, c, d] if a < c && b < d && v.iter().all(|x| x.is_finite()) => Ok([*a, *b, *c, *d]),
@@ -80,42 +84,52 @@ pub(crate) fn run(global: &Global, cmd: ExportCommand) -> anyhow::Result<ExitCod
         let mut client = target.connect().await?;
         let srid = database_srid(&client).await?;
         let (out, filter_args) = match &cmd {
-            ExportCommand::Cityjson(a) | ExportCommand::Cityjsonseq(a) => (a.out.clone(), &a.filter),
+            ExportCommand::Cityjson(a) | ExportCommand::Cityjsonseq(a) => {
+                (a.out.clone(), &a.filter)
+            }
             ExportCommand::Obj(a) => (a.out.clone(), &a.filter),
         };
         let filter = ExportFilter {
-            bbox: filter_args.bbox.map(|b| (b, filter_args.bbox_srid.unwrap_or(srid))),
+            bbox: filter_args
+                .bbox
+                .map(|b| (b, filter_args.bbox_srid.unwrap_or(srid))),
             where_sql: filter_args.where_sql.clone(),
         };
         let tmp = temp_path(&out);
-        let file = BufWriter::new(File::create(&tmp).with_context(|| format!("creating {}", tmp.display()))?);
-        let written = match &cmd {
-            ExportCommand::Cityjson(_) => {
-                let mut w = CityJsonWriter::new(file, Some(srid as u32), 0.001)?;
-                let n = for_each_building(&mut client, &filter, |b| Ok(w.add(&b)?)).await;
-                n.and_then(|n| Ok((n, w.finish().map(|_| ()))))
+        let file = BufWriter::new(
+            File::create(&tmp).with_context(|| format!("creating {}", tmp.display()))?,
+        );
+        let result: anyhow::Result<u64> = async {
+            let n = match &cmd {
+                ExportCommand::Cityjson(_) => {
+                    let mut w = CityJsonWriter::new(file, Some(srid as u32), 0.001)?;
+                    let n = for_each_building(&mut client, &filter, |b| Ok(w.add(&b)?)).await?;
+                    w.finish()?;
+                    n
+                }
+                ExportCommand::Cityjsonseq(_) => {
+                    let mut w = CityJsonSeqWriter::new(file, Some(srid as u32), 0.001)?;
+                    let n = for_each_building(&mut client, &filter, |b| Ok(w.add(&b)?)).await?;
+                    w.finish()?;
+                    n
+                }
+                ExportCommand::Obj(a) => {
+                    let opts = ObjOptions {
+                        lod: a.lod.clone(),
+                        origin: [0.0; 3],
+                    };
+                    let mut w = ObjWriter::new(file, opts)?;
+                    let n = for_each_building(&mut client, &filter, |b| Ok(w.add(&b)?)).await?;
+                    w.finish()?;
+                    n
+                }
+            };
+            if n == 0 {
+                anyhow::bail!("no buildings match: nothing exported");
             }
-            ExportCommand::Cityjsonseq(_) => {
-                let mut w = CityJsonSeqWriter::new(file, Some(srid as u32), 0.001)?;
-                let n = for_each_building(&mut client, &filter, |b| Ok(w.add(&b)?)).await;
-                n.and_then(|n| Ok((n, w.finish().map(|_| ()))))
-            }
-            ExportCommand::Obj(a) => {
-                let opts = ObjOptions {
-                    lod: a.lod.clone(),
-                    origin: [0.0; 3],
-                };
-                let mut w = ObjWriter::new(file, opts)?;
-                let n = for_each_building(&mut client, &filter, |b| Ok(w.add(&b)?)).await;
-                n.and_then(|n| Ok((n, w.finish().map(|_| ()).map_err(|e| e.into()))))
-            }
-        };
-        let result = match written {
-            Ok((0, _)) => Err(anyhow::anyhow!("no buildings match: nothing exported")),
-            Ok((n, Ok(()))) => Ok(n),
-            Ok((_, Err(e))) => Err(e.into()),
-            Err(e) => Err(e.into()),
-        };
+            Ok(n)
+        }
+        .await;
         let n = match result {
             Ok(n) => n,
             Err(e) => {
@@ -123,14 +137,17 @@ pub(crate) fn run(global: &Global, cmd: ExportCommand) -> anyhow::Result<ExitCod
                 return Err(e.context(out.display().to_string()));
             }
         };
-        std::fs::rename(&tmp, &out).with_context(|| format!("renaming {} to {}", tmp.display(), out.display()))?;
+        std::fs::rename(&tmp, &out)
+            .with_context(|| format!("renaming {} to {}", tmp.display(), out.display()))?;
         println!("{}: {n} buildings", out.display());
         Ok(ExitCode::SUCCESS)
     })
 }
 
 fn temp_path(out: &Path) -> PathBuf {
-    let name = out.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_else(|| "export".into());
+    let name = out
+        .file_name()
+        .map(|n| n.to_string_lossy().to_string())
+        .unwrap_or_else(|| "export".into());
     out.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
 }
-

@@ -122,7 +122,10 @@ pub(crate) fn run(global: &Global, cmd: ImportCommand) -> anyhow::Result<ExitCod
     }
 }
 
-pub(crate) async fn import_footprints(target: &DbTarget, args: FootprintArgs) -> anyhow::Result<ExitCode> {
+pub(crate) async fn import_footprints(
+    target: &DbTarget,
+    args: FootprintArgs,
+) -> anyhow::Result<ExitCode> {
     let file = args.file.display().to_string();
     let opts = io::footprints::ReadOptions {
         ref_field: args.ref_field.clone(),

@@ -50,9 +50,14 @@ pub(crate) fn run(global: &Global, args: QgisProjectArgs) -> anyhow::Result<Exit
 }
 
 /// Writes the project for the database at `target` to `out`.
-pub(crate) async fn write_project(target: &DbTarget, out: &std::path::Path, title: Option<String>) -> anyhow::Result<()> {
+pub(crate) async fn write_project(
+    target: &DbTarget,
+    out: &std::path::Path,
+    title: Option<String>,
+) -> anyhow::Result<()> {
     let project = read_project(target, title).await?;
-    std::fs::write(out, project_xml(&project)).with_context(|| format!("writing {}", out.display()))?;
+    std::fs::write(out, project_xml(&project))
+        .with_context(|| format!("writing {}", out.display()))?;
     tracing::info!(
         path = %out.display(),
         srid = project.crs.srid,

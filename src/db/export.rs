@@ -56,7 +56,10 @@ pub async fn for_each_building(
         .map_err(DbError::query("starting the export"))?;
     if let Some((_, srid)) = filter.bbox {
         let known: bool = tx
-            .query_one("SELECT EXISTS (SELECT 1 FROM spatial_ref_sys WHERE srid = $1)", &[&srid])
+            .query_one(
+                "SELECT EXISTS (SELECT 1 FROM spatial_ref_sys WHERE srid = $1)",
+                &[&srid],
+            )
             .await
             .map_err(DbError::query("checking the bbox SRID"))?
             .get(0);
@@ -70,16 +73,23 @@ pub async fn for_each_building(
         None => ([None; 4], None),
     };
     let params: [&(dyn ToSql + Sync); 5] = [&b[0], &b[1], &b[2], &b[3], &srid];
-    let rows = tx.query_raw(&sql, params).await.map_err(|e| match e.as_db_error() {
-        Some(d) if filter.where_sql.is_some() => ExportError::BadWhere(d.message().to_string()),
-        _ => ExportError::Db(DbError::Query {
-            context: "reading buildings".into(),
-            source: e,
-        }),
-    })?;
+    let rows = tx
+        .query_raw(&sql, params)
+        .await
+        .map_err(|e| match e.as_db_error() {
+            Some(d) if filter.where_sql.is_some() => ExportError::BadWhere(d.message().to_string()),
+            _ => ExportError::Db(DbError::Query {
+                context: "reading buildings".into(),
+                source: e,
+            }),
+        })?;
     pin_mut!(rows);
     let mut n = 0;
-    while let Some(row) = rows.try_next().await.map_err(DbError::query("reading buildings"))? {
+    while let Some(row) = rows
+        .try_next()
+        .await
+        .map_err(DbError::query("reading buildings"))?
+    {
         let id: i64 = row.get(0);
         let geometry = |source| ExportError::Geometry { id, source };
         let footprint_wkb: Vec<u8> = row.get(2);
@@ -109,7 +119,9 @@ pub async fn for_each_building(
         })?;
         n += 1;
     }
-    tx.commit().await.map_err(DbError::query("ending the export"))?;
+    tx.commit()
+        .await
+        .map_err(DbError::query("ending the export"))?;
     Ok(n)
 }
 
@@ -141,7 +153,7 @@ pub fn solid_from_wkb(bytes: &[u8]) -> Result<Solid, wkb::WkbError> {
 
 fn kind_of(ring: &[Point3<f64>]) -> SurfaceKind {
     // Newell's normal: robust for any simple ring.
-    let mut n = Vector3::zeros();
+    let mut n = Vector3::<f64>::zeros();
     for (i, a) in ring.iter().enumerate() {
         let b = ring[(i + 1) % ring.len()];
         n.x += (a.y - b.y) * (a.z + b.z);

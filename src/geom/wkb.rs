@@ -148,13 +148,21 @@ pub fn read_polygons_z(bytes: &[u8]) -> Result<Vec<Vec<Vec<Point3<f64>>>>, WkbEr
                 let offset = r.pos;
                 let (k, d, _, le, z) = r.geometry_header_z()?;
                 if k != WKB_POLYGON || !z {
-                    return Err(WkbError::UnsupportedType { offset, type_code: k });
+                    return Err(WkbError::UnsupportedType {
+                        offset,
+                        type_code: k,
+                    });
                 }
                 polygons.push(r.polygon_body_z(d, le)?);
             }
             polygons
         }
-        other => return Err(WkbError::UnsupportedType { offset: 0, type_code: other }),
+        other => {
+            return Err(WkbError::UnsupportedType {
+                offset: 0,
+                type_code: other,
+            })
+        }
     };
     if r.pos != bytes.len() {
         return Err(WkbError::TrailingBytes {
@@ -345,7 +353,11 @@ impl WkbReader<'_> {
             .get(raw_at..raw_at + 4)
             .and_then(|b| b.try_into().ok())
             .unwrap_or([0; 4]);
-        let raw = if le { u32::from_le_bytes(raw_bytes) } else { u32::from_be_bytes(raw_bytes) };
+        let raw = if le {
+            u32::from_le_bytes(raw_bytes)
+        } else {
+            u32::from_be_bytes(raw_bytes)
+        };
         let iso = (raw & 0x0fff_ffff) / 1000;
         let has_z = raw & EWKB_Z != 0 || iso == 1 || iso == 3;
         Ok((base, dims, srid, le, has_z))
@@ -408,12 +420,19 @@ mod tests {
             exterior: vec![p3(0.0, 0.0, 5.0), p3(4.0, 0.0, 5.0), p3(4.0, 3.0, 6.5)],
             interiors: vec![],
         };
-        let solid = Solid { faces: vec![face.clone(), face] };
+        let solid = Solid {
+            faces: vec![face.clone(), face],
+        };
         let polys = read_polygons_z(&solid_to_ewkb(&solid, Some(28992))).unwrap();
         assert_eq!(polys.len(), 2);
         assert_eq!(polys[0][0].len(), 4, "closed ring");
         assert_eq!(polys[1][0][2], p3(4.0, 3.0, 6.5));
-        let flat = multipolygon_to_ewkb(&MultiPolygon(vec![polygon![(x: 0.0, y: 0.0), (x: 1.0, y: 0.0), (x: 1.0, y: 1.0)]]), None);
+        let flat = multipolygon_to_ewkb(
+            &MultiPolygon(vec![
+                polygon![(x: 0.0, y: 0.0), (x: 1.0, y: 0.0), (x: 1.0, y: 1.0)],
+            ]),
+            None,
+        );
         assert!(read_polygons_z(&flat).is_err(), "2D is refused");
     }
 
