@@ -80,19 +80,43 @@ impl Reconstruct for Lod22 {
         };
         let ground = building_ground(input).map_err(permanent)?;
         let ground = flatten(ground, base_mode, &input.footprint);
-        let result = recon::reconstruct(
-            &BuildingInput {
-                footprint: &input.footprint,
-                points: &input.points,
-                ground: ground.ground.as_ref(),
-            },
-            &recon_params,
-        )
-        .map_err(|e| match e {
-            ReconError::NoPoints { .. } => permanent(e.to_string()),
-            other => permanent(other.to_string()),
-        })?;
-        Ok(model(result, &ground, base_mode))
+        let run = |g: &BuildingGround| {
+            recon::reconstruct(
+                &BuildingInput {
+                    footprint: &input.footprint,
+                    points: &input.points,
+                    ground: g.ground.as_ref(),
+                },
+                &recon_params,
+            )
+            .map_err(|e: ReconError| permanent(e.to_string()))
+        };
+        let result = run(&ground)?;
+        let complete = result.attributes.valid && result.best == recon::Lod::Lod22;
+        if complete || base_mode != BaseMode::Terrain || ground.source != "dtm" {
+            return Ok(model(result, &ground, base_mode));
+        }
+        // A base that follows the terrain is worth less than a valid LoD2.2 solid: try
+        // the 3D BAG's flat base before settling for an invalid or lower-LoD model.
+        let codes = result.attributes.error_codes.clone();
+        let flat = flatten(ground, BaseMode::FlatPercentile, &input.footprint);
+        let mut retry = run(&flat)?;
+        let better =
+            retry.attributes.valid && (!result.attributes.valid || retry.best > result.best);
+        if !better {
+            return Ok(model(result, &flat, base_mode));
+        }
+        let why = match result.lod_reason.as_deref() {
+            Some(r) => format!("on the terrain base: {r}; flat base instead"),
+            None => format!("terrain base invalid (val3dity {codes:?}); flat base instead"),
+        };
+        retry.lod_reason = Some(match retry.lod_reason.take() {
+            Some(r) => format!("{why}; {r}"),
+            None => why,
+        });
+        let mut m = model(retry, &flat, BaseMode::FlatPercentile);
+        m.attrs.val3dity_codes = codes.iter().map(|&c| c as i32).collect();
+        Ok(m)
     }
 }
 
