@@ -120,7 +120,16 @@ pub(crate) fn run(global: &Global, cmd: ExportCommand) -> anyhow::Result<ExitCod
                     };
                     let mut w = ObjWriter::new(file, opts)?;
                     let n = for_each_building(&mut client, &filter, |b| Ok(w.add(&b)?)).await?;
-                    w.finish()?;
+                    let (_, stats) = w.finish()?;
+                    println!(
+                        "{}: {} faces ({} f lines, {} faces with holes triangulated), {} buildings without LoD {}",
+                        out.display(),
+                        stats.faces,
+                        stats.f_lines,
+                        stats.triangulated,
+                        stats.skipped,
+                        a.lod.as_deref().unwrap_or("best")
+                    );
                     n
                 }
             };
