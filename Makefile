@@ -4,7 +4,8 @@ CARGO ?= cargo
 
 .PHONY: demo test deps lint bench
 
-## Install missing system packages (cmake, g++, libclang-dev, PostgreSQL + PostGIS).
+## Install missing system packages (cmake, g++, libclang-dev, PostgreSQL + PostGIS);
+## `scripts/deps.sh --test` adds GDAL, QGIS and cjval for the tests.
 deps:
 	scripts/deps.sh
 
@@ -13,7 +14,8 @@ demo: deps
 	$(CARGO) run --release --quiet -- demo
 
 ## Every test: unit tests and integration tests against a real PostGIS.
-test: deps
+test:
+	scripts/deps.sh --test
 	TETTO_TEST_ADMIN_URL="$$(scripts/pg.sh)" $(CARGO) test --release --all-targets
 
 ## Formatting and lints as CI would want them.
