@@ -3,12 +3,15 @@
 //!
 //! Statements live in `sql/`, one per file, and are included at build time.
 
+pub mod cluster;
 pub mod connect;
+pub mod import;
 pub mod inputs;
 pub mod migrate;
 pub mod points;
 pub mod queue;
 pub mod store;
+pub mod tls;
 
 pub use connect::DbTarget;
 
