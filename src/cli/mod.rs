@@ -3,6 +3,8 @@
 
 mod bench;
 mod db;
+mod import;
+mod qgis;
 mod reprocess;
 mod status;
 mod work;
@@ -47,6 +49,9 @@ enum Command {
     /// Set up and manage the database schema.
     #[command(subcommand)]
     Db(db::DbCommand),
+    /// Load footprints, points or a DTM into the database.
+    #[command(subcommand)]
+    Import(import::ImportCommand),
     /// Reconstruct queued buildings: claim, reconstruct, store, until stopped.
     Work(work::WorkArgs),
     /// Show the queue: jobs per state, rate, ETA and the commonest errors.
@@ -56,6 +61,12 @@ enum Command {
     /// Measure throughput (not a test).
     #[command(subcommand)]
     Bench(bench::BenchCommand),
+    /// Write a QGIS project (.qgs) that opens the results from this database.
+    ///
+    /// Layers: buildings (3D solids), surfaces (roofs by slope), roofs by azimuth and
+    /// footprints, refreshed on NOTIFY qgis. The project holds host, port, database and
+    /// user, never the password (QGIS asks, or uses PGPASSWORD or ~/.pgpass).
+    QgisProject(qgis::QgisProjectArgs),
 }
 
 /// Parses the command line and runs the command.
@@ -65,10 +76,12 @@ pub fn run() -> anyhow::Result<ExitCode> {
     let global = Global { db: cli.db };
     match cli.command {
         Command::Db(cmd) => db::run(&global, cmd),
+        Command::Import(cmd) => import::run(&global, cmd),
         Command::Work(args) => work::run(&global, args),
         Command::Status(args) => status::run(&global, args),
         Command::Reprocess(args) => reprocess::run(&global, args),
         Command::Bench(cmd) => bench::run(&global, cmd),
+        Command::QgisProject(args) => qgis::run(&global, args),
     }
 }
 
@@ -98,7 +111,8 @@ fn init_tracing(format: LogFormat, verbose: u8) {
         1 => "debug",
         _ => "trace",
     };
-    let filter = EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new(default));
+    let filter = EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| EnvFilter::new(format!("{default},refinery_core=warn")));
     let builder = tracing_subscriber::fmt()
         .with_env_filter(filter)
         .with_writer(std::io::stderr);
