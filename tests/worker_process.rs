@@ -399,6 +399,10 @@ async fn an_idle_worker_claims_a_new_footprint_within_a_second_by_notify() {
         let took = claimed_after(&c, id, t, Duration::from_secs(5)).await;
         assert!(took < Duration::from_secs(1), "claimed after {took:?}");
     }
+    q::wait_until(Duration::from_secs(10), "the three buildings", || async {
+        q::counts(&c).await.2 == 3
+    })
+    .await;
     w.signal("-TERM");
     let s = w.wait(Duration::from_secs(20));
     assert!(s.success(), "{s:?}\n{}", w.log());

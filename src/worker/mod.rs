@@ -471,7 +471,10 @@ async fn building<R: Reconstruct>(
         }
     };
     span.record("footprint_ref", input.footprint_ref.as_str());
+    // A building with a free thread starts even when shutdown has just fired; one
+    // still waiting for a thread is given back instead.
     let permit = tokio::select! {
+        biased;
         p = sem.acquire_owned() => match p {
             Ok(p) => p,
             Err(_) => return Outcome::Release(claim.lease),
