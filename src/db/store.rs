@@ -2,9 +2,8 @@
 //! EWKB encoding, and [`finish`], which writes buildings and surfaces together with their
 //! jobs' completion in one token-checked statement.
 //!
-//! The EWKB writer here is small and private to the store (MultiPolygonZ and PolygonZ
-//! with SRID); `geom::wkb` is being written elsewhere and the two should be merged when
-//! it lands. Callers: `worker` (finishing a batch).
+//! Geometries go to PostGIS as EWKB with their SRID ([`crate::geom::wkb`]): the best
+//! solid as MultiPolygonZ, each face as PolygonZ. Callers: `worker` (finishing a batch).
 
 use nalgebra::{Point3, Vector3};
 use tokio_postgres::types::{ToSql, Type};
@@ -12,6 +11,7 @@ use tokio_postgres::Client;
 
 use super::queue::{fail_outcomes, fail_params, FailOutcome, Failure, Lease, JOB_FAIL};
 use super::DbError;
+use crate::geom::wkb::{face_to_ewkb, faces_to_ewkb};
 use crate::geom::{Face, Solid, SurfaceKind};
 
 const BUILDING_STORE: &str = include_str!("../../sql/building_store.sql");
@@ -336,7 +336,7 @@ impl BuildingColumns {
                 .map(|d| {
                     s(&d.model)
                         .as_ref()
-                        .map(|x| ewkb_multipolygon_z(&x.faces, srid))
+                        .map(|x| faces_to_ewkb(&x.faces, Some(srid)))
                 })
                 .collect()
         };
@@ -345,7 +345,7 @@ impl BuildingColumns {
             lod: items.iter().map(|d| d.model.lod.as_str()).collect(),
             geom: items
                 .iter()
-                .map(|d| ewkb_multipolygon_z(&d.model.solid.faces, srid))
+                .map(|d| faces_to_ewkb(&d.model.solid.faces, Some(srid)))
                 .collect(),
             g12: g(&|m| &m.lod12),
             g13: g(&|m| &m.lod13),
@@ -451,7 +451,7 @@ impl SurfaceColumns {
                 c.token.push(d.lease.token);
                 c.face.push(i as i32);
                 c.kind.push(face.kind.as_str());
-                c.geom.push(ewkb_polygon_z(face, srid));
+                c.geom.push(face_to_ewkb(face, Some(srid)));
                 c.area.push(s.area);
                 c.slope.push(s.slope);
                 c.azimuth.push(s.azimuth);
@@ -477,56 +477,6 @@ impl SurfaceColumns {
 fn int_array_literal(v: &[i32]) -> String {
     let items: Vec<String> = v.iter().map(|c| c.to_string()).collect();
     format!("{{{}}}", items.join(","))
-}
-
-const WKB_POLYGON: u32 = 3;
-const WKB_MULTIPOLYGON: u32 = 6;
-const EWKB_Z: u32 = 0x8000_0000;
-const EWKB_SRID: u32 = 0x2000_0000;
-
-/// EWKB (little endian) of one face as a PolygonZ with SRID; rings are closed.
-pub fn ewkb_polygon_z(face: &Face, srid: i32) -> Vec<u8> {
-    let mut b = Vec::with_capacity(13 + ring_bytes(face));
-    b.push(1);
-    b.extend_from_slice(&(WKB_POLYGON | EWKB_Z | EWKB_SRID).to_le_bytes());
-    b.extend_from_slice(&srid.to_le_bytes());
-    polygon_body(&mut b, face);
-    b
-}
-
-/// EWKB (little endian) of faces as a MultiPolygonZ with SRID.
-pub fn ewkb_multipolygon_z(faces: &[Face], srid: i32) -> Vec<u8> {
-    let size: usize = faces.iter().map(|f| 9 + ring_bytes(f)).sum();
-    let mut b = Vec::with_capacity(13 + size);
-    b.push(1);
-    b.extend_from_slice(&(WKB_MULTIPOLYGON | EWKB_Z | EWKB_SRID).to_le_bytes());
-    b.extend_from_slice(&srid.to_le_bytes());
-    b.extend_from_slice(&(faces.len() as u32).to_le_bytes());
-    for f in faces {
-        b.push(1);
-        b.extend_from_slice(&(WKB_POLYGON | EWKB_Z).to_le_bytes());
-        polygon_body(&mut b, f);
-    }
-    b
-}
-
-fn ring_bytes(face: &Face) -> usize {
-    std::iter::once(&face.exterior)
-        .chain(&face.interiors)
-        .map(|r| 4 + (r.len() + 1) * 24)
-        .sum()
-}
-
-fn polygon_body(b: &mut Vec<u8>, face: &Face) {
-    b.extend_from_slice(&(1 + face.interiors.len() as u32).to_le_bytes());
-    for ring in std::iter::once(&face.exterior).chain(&face.interiors) {
-        b.extend_from_slice(&(ring.len() as u32 + 1).to_le_bytes());
-        for p in ring.iter().chain(ring.first()) {
-            for v in [p.x, p.y, p.z] {
-                b.extend_from_slice(&v.to_le_bytes());
-            }
-        }
-    }
 }
 
 #[cfg(test)]
@@ -585,22 +535,6 @@ mod tests {
         assert_eq!(s.azimuth, None);
         assert!(s.slope.abs() < 1e-9);
         assert!((s.area - 15.0).abs() < 1e-9);
-    }
-
-    #[test]
-    fn ewkb_polygon_z_has_the_srid_flag_and_a_closed_ring() {
-        let f = face(
-            SurfaceKind::Wall,
-            &[[1.0, 2.0, 3.0], [4.0, 5.0, 6.0], [7.0, 8.0, 9.0]],
-        );
-        let b = ewkb_polygon_z(&f, 28992);
-        assert_eq!(b[0], 1);
-        assert_eq!(u32::from_le_bytes([b[1], b[2], b[3], b[4]]), 0xA000_0003);
-        assert_eq!(i32::from_le_bytes([b[5], b[6], b[7], b[8]]), 28992);
-        assert_eq!(u32::from_le_bytes([b[9], b[10], b[11], b[12]]), 1);
-        assert_eq!(u32::from_le_bytes([b[13], b[14], b[15], b[16]]), 4);
-        assert_eq!(b.len(), 17 + 4 * 24);
-        assert_eq!(&b[17..41], &b[17 + 3 * 24..]);
     }
 
     #[test]
