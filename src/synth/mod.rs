@@ -20,9 +20,10 @@
 //!   10,000-building town needs memory for its footprints only. Both write the same
 //!   points for the same parameters.
 //!
-//! Files: `points.laz`, `footprints.geojson`, `truth.json` (see [`TownFiles`]).
-//! The DTM is returned as a [`Raster`] by [`generate_town`]; writing it as a GeoTIFF
-//! waits for `io::geotiff`.
+//! Files: `points.laz`, `footprints.geojson`, `truth.json` and the DTM, `dtm.tif`
+//! (see [`TownFiles`]). A streamed town whose DTM grid exceeds 2048 cells a side gets
+//! tiles `dtm_RRR_CCC.tif` on the same grid instead (row 0 in the north), so the
+//! raster is never whole in memory either.
 
 mod model;
 mod plan;
@@ -47,6 +48,8 @@ use sample::{Sample, Source};
 
 /// Lots sampled together before their points are written, when streaming.
 const STREAM_BATCH_LOTS: usize = 64;
+/// Streamed DTMs larger than this many cells a side are written as tiles.
+const DTM_TILE_CELLS: usize = 2048;
 
 /// What town to generate. Values outside the supported ranges are clamped into them
 /// (and NaN takes the default), so every parameter set gives a town.
@@ -197,6 +200,8 @@ pub enum SynthError {
     },
     #[error("epsg {0}: does not fit a GeoTIFF key (at most 65535)")]
     Epsg(u32),
+    #[error("town DTM: {0}")]
+    Dtm(#[from] crate::io::geotiff::GeoTiffError),
 }
 
 /// Generates a whole town in memory. Deterministic for the parameters.
@@ -254,7 +259,7 @@ fn file_paths(dir: &Path) -> Result<(PathBuf, PathBuf, PathBuf), SynthError> {
 }
 
 /// Writes an in-memory town to `dir` (created if missing): `points.laz`,
-/// `footprints.geojson` and `truth.json`.
+/// `footprints.geojson`, `truth.json` and `dtm.tif`.
 pub fn write_town(town: &Town, dir: &Path) -> Result<TownFiles, SynthError> {
     let (laz, footprints, truth) = file_paths(dir)?;
     write::write_footprints(&footprints, &town.buildings, town.epsg)?;
@@ -272,11 +277,13 @@ pub fn write_town(town: &Town, dir: &Path) -> Result<TownFiles, SynthError> {
             trees: &town.trees,
         },
     )?;
+    let dtm = dir.join("dtm.tif");
+    crate::io::geotiff::write(&dtm, &town.dtm, town.epsg)?;
     Ok(TownFiles {
         points: laz,
         footprints,
         truth,
-        dtm: None,
+        dtm: vec![dtm],
         point_count,
     })
 }
@@ -311,11 +318,30 @@ pub fn write_town_streaming(p: &TownParams, dir: &Path) -> Result<TownFiles, Syn
             trees: &trees,
         },
     )?;
+    let grid = terrain::DtmGrid::new(
+        plan.params.origin,
+        plan.extent,
+        plan.params.dtm_cell_m,
+        DTM_TILE_CELLS,
+    );
+    let (rows, cols) = grid.tiles();
+    let mut dtm = Vec::with_capacity(rows * cols);
+    for r in 0..rows {
+        for c in 0..cols {
+            let path = if (rows, cols) == (1, 1) {
+                dir.join("dtm.tif")
+            } else {
+                dir.join(format!("dtm_{r:03}_{c:03}.tif"))
+            };
+            crate::io::geotiff::write(&path, &plan.terrain.window(&grid, r, c), plan.params.epsg)?;
+            dtm.push(path);
+        }
+    }
     Ok(TownFiles {
         points: laz,
         footprints,
         truth,
-        dtm: None,
+        dtm,
         point_count,
     })
 }

@@ -65,22 +65,34 @@ impl Terrain {
     /// a grid of `cell_m` anchored at the town origin, each cell holding the exact
     /// terrain height at its centre.
     pub fn raster(&self, extent: [f64; 4], cell_m: f64) -> Raster {
-        let grid = DtmGrid::new(self.origin, extent, cell_m);
-        let mut values = Vec::with_capacity(grid.width * grid.height);
-        for row in 0..grid.height {
-            let y = grid.origin_y - (row as f64 + 0.5) * cell_m;
-            for col in 0..grid.width {
-                let x = grid.origin_x + (col as f64 + 0.5) * cell_m;
+        let grid = DtmGrid::new(self.origin, extent, cell_m, usize::MAX);
+        self.window(&grid, 0, 0)
+    }
+
+    /// Tile `(tile_row, tile_col)` of `grid`: the cells it covers, sampled as in
+    /// [`Terrain::raster`].
+    pub(crate) fn window(&self, grid: &DtmGrid, tile_row: usize, tile_col: usize) -> Raster {
+        let (col0, row0) = (tile_col * grid.tile, tile_row * grid.tile);
+        let width = grid.width.saturating_sub(col0).min(grid.tile);
+        let height = grid.height.saturating_sub(row0).min(grid.tile);
+        let cell = grid.cell_m;
+        let origin_x = grid.origin_x + col0 as f64 * cell;
+        let origin_y = grid.origin_y - row0 as f64 * cell;
+        let mut values = Vec::with_capacity(width * height);
+        for row in 0..height {
+            let y = origin_y - (row as f64 + 0.5) * cell;
+            for col in 0..width {
+                let x = origin_x + (col as f64 + 0.5) * cell;
                 values.push(self.height(x, y));
             }
         }
         Raster {
-            origin_x: grid.origin_x,
-            origin_y: grid.origin_y,
-            cell_x: cell_m,
-            cell_y: cell_m,
-            width: grid.width,
-            height: grid.height,
+            origin_x,
+            origin_y,
+            cell_x: cell,
+            cell_y: cell,
+            width,
+            height,
             nodata: None,
             values,
         }
@@ -92,12 +104,15 @@ impl Terrain {
 pub(crate) struct DtmGrid {
     pub origin_x: f64,
     pub origin_y: f64,
+    pub cell_m: f64,
     pub width: usize,
     pub height: usize,
+    /// Tiles are at most `tile` x `tile` cells.
+    pub tile: usize,
 }
 
 impl DtmGrid {
-    pub fn new(origin: (f64, f64), extent: [f64; 4], cell_m: f64) -> Self {
+    pub fn new(origin: (f64, f64), extent: [f64; 4], cell_m: f64, tile: usize) -> Self {
         let col0 = ((extent[0] - origin.0) / cell_m).floor();
         let col1 = ((extent[2] - origin.0) / cell_m).ceil();
         let row_top = ((extent[3] - origin.1) / cell_m).ceil();
@@ -105,9 +120,19 @@ impl DtmGrid {
         DtmGrid {
             origin_x: origin.0 + col0 * cell_m,
             origin_y: origin.1 + row_top * cell_m,
+            cell_m,
             width: (col1 - col0).max(1.0) as usize,
             height: (row_top - row_bottom).max(1.0) as usize,
+            tile: tile.max(1),
         }
+    }
+
+    /// `(rows, columns)` of tiles.
+    pub fn tiles(&self) -> (usize, usize) {
+        (
+            self.height.div_ceil(self.tile),
+            self.width.div_ceil(self.tile),
+        )
     }
 }
 
@@ -129,6 +154,22 @@ mod tests {
         assert_eq!((r.width, r.height), (20, 10));
         let v = r.get(3, 2).unwrap();
         assert!((v - t.height(85001.75, 447003.75)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn tiles_cover_the_grid_with_the_same_values() {
+        let t = Terrain {
+            kind: TerrainKind::default(),
+            origin: (1000.0, 2000.0),
+        };
+        let extent = [1000.0, 2000.0, 1023.0, 2017.0];
+        let whole = t.raster(extent, 1.0);
+        let grid = DtmGrid::new(t.origin, extent, 1.0, 10);
+        assert_eq!(grid.tiles(), (2, 3));
+        let tile = t.window(&grid, 1, 2);
+        assert_eq!((tile.width, tile.height), (3, 7));
+        assert_eq!((tile.origin_x, tile.origin_y), (1020.0, 2007.0));
+        assert_eq!(tile.get(2, 6), whole.get(22, 16));
     }
 
     #[test]

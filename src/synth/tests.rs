@@ -163,3 +163,226 @@ fn on_boundary(b: &SynthBuilding, x: f64, y: f64) -> bool {
         .flat_map(|poly| std::iter::once(poly.exterior()).chain(poly.interiors()))
         .any(|ring| geo::Euclidean.distance(&p, ring) < 1e-6)
 }
+
+#[test]
+fn density_on_flat_roofs_is_within_ten_percent_of_the_request() {
+    for density in [2.0, 8.0, 20.0] {
+        let t = generate_town(&TownParams {
+            seed: 5,
+            buildings: 60,
+            density_pts_m2: density,
+            trees: false,
+            gaps: false,
+            wall_points: false,
+            ..TownParams::default()
+        });
+        let (mut total_pts, mut total_area) = (0.0, 0.0);
+        for (b, c) in t.buildings.iter().zip(&t.point_counts) {
+            if b.roof_type != RoofType::Flat || !b.details.is_empty() {
+                continue;
+            }
+            let area = b.footprint.unsigned_area();
+            let measured = c.roof as f64 / area;
+            assert!(
+                (measured / density - 1.0).abs() < 0.10,
+                "{}: {measured:.2} pts/m2 for {density}",
+                b.reference
+            );
+            total_pts += c.roof as f64;
+            total_area += area;
+        }
+        assert!(total_area > 1000.0);
+        let overall = total_pts / total_area;
+        assert!(
+            (overall / density - 1.0).abs() < 0.02,
+            "{overall} for {density}"
+        );
+    }
+}
+
+#[test]
+fn roofs_have_single_returns_except_under_trees_and_gaps_are_empty() {
+    let t = generate_town(&small(21));
+    let mut multi = 0;
+    for p in &t.points {
+        assert!(p.return_number >= 1 && p.return_number <= p.number_of_returns);
+        if p.class == class::HIGH_VEGETATION {
+            assert!(p.return_number < p.number_of_returns || p.number_of_returns == 1);
+        }
+        if p.number_of_returns > 1 {
+            multi += 1;
+        }
+    }
+    assert!(multi > 100, "only {multi} points of multi-return pulses");
+    let gapped: Vec<&SynthBuilding> = t.buildings.iter().filter(|b| b.gap.is_some()).collect();
+    assert!(!gapped.is_empty());
+    for b in gapped {
+        let g = b.gap.unwrap();
+        let inside = t
+            .points
+            .iter()
+            .filter(|p| p.class == class::BUILDING && g.contains(p.x, p.y))
+            .count();
+        assert_eq!(inside, 0, "{} has points in its gap", b.reference);
+    }
+}
+
+#[test]
+fn laz_round_trips_with_counts_bounds_classes_and_crs() {
+    let dir = tempfile::tempdir().unwrap();
+    let t = generate_town(&small(4));
+    let files = write_town(&t, dir.path()).unwrap();
+    assert_eq!(files.point_count, t.points.len() as u64);
+    let mut r = las::Reader::from_path(&files.points).unwrap();
+    let h = r.header().clone();
+    assert_eq!(h.version(), las::Version::new(1, 2));
+    assert_eq!(h.point_format().to_u8().unwrap(), 1);
+    assert!(h.point_format().is_compressed);
+    assert_eq!(h.number_of_points(), t.points.len() as u64);
+    let crs = h.get_geotiff_crs().unwrap().unwrap();
+    assert_eq!(crs.get_projected_crs_geo_key_value(), Some(28992));
+    let back: Vec<las::Point> = r.read_all().unwrap().points().map(|p| p.unwrap()).collect();
+    assert_eq!(back.len(), t.points.len());
+    for (a, b) in t.points.iter().zip(&back) {
+        assert!((a.x - b.x).abs() <= 0.0006 && (a.y - b.y).abs() <= 0.0006);
+        assert!((a.z - b.z).abs() <= 0.0006);
+        assert_eq!(a.class, u8::from(b.classification));
+        assert_eq!(
+            (a.return_number, a.number_of_returns),
+            (b.return_number, b.number_of_returns)
+        );
+    }
+    let (lo, hi) = (h.bounds().min, h.bounds().max);
+    let min_x = t.points.iter().map(|p| p.x).fold(f64::MAX, f64::min);
+    let max_z = t.points.iter().map(|p| p.z).fold(f64::MIN, f64::max);
+    assert!((lo.x - min_x).abs() < 0.001 && (hi.z - max_z).abs() < 0.001);
+    let classes: BTreeSet<u8> = back.iter().map(|p| u8::from(p.classification)).collect();
+    assert_eq!(
+        classes,
+        BTreeSet::from([
+            class::UNCLASSIFIED,
+            class::GROUND,
+            class::HIGH_VEGETATION,
+            class::BUILDING
+        ])
+    );
+}
+
+#[test]
+fn geojson_parses_back_with_refs_properties_and_crs() {
+    let dir = tempfile::tempdir().unwrap();
+    let t = generate_town(&small(4));
+    let files = write_town(&t, dir.path()).unwrap();
+    let text = std::fs::read_to_string(&files.footprints).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(v["type"], "FeatureCollection");
+    assert_eq!(
+        v["crs"]["properties"]["name"],
+        "urn:ogc:def:crs:EPSG::28992"
+    );
+    let features = v["features"].as_array().unwrap();
+    assert_eq!(features.len(), t.buildings.len());
+    for (f, b) in features.iter().zip(&t.buildings) {
+        assert_eq!(f["properties"]["ref"], b.reference.as_str());
+        assert_eq!(f["properties"]["roof_type"], b.roof_type.as_str());
+        assert_eq!(f["properties"]["kind"], b.kind.as_str());
+        assert_eq!(f["geometry"]["type"], "MultiPolygon");
+        let ring = &f["geometry"]["coordinates"][0][0];
+        let first = &b.footprint.0[0].exterior().0[0];
+        assert_eq!(ring[0][0].as_f64(), Some(first.x));
+        assert_eq!(ring[0][1].as_f64(), Some(first.y));
+    }
+    let truth: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&files.truth).unwrap()).unwrap();
+    let tb = truth["buildings"].as_array().unwrap();
+    assert_eq!(tb.len(), t.buildings.len());
+    assert_eq!(tb[3]["ref"], t.buildings[3].reference.as_str());
+    assert_eq!(
+        tb[3]["roof_z_max"].as_f64(),
+        Some(t.buildings[3].roof_max())
+    );
+    assert_eq!(
+        tb[3]["points"]["roof"].as_u64(),
+        Some(t.point_counts[3].roof)
+    );
+    assert_eq!(truth["epsg"], 28992);
+}
+
+#[test]
+fn dtm_tif_reads_back_as_the_terrain_at_cell_centres() {
+    let dir = tempfile::tempdir().unwrap();
+    let t = generate_town(&small(4));
+    let files = write_town(&t, dir.path()).unwrap();
+    assert_eq!(files.dtm, vec![dir.path().join("dtm.tif")]);
+    let tif = crate::io::geotiff::read(&files.dtm[0]).unwrap();
+    assert_eq!(tif.epsg, Some(28992));
+    let r = &tif.raster;
+    assert_eq!((r.width, r.height), (t.dtm.width, t.dtm.height));
+    assert_eq!(
+        (r.origin_x, r.origin_y, r.cell_x),
+        (t.dtm.origin_x, t.dtm.origin_y, 0.5)
+    );
+    for (col, row) in [
+        (0, 0),
+        (r.width / 2, r.height / 3),
+        (r.width - 1, r.height - 1),
+    ] {
+        let x = r.origin_x + (col as f64 + 0.5) * 0.5;
+        let y = r.origin_y - (row as f64 + 0.5) * 0.5;
+        let v = r.get(col, row).unwrap();
+        assert!(
+            (v - t.terrain_height(x, y)).abs() < 1e-4,
+            "{v} at ({x}, {y})"
+        );
+    }
+    // the DTM covers every point of the town
+    for p in t.points.iter().step_by(97) {
+        assert!(p.x >= r.origin_x && p.x <= r.origin_x + r.width as f64 * 0.5);
+        assert!(p.y <= r.origin_y && p.y >= r.origin_y - r.height as f64 * 0.5);
+    }
+}
+
+#[test]
+fn streaming_writes_the_same_files_as_the_in_memory_town() {
+    let p = small(9);
+    let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let mem = write_town(&generate_town(&p), a.path()).unwrap();
+    let streamed = write_town_streaming(&p, b.path()).unwrap();
+    assert_eq!(mem.point_count, streamed.point_count);
+    for (x, y) in [
+        (&mem.points, &streamed.points),
+        (&mem.footprints, &streamed.footprints),
+        (&mem.truth, &streamed.truth),
+        (&mem.dtm[0], &streamed.dtm[0]),
+    ] {
+        assert!(
+            std::fs::read(x).unwrap() == std::fs::read(y).unwrap(),
+            "{x:?} differs"
+        );
+    }
+}
+
+/// `cargo test --release --lib synth::tests::city_scale -- --ignored --nocapture`
+#[test]
+#[ignore = "city-scale timing; run in release"]
+fn city_scale_streaming_timing() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = TownParams {
+        buildings: 10_000,
+        ..TownParams::default()
+    };
+    let start = std::time::Instant::now();
+    let plan = plan_town(&p.sanitized());
+    let planned = start.elapsed();
+    let files = write_town_streaming(&p, dir.path()).unwrap();
+    let total = start.elapsed();
+    let size = std::fs::metadata(&files.points).unwrap().len();
+    eprintln!(
+        "10k buildings: plan {planned:?}, plan+generate+write {:?}, {} points, {} lots, laz {} MB, extent {:?}",
+        total - planned,
+        files.point_count,
+        plan.lots.len(),
+        size / 1_000_000,
+        plan.extent
+    );
+}

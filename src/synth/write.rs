@@ -20,8 +20,8 @@ pub struct TownFiles {
     pub points: PathBuf,
     pub footprints: PathBuf,
     pub truth: PathBuf,
-    /// The DTM GeoTIFF, when written.
-    pub dtm: Option<PathBuf>,
+    /// The DTM GeoTIFF (`dtm.tif`), or its tiles.
+    pub dtm: Vec<PathBuf>,
     pub point_count: u64,
 }
 
