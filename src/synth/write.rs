@@ -25,12 +25,17 @@ pub struct TownFiles {
     pub point_count: u64,
 }
 
+/// Points handed to the LAZ writer at once: ten LAZ chunks, which the parallel
+/// compressor spreads over the cores (about 14 MB).
+const LAZ_BATCH_POINTS: usize = 500_000;
+
 /// LAZ output that takes points one at a time, so a town never has to be in memory.
 pub(crate) struct LazSink {
     writer: las::Writer<BufWriter<File>>,
     path: PathBuf,
     pulses: u64,
     count: u64,
+    pending: Vec<las::Point>,
 }
 
 impl LazSink {
@@ -77,6 +82,7 @@ impl LazSink {
             path: path.to_path_buf(),
             pulses: 0,
             count: 0,
+            pending: Vec::with_capacity(LAZ_BATCH_POINTS),
         })
     }
 
@@ -100,13 +106,29 @@ impl LazSink {
             gps_time: Some(self.pulses as f64 * 1e-5),
             ..Default::default()
         };
-        self.writer.write_point(point).map_err(las_err)?;
+        self.pending.push(point);
         self.count += 1;
+        if self.pending.len() >= LAZ_BATCH_POINTS {
+            self.flush()?;
+        }
         Ok(())
+    }
+
+    fn flush(&mut self) -> Result<(), SynthError> {
+        let las_err = |source| SynthError::Las {
+            path: self.path.clone(),
+            source,
+        };
+        let slab = las::PointDataBuilder::new()
+            .for_header(self.writer.header())
+            .build_from_points(self.pending.drain(..))
+            .map_err(las_err)?;
+        self.writer.write_points(&slab).map_err(las_err)
     }
 
     /// Closes the file and returns the number of points written.
     pub fn finish(mut self) -> Result<u64, SynthError> {
+        self.flush()?;
         self.writer.close().map_err(|source| SynthError::Las {
             path: self.path.clone(),
             source,
