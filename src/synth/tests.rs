@@ -44,6 +44,16 @@ fn town_has_the_requested_buildings_with_every_kind_and_roof_type() {
         .unwrap();
     assert_eq!(courtyard.footprint.0.len(), 1);
     assert_eq!(courtyard.footprint.0[0].interiors().len(), 1);
+    // union leftovers (collinear or repeated vertices) are cleaned away
+    assert_eq!(courtyard.footprint.0[0].exterior().0.len(), 5);
+    assert_eq!(courtyard.footprint.0[0].interiors()[0].0.len(), 5);
+    for b in t
+        .buildings
+        .iter()
+        .filter(|b| b.kind == BuildingKind::LShape)
+    {
+        assert_eq!(b.footprint.0[0].exterior().0.len(), 7, "{}", b.reference);
+    }
     for b in &t.buildings {
         assert_eq!(b.footprint.0.len(), 1, "{} is in pieces", b.reference);
     }

@@ -25,9 +25,9 @@ pub struct TownFiles {
     pub point_count: u64,
 }
 
-/// Points handed to the LAZ writer at once: ten LAZ chunks, which the parallel
-/// compressor spreads over the cores (about 14 MB).
-const LAZ_BATCH_POINTS: usize = 500_000;
+/// Points handed to the LAZ writer at once: five LAZ chunks, which the parallel
+/// compressor spreads over the cores (about 35 MB of points in flight).
+const LAZ_BATCH_POINTS: usize = 250_000;
 
 /// LAZ output that takes points one at a time, so a town never has to be in memory.
 pub(crate) struct LazSink {
