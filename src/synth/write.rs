@@ -20,10 +20,14 @@ pub struct TownFiles {
     pub points: PathBuf,
     pub footprints: PathBuf,
     pub truth: PathBuf,
-    /// The DTM GeoTIFF, when written.
-    pub dtm: Option<PathBuf>,
+    /// The DTM GeoTIFF (`dtm.tif`), or its tiles.
+    pub dtm: Vec<PathBuf>,
     pub point_count: u64,
 }
+
+/// Points handed to the LAZ writer at once: five LAZ chunks, which the parallel
+/// compressor spreads over the cores (about 35 MB of points in flight).
+const LAZ_BATCH_POINTS: usize = 250_000;
 
 /// LAZ output that takes points one at a time, so a town never has to be in memory.
 pub(crate) struct LazSink {
@@ -31,6 +35,7 @@ pub(crate) struct LazSink {
     path: PathBuf,
     pulses: u64,
     count: u64,
+    pending: Vec<las::Point>,
 }
 
 impl LazSink {
@@ -77,6 +82,7 @@ impl LazSink {
             path: path.to_path_buf(),
             pulses: 0,
             count: 0,
+            pending: Vec::with_capacity(LAZ_BATCH_POINTS),
         })
     }
 
@@ -100,13 +106,29 @@ impl LazSink {
             gps_time: Some(self.pulses as f64 * 1e-5),
             ..Default::default()
         };
-        self.writer.write_point(point).map_err(las_err)?;
+        self.pending.push(point);
         self.count += 1;
+        if self.pending.len() >= LAZ_BATCH_POINTS {
+            self.flush()?;
+        }
         Ok(())
+    }
+
+    fn flush(&mut self) -> Result<(), SynthError> {
+        let las_err = |source| SynthError::Las {
+            path: self.path.clone(),
+            source,
+        };
+        let slab = las::PointDataBuilder::new()
+            .for_header(self.writer.header())
+            .build_from_points(self.pending.drain(..))
+            .map_err(las_err)?;
+        self.writer.write_points(&slab).map_err(las_err)
     }
 
     /// Closes the file and returns the number of points written.
     pub fn finish(mut self) -> Result<u64, SynthError> {
+        self.flush()?;
         self.writer.close().map_err(|source| SynthError::Las {
             path: self.path.clone(),
             source,
