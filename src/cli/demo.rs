@@ -112,7 +112,7 @@ pub(crate) fn run(global: &Global, args: DemoArgs) -> anyhow::Result<ExitCode> {
         import::import_dtm(
             &target,
             DtmArgs {
-                files: vec![dtm_path.clone()],
+                files: files.dtm.clone(),
                 from_points: false,
                 cell: 0.5,
                 srid: None,
