@@ -73,15 +73,6 @@ pub(crate) fn run(global: &Global, args: DemoArgs) -> anyhow::Result<ExitCode> {
     let t = Instant::now();
     let town = synth::generate_town(&params);
     let files = synth::write_town(&town, &town_dir).context("writing the generated town")?;
-    let dtm_path = match files.dtm.clone() {
-        Some(p) => p,
-        None => {
-            let p = town_dir.join("dtm.tif");
-            crate::io::geotiff::write(&p, &town.dtm, town.epsg)
-                .context("writing the town's DTM")?;
-            p
-        }
-    };
     println!(
         "generated {} buildings, {} points, a {}x{} DTM in {:.1} s ({})",
         town.buildings.len(),
