@@ -24,6 +24,11 @@ use crate::worker::{self, extrude, JobError, Reconstruct, WorkConfig};
 pub(crate) enum BenchCommand {
     /// Jobs per second through claim + store + complete, and claim latency.
     Queue(QueueBench),
+    /// Points per second and peak memory of `tetto import points` on a generated town.
+    Import(super::bench_city::ImportBench),
+    /// A generated city through import, work and store: buildings per second and peak
+    /// memory per worker, with 1 and 2 worker processes.
+    E2e(super::bench_city::E2eBench),
 }
 
 #[derive(Debug, Args)]
@@ -64,7 +69,14 @@ impl Reconstruct for NoopPrism {
 }
 
 pub(crate) fn run(global: &Global, cmd: BenchCommand) -> anyhow::Result<ExitCode> {
-    let BenchCommand::Queue(args) = cmd;
+    match cmd {
+        BenchCommand::Queue(args) => run_queue(global, args),
+        BenchCommand::Import(args) => super::bench_city::run_import(global, args),
+        BenchCommand::E2e(args) => super::bench_city::run_e2e(global, args),
+    }
+}
+
+fn run_queue(global: &Global, args: QueueBench) -> anyhow::Result<ExitCode> {
     let admin = global.target()?;
     runtime()?.block_on(async move {
         let name = format!("tetto_bench_{}", std::process::id());

@@ -35,31 +35,35 @@ pub(crate) struct DemoArgs {
 
 const DEMO_DB: &str = "tetto_demo";
 
+/// Drops and creates database `name` on the server of `admin` (a superuser): a fresh
+/// database each run, so running again is safe and gives the same result.
+pub(crate) fn fresh_database(admin: &DbTarget, name: &str) -> anyhow::Result<DbTarget> {
+    runtime()?.block_on(async {
+        let client = admin.connect().await?;
+        client
+            .batch_execute(&format!("DROP DATABASE IF EXISTS {name} WITH (FORCE)"))
+            .await
+            .with_context(|| format!("dropping database {name}"))?;
+        client
+            .batch_execute(&format!("CREATE DATABASE {name}"))
+            .await
+            .with_context(|| format!("creating database {name}"))?;
+        anyhow::Ok(())
+    })?;
+    Ok(admin.with_dbname(name))
+}
+
 pub(crate) fn run(global: &Global, args: DemoArgs) -> anyhow::Result<ExitCode> {
     let started = Instant::now();
     std::fs::create_dir_all(&args.dir)
         .with_context(|| format!("creating {}", args.dir.display()))?;
-    let given = global.db.is_some() || std::env::var_os("DATABASE_URL").is_some();
-    let (target, cluster) = if given {
+    let (target, cluster) = if global.db_given() {
         (global.target()?, None)
     } else {
         let cluster = PrivateCluster::start(&args.dir.join("pg"))
             .context("starting the private PostGIS cluster")?;
         let admin = DbTarget::parse(&cluster.url("postgres"))?;
-        runtime()?.block_on(async {
-            let client = admin.connect().await?;
-            // A fresh database each run: running the demo again is safe and gives the same result.
-            client
-                .batch_execute(&format!("DROP DATABASE IF EXISTS {DEMO_DB} WITH (FORCE)"))
-                .await
-                .context("resetting the demo database")?;
-            client
-                .batch_execute(&format!("CREATE DATABASE {DEMO_DB}"))
-                .await
-                .context("creating the demo database")?;
-            anyhow::Ok(())
-        })?;
-        (DbTarget::parse(&cluster.url(DEMO_DB))?, Some(cluster))
+        (fresh_database(&admin, DEMO_DB)?, Some(cluster))
     };
     println!("tetto demo: database {target}");
 

@@ -2,6 +2,7 @@
 //! calling the library. Errors are `anyhow` here and only here.
 
 mod bench;
+mod bench_city;
 mod db;
 mod demo;
 mod export;
@@ -106,6 +107,11 @@ pub(crate) struct Global {
 impl Global {
     pub(crate) fn target(&self) -> anyhow::Result<DbTarget> {
         Ok(DbTarget::resolve(self.db.as_deref())?)
+    }
+
+    /// Whether the user named a database (`--db` or `DATABASE_URL`).
+    pub(crate) fn db_given(&self) -> bool {
+        self.db.is_some() || std::env::var_os("DATABASE_URL").is_some()
     }
 }
 

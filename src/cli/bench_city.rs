@@ -1,0 +1,250 @@
+//! `tetto bench import` and `tetto bench e2e`: city-scale figures for the record (not
+//! tests). Both generate a synthetic town, run the real `tetto` binary as child
+//! processes against a fresh database and report throughput and peak memory.
+//!
+//! The database is a scratch one (`tetto_bench`) on the server given with --db /
+//! DATABASE_URL, or on a private cluster under --dir when none is given. Peak memory is
+//! the child's `VmHWM` from /proc, sampled until it exits.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitCode};
+use std::time::{Duration, Instant};
+
+use anyhow::{bail, Context};
+use clap::Args;
+
+use super::demo::fresh_database;
+use super::{runtime, Global};
+use crate::db::cluster::PrivateCluster;
+use crate::db::DbTarget;
+use crate::synth::{self, TownParams};
+
+#[derive(Debug, Args)]
+pub(crate) struct ImportBench {
+    /// Buildings in the generated town (its LAZ has about 2,700 points a building).
+    #[arg(long, default_value_t = 5_000)]
+    buildings: usize,
+    /// LiDAR density, points per m2.
+    #[arg(long, default_value_t = 8.0)]
+    density: f64,
+    /// Working directory (town files, private cluster).
+    #[arg(long, default_value = "target/bench")]
+    dir: PathBuf,
+}
+
+#[derive(Debug, Args)]
+pub(crate) struct E2eBench {
+    /// Town sizes to run, comma separated.
+    #[arg(long, value_delimiter = ',', default_value = "1000,10000")]
+    buildings: Vec<usize>,
+    /// Worker process counts to run, comma separated; the cores are shared among them.
+    #[arg(long, value_delimiter = ',', default_value = "1,2")]
+    workers: Vec<usize>,
+    /// LiDAR density, points per m2.
+    #[arg(long, default_value_t = 8.0)]
+    density: f64,
+    /// Working directory (town files, private cluster).
+    #[arg(long, default_value = "target/bench")]
+    dir: PathBuf,
+}
+
+const BENCH_DB: &str = "tetto_bench";
+
+/// A child's wall time and peak resident memory.
+struct Measured {
+    elapsed: Duration,
+    peak_rss_mb: f64,
+}
+
+/// Runs the `tetto` binary with `args` against `target`, sampling its peak memory.
+fn run_tetto(args: &[&str], url: &str) -> anyhow::Result<Measured> {
+    let exe = std::env::current_exe().context("finding the tetto binary")?;
+    let start = Instant::now();
+    let mut child = Command::new(exe)
+        .args(args)
+        .env("DATABASE_URL", url)
+        .env("RUST_LOG", "warn")
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .context("starting tetto")?;
+    let status_path = format!("/proc/{}/status", child.id());
+    let mut peak_kb = 0u64;
+    let status = loop {
+        if let Ok(text) = std::fs::read_to_string(&status_path) {
+            if let Some(kb) = text
+                .lines()
+                .find(|l| l.starts_with("VmHWM:"))
+                .and_then(|l| l.split_whitespace().nth(1))
+                .and_then(|v| v.parse::<u64>().ok())
+            {
+                peak_kb = peak_kb.max(kb);
+            }
+        }
+        if let Some(s) = child.try_wait()? {
+            break s;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    if !status.success() {
+        bail!("tetto {} failed ({status})", args.join(" "));
+    }
+    Ok(Measured {
+        elapsed: start.elapsed(),
+        peak_rss_mb: peak_kb as f64 / 1024.0,
+    })
+}
+
+/// A fresh scratch database and its URL; the cluster, if one was started.
+fn bench_database(global: &Global, dir: &Path) -> anyhow::Result<(DbTarget, String, Option<PrivateCluster>)> {
+    if global.db_given() {
+        let admin = global.target()?;
+        let target = fresh_database(&admin, BENCH_DB)?;
+        // The children need a URL: rebuild it from the given one with the new name.
+        let given = global
+            .db
+            .clone()
+            .or_else(|| std::env::var("DATABASE_URL").ok())
+            .unwrap_or_default();
+        if !given.starts_with("postgres") {
+            bail!("bench needs --db as a postgres:// URL");
+        }
+        Ok((target, replace_dbname(&given, BENCH_DB), None))
+    } else {
+        let cluster = PrivateCluster::start(&dir.join("pg")).context("starting the private PostGIS cluster")?;
+        let admin = DbTarget::parse(&cluster.url("postgres"))?;
+        let target = fresh_database(&admin, BENCH_DB)?;
+        Ok((target, cluster.url(BENCH_DB), Some(cluster)))
+    }
+}
+
+fn replace_dbname(url: &str, dbname: &str) -> String {
+    let (base, query) = url.split_once('?').map_or((url, None), |(b, q)| (b, Some(q)));
+    let scheme_end = base.find("://").map_or(0, |i| i + 3);
+    let authority_end = base[scheme_end..].find('/').map_or(base.len(), |i| scheme_end + i);
+    let mut out = format!("{}/{}", &base[..authority_end], dbname);
+    if let Some(q) = query {
+        out.push('?');
+        out.push_str(q);
+    }
+    out
+}
+
+fn town(dir: &Path, buildings: usize, density: f64) -> anyhow::Result<synth::TownFiles> {
+    let params = TownParams {
+        seed: 42,
+        buildings,
+        density_pts_m2: density,
+        ..TownParams::default()
+    };
+    let t = Instant::now();
+    let files = synth::write_town_streaming(&params, dir).context("generating the town")?;
+    println!(
+        "town: {buildings} buildings, {} points at {density} pts/m2, generated in {:.1} s",
+        files.point_count,
+        t.elapsed().as_secs_f64()
+    );
+    Ok(files)
+}
+
+fn path_str(p: &Path) -> String {
+    p.display().to_string()
+}
+
+pub(crate) fn run_import(global: &Global, args: ImportBench) -> anyhow::Result<ExitCode> {
+    let files = town(&args.dir.join(format!("town-{}", args.buildings)), args.buildings, args.density)?;
+    let (_target, url, _cluster) = bench_database(global, &args.dir)?;
+    let fp = path_str(&files.footprints);
+    run_tetto(&["db", "migrate", "--srid", "28992"], &url)?;
+    run_tetto(&["import", "footprints", &fp, "--ref-field", "ref"], &url)?;
+    let laz = path_str(&files.points);
+    let m = run_tetto(&["import", "points", &laz], &url)?;
+    let secs = m.elapsed.as_secs_f64();
+    println!(
+        "import points: {} points over {} footprints in {:.2} s = {:.2} M points/s, peak RSS {:.0} MB",
+        files.point_count,
+        args.buildings,
+        secs,
+        files.point_count as f64 / secs / 1e6,
+        m.peak_rss_mb
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+pub(crate) fn run_e2e(global: &Global, args: E2eBench) -> anyhow::Result<ExitCode> {
+    let cores = std::thread::available_parallelism().map_or(2, |n| n.get());
+    println!("machine: {cores} cores");
+    for &n in &args.buildings {
+        let files = town(&args.dir.join(format!("town-{n}")), n, args.density)?;
+        let (target, url, _cluster) = bench_database(global, &args.dir)?;
+        let t = Instant::now();
+        run_tetto(&["db", "migrate", "--srid", "28992"], &url)?;
+        run_tetto(&["import", "footprints", &path_str(&files.footprints), "--ref-field", "ref"], &url)?;
+        let mut dtm_args: Vec<String> = vec!["import".into(), "dtm".into()];
+        dtm_args.extend(files.dtm.iter().map(|p| path_str(p)));
+        let dtm_refs: Vec<&str> = dtm_args.iter().map(String::as_str).collect();
+        run_tetto(&dtm_refs, &url)?;
+        let points = run_tetto(&["import", "points", &path_str(&files.points)], &url)?;
+        let import_secs = t.elapsed().as_secs_f64();
+        println!(
+            "  {n} buildings: import {:.1} s (points {:.1} s, peak RSS {:.0} MB)",
+            import_secs,
+            points.elapsed.as_secs_f64(),
+            points.peak_rss_mb
+        );
+        for &k in &args.workers {
+            let threads = (cores / k.max(1)).max(1).to_string();
+            if k != args.workers[0] {
+                requeue(&target)?;
+            }
+            let t = Instant::now();
+            let workers: Vec<_> = (0..k)
+                .map(|_| {
+                    let url = url.clone();
+                    let threads = threads.clone();
+                    std::thread::spawn(move || {
+                        run_tetto(&["work", "--until-empty", "--threads", &threads, "--batch", "32"], &url)
+                    })
+                })
+                .collect();
+            let mut peaks = Vec::new();
+            for w in workers {
+                let m = w.join().map_err(|_| anyhow::anyhow!("worker thread panicked"))??;
+                peaks.push(m.peak_rss_mb);
+            }
+            let secs = t.elapsed().as_secs_f64();
+            let (done, recon_s) = done_and_recon_seconds(&target)?;
+            let busy = recon_s / (secs * cores as f64);
+            println!(
+                "    {k} worker(s) x {threads} threads: {done} buildings in {secs:.1} s = {:.0} buildings/s (end to end with import: {:.0}/s); peak RSS per worker {} MB; reconstruction {:.0}% of the cores' time, the rest claim/load/store/idle",
+                done as f64 / secs,
+                done as f64 / (secs + import_secs),
+                peaks.iter().map(|p| format!("{p:.0}")).collect::<Vec<_>>().join("/"),
+                100.0 * busy
+            );
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn requeue(target: &DbTarget) -> anyhow::Result<()> {
+    runtime()?.block_on(async {
+        let client = target.connect().await?;
+        client.batch_execute("SELECT tetto.reprocess_all()").await.context("requeueing")?;
+        anyhow::Ok(())
+    })
+}
+
+/// Done jobs and the summed reconstruction time of the stored buildings.
+fn done_and_recon_seconds(target: &DbTarget) -> anyhow::Result<(i64, f64)> {
+    runtime()?.block_on(async {
+        let client = target.connect().await?;
+        let r = client
+            .query_one(
+                "SELECT (SELECT count(*) FROM tetto.job WHERE state = 'done'), coalesce(sum(elapsed_ms), 0) / 1000.0 FROM tetto.building",
+                &[],
+            )
+            .await
+            .context("reading the results")?;
+        anyhow::Ok((r.get(0), r.get(1)))
+    })
+}
