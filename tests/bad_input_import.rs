@@ -7,8 +7,10 @@
 //! The database starts with the 160 Delft footprints, the points of ahn3_cropped_2.laz,
 //! a small DTM and every job done. The cases:
 //!
-//! - points: a truncated LAZ (the first half of a real one), a text file named `.laz`,
-//!   a missing file;
+//! - points: a truncated LAZ (the first half of a real one), a LAZ whose point data is
+//!   overwritten in the middle (pseudo-random bytes: the `laz` decoder panics inside; a
+//!   run of 0xFF bytes: it recurses), a text file named `.laz`, a missing file, a bad
+//!   file given after a good one;
 //! - footprints: a missing file, a bowtie polygon (default: refused naming the feature;
 //!   `--repair`: imported and reported; `--skip-invalid`: left out and reported), a
 //!   coordinate that is a string, a cut-off GeoJSON, an unknown `--ref-field` (the
@@ -162,6 +164,53 @@ async fn truncated_laz_is_refused() {
         &db,
         &["import", "points", "--srid", "28992", s(&half)],
         &["half.laz", "truncated"],
+    )
+    .await;
+}
+
+/// ahn3_cropped_2.laz with 20,000 bytes in the middle of its point data replaced by
+/// `byte(i)`; the chunk table at the end stays intact, so the file opens.
+fn corrupted_laz(dir: &Path, name: &str, byte: impl Fn(usize) -> u8) -> PathBuf {
+    let mut b = std::fs::read(data(&format!("{DELFT}/ahn3/ahn3_cropped_2.laz"))).unwrap();
+    let mid = b.len() / 2;
+    for (i, v) in b[mid..mid + 20_000].iter_mut().enumerate() {
+        *v = byte(i);
+    }
+    let p = dir.join(name);
+    std::fs::write(&p, b).unwrap();
+    p
+}
+
+#[tokio::test]
+async fn corrupt_laz_point_data_is_refused_without_a_panic_message() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = baseline(dir.path()).await;
+    // A fixed LCG: the decoder trips its `sym < (1 << 16)` assertion on these bytes.
+    let mut x: u64 = 12345;
+    let noise: Vec<u8> = (0..20_000)
+        .map(|_| {
+            x = (x * 1_103_515_245 + 12_345) & 0x7fff_ffff;
+            ((x >> 16) & 0xff) as u8
+        })
+        .collect();
+    let laz = corrupted_laz(dir.path(), "noisy.laz", |i| noise[i]);
+    refused(
+        &db,
+        &["import", "points", "--srid", "28992", s(&laz)],
+        &["noisy.laz", "corrupt"],
+    )
+    .await;
+}
+
+#[tokio::test]
+async fn laz_with_a_run_of_ff_bytes_is_refused_not_a_crash() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = baseline(dir.path()).await;
+    let laz = corrupted_laz(dir.path(), "ff.laz", |_| 0xff);
+    refused(
+        &db,
+        &["import", "points", "--srid", "28992", s(&laz)],
+        &["ff.laz", "corrupt"],
     )
     .await;
 }
