@@ -95,7 +95,10 @@ fn run_tetto(args: &[&str], url: &str) -> anyhow::Result<Measured> {
 }
 
 /// A fresh scratch database and its URL; the cluster, if one was started.
-fn bench_database(global: &Global, dir: &Path) -> anyhow::Result<(DbTarget, String, Option<PrivateCluster>)> {
+fn bench_database(
+    global: &Global,
+    dir: &Path,
+) -> anyhow::Result<(DbTarget, String, Option<PrivateCluster>)> {
     if global.db_given() {
         let admin = global.target()?;
         let target = fresh_database(&admin, BENCH_DB)?;
@@ -110,7 +113,8 @@ fn bench_database(global: &Global, dir: &Path) -> anyhow::Result<(DbTarget, Stri
         }
         Ok((target, replace_dbname(&given, BENCH_DB), None))
     } else {
-        let cluster = PrivateCluster::start(&dir.join("pg")).context("starting the private PostGIS cluster")?;
+        let cluster = PrivateCluster::start(&dir.join("pg"))
+            .context("starting the private PostGIS cluster")?;
         let admin = DbTarget::parse(&cluster.url("postgres"))?;
         let target = fresh_database(&admin, BENCH_DB)?;
         Ok((target, cluster.url(BENCH_DB), Some(cluster)))
@@ -118,9 +122,13 @@ fn bench_database(global: &Global, dir: &Path) -> anyhow::Result<(DbTarget, Stri
 }
 
 fn replace_dbname(url: &str, dbname: &str) -> String {
-    let (base, query) = url.split_once('?').map_or((url, None), |(b, q)| (b, Some(q)));
+    let (base, query) = url
+        .split_once('?')
+        .map_or((url, None), |(b, q)| (b, Some(q)));
     let scheme_end = base.find("://").map_or(0, |i| i + 3);
-    let authority_end = base[scheme_end..].find('/').map_or(base.len(), |i| scheme_end + i);
+    let authority_end = base[scheme_end..]
+        .find('/')
+        .map_or(base.len(), |i| scheme_end + i);
     let mut out = format!("{}/{}", &base[..authority_end], dbname);
     if let Some(q) = query {
         out.push('?');
@@ -151,7 +159,11 @@ fn path_str(p: &Path) -> String {
 }
 
 pub(crate) fn run_import(global: &Global, args: ImportBench) -> anyhow::Result<ExitCode> {
-    let files = town(&args.dir.join(format!("town-{}", args.buildings)), args.buildings, args.density)?;
+    let files = town(
+        &args.dir.join(format!("town-{}", args.buildings)),
+        args.buildings,
+        args.density,
+    )?;
     let (_target, url, _cluster) = bench_database(global, &args.dir)?;
     let fp = path_str(&files.footprints);
     run_tetto(&["db", "migrate", "--srid", "28992"], &url)?;
@@ -178,7 +190,16 @@ pub(crate) fn run_e2e(global: &Global, args: E2eBench) -> anyhow::Result<ExitCod
         let (target, url, _cluster) = bench_database(global, &args.dir)?;
         let t = Instant::now();
         run_tetto(&["db", "migrate", "--srid", "28992"], &url)?;
-        run_tetto(&["import", "footprints", &path_str(&files.footprints), "--ref-field", "ref"], &url)?;
+        run_tetto(
+            &[
+                "import",
+                "footprints",
+                &path_str(&files.footprints),
+                "--ref-field",
+                "ref",
+            ],
+            &url,
+        )?;
         let mut dtm_args: Vec<String> = vec!["import".into(), "dtm".into()];
         dtm_args.extend(files.dtm.iter().map(|p| path_str(p)));
         let dtm_refs: Vec<&str> = dtm_args.iter().map(String::as_str).collect();
@@ -202,13 +223,25 @@ pub(crate) fn run_e2e(global: &Global, args: E2eBench) -> anyhow::Result<ExitCod
                     let url = url.clone();
                     let threads = threads.clone();
                     std::thread::spawn(move || {
-                        run_tetto(&["work", "--until-empty", "--threads", &threads, "--batch", "32"], &url)
+                        run_tetto(
+                            &[
+                                "work",
+                                "--until-empty",
+                                "--threads",
+                                &threads,
+                                "--batch",
+                                "32",
+                            ],
+                            &url,
+                        )
                     })
                 })
                 .collect();
             let mut peaks = Vec::new();
             for w in workers {
-                let m = w.join().map_err(|_| anyhow::anyhow!("worker thread panicked"))??;
+                let m = w
+                    .join()
+                    .map_err(|_| anyhow::anyhow!("worker thread panicked"))??;
                 peaks.push(m.peak_rss_mb);
             }
             let secs = t.elapsed().as_secs_f64();
@@ -229,7 +262,10 @@ pub(crate) fn run_e2e(global: &Global, args: E2eBench) -> anyhow::Result<ExitCod
 fn requeue(target: &DbTarget) -> anyhow::Result<()> {
     runtime()?.block_on(async {
         let client = target.connect().await?;
-        client.batch_execute("SELECT tetto.reprocess_all()").await.context("requeueing")?;
+        client
+            .batch_execute("SELECT tetto.reprocess_all()")
+            .await
+            .context("requeueing")?;
         anyhow::Ok(())
     })
 }

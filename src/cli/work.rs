@@ -47,6 +47,10 @@ pub(crate) struct WorkArgs {
     /// First retry delay in seconds after a retryable failure (doubles, with jitter).
     #[arg(long, value_name = "S", default_value_t = 2.0)]
     retry_secs: f64,
+    /// Serve Prometheus metrics on this address (e.g. 0.0.0.0:9464): jobs claimed,
+    /// done, failed, rescued; reconstruction time and points per building.
+    #[arg(long, value_name = "ADDR")]
+    metrics_addr: Option<std::net::SocketAddr>,
 }
 
 fn secs(name: &str, s: f64) -> anyhow::Result<Duration> {
@@ -97,6 +101,14 @@ pub(crate) fn run(global: &Global, args: WorkArgs) -> anyhow::Result<ExitCode> {
     let result = rt.block_on(async move {
         let (trigger, shutdown) = worker::shutdown::channel();
         worker::shutdown::on_signals(trigger);
+        if let Some(addr) = args.metrics_addr {
+            let listener = worker::metrics::serve(addr, cfg.metrics.clone(), shutdown.clone());
+            tokio::spawn(async move {
+                if let Err(e) = listener.await {
+                    tracing::warn!(%addr, error = %e, "metrics endpoint failed");
+                }
+            });
+        }
         let report = match std::env::var(testhooks::ENV) {
             Ok(spec) => {
                 let hooked =

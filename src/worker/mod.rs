@@ -25,12 +25,13 @@ mod conn;
 pub mod extrude;
 mod listen;
 pub mod lod22;
+pub mod metrics;
 pub mod shutdown;
 pub mod testhooks;
 
 use std::collections::BTreeSet;
 use std::panic::AssertUnwindSafe;
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::Ordering;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -113,6 +114,8 @@ pub struct WorkConfig {
     pub retry_cap: Duration,
     /// DTM tiles within this distance (CRS units) of a footprint are loaded.
     pub dtm_margin: f64,
+    /// Where the worker counts what it does (served by `--metrics-addr`).
+    pub metrics: Arc<metrics::Metrics>,
 }
 
 impl Default for WorkConfig {
@@ -131,6 +134,7 @@ impl Default for WorkConfig {
             retry_base: Duration::from_secs(2),
             retry_cap: Duration::from_secs(600),
             dtm_margin: 5.0,
+            metrics: Arc::default(),
         }
     }
 }
@@ -180,11 +184,7 @@ struct Shared {
     room: Notify,
     /// Signalled by NOTIFY tetto_jobs and by rescues.
     wake: Notify,
-    claimed: AtomicU64,
-    stored: AtomicU64,
-    failed: AtomicU64,
-    lost: AtomicU64,
-    released: AtomicU64,
+    metrics: Arc<metrics::Metrics>,
 }
 
 impl Shared {
@@ -210,11 +210,11 @@ impl Shared {
 
     fn report(&self) -> WorkReport {
         WorkReport {
-            claimed: self.claimed.load(Ordering::Relaxed),
-            stored: self.stored.load(Ordering::Relaxed),
-            failed: self.failed.load(Ordering::Relaxed),
-            lost: self.lost.load(Ordering::Relaxed),
-            released: self.released.load(Ordering::Relaxed),
+            claimed: self.metrics.claimed.load(Ordering::Relaxed),
+            stored: self.metrics.stored.load(Ordering::Relaxed),
+            failed: self.metrics.failed.load(Ordering::Relaxed),
+            lost: self.metrics.lost.load(Ordering::Relaxed),
+            released: self.metrics.released.load(Ordering::Relaxed),
         }
     }
 }
@@ -252,11 +252,7 @@ pub async fn run<R: Reconstruct>(
         in_hand: Mutex::new(BTreeSet::new()),
         room: Notify::new(),
         wake: Notify::new(),
-        claimed: AtomicU64::new(0),
-        stored: AtomicU64::new(0),
-        failed: AtomicU64::new(0),
-        lost: AtomicU64::new(0),
-        released: AtomicU64::new(0),
+        metrics: cfg.metrics.clone(),
         cfg,
     });
     tracing::info!(
@@ -289,6 +285,7 @@ pub async fn run<R: Reconstruct>(
                 Ok(ids) => {
                     tracing::info!(released = ids.len(), "gave back unfinished jobs");
                     shared
+                        .metrics
                         .released
                         .fetch_add(ids.len() as u64, Ordering::Relaxed);
                 }
@@ -378,6 +375,7 @@ async fn claim_loop<R: Reconstruct>(
             continue;
         }
         shared
+            .metrics
             .claimed
             .fetch_add(claims.len() as u64, Ordering::Relaxed);
         if let Ok(mut m) = shared.in_hand.lock() {
@@ -486,6 +484,7 @@ async fn building<R: Reconstruct>(
         .clone()
         .unwrap_or_else(|| serde_json::Value::Object(Default::default()));
     let params_hash = params_hash(&params);
+    let points = input.points.len();
     let limit = shared.cfg.building_timeout;
     let inner_span = span.clone();
     let started = Instant::now();
@@ -499,6 +498,8 @@ async fn building<R: Reconstruct>(
     });
     let result = tokio::time::timeout(limit, handle).await;
     let elapsed_ms = started.elapsed().as_secs_f64() * 1000.0;
+    shared.metrics.recon_seconds.observe(elapsed_ms / 1000.0);
+    shared.metrics.points.observe(points as f64);
     let err = match result {
         Err(_) => JobError::Permanent(format!("timed out after {} s", fmt_secs(limit))),
         Ok(Err(join)) => JobError::Permanent(format!("panic in reconstruct: {join}")),
@@ -656,10 +657,17 @@ async fn write_group(
     if !releases.is_empty() {
         let ids = queue::release(client, &releases).await?;
         shared
+            .metrics
             .released
             .fetch_add(ids.len() as u64, Ordering::Relaxed);
     }
     let report = store::finish(client, shared.srid, &done, &failures).await?;
+    if !report.stored.is_empty() {
+        // QGIS layers with "refresh on notification" redraw as buildings arrive.
+        if let Err(e) = client.batch_execute("NOTIFY qgis").await {
+            tracing::debug!(error = %e, "NOTIFY qgis failed");
+        }
+    }
     for id in &report.lost {
         tracing::warn!(
             footprint_id = id,
@@ -681,12 +689,14 @@ async fn write_group(
         }
     }
     shared
+        .metrics
         .stored
         .fetch_add(report.stored.len() as u64, Ordering::Relaxed);
     shared
+        .metrics
         .lost
         .fetch_add(report.lost.len() as u64, Ordering::Relaxed);
-    shared.failed.fetch_add(
+    shared.metrics.failed.fetch_add(
         report
             .failures
             .iter()
@@ -727,6 +737,10 @@ async fn ticker(target: DbTarget, shared: Arc<Shared>, mut hard: Shutdown) {
         }
         match queue::rescue_stuck(&client, RESCUE_LIMIT).await {
             Ok(r) => {
+                shared
+                    .metrics
+                    .rescued
+                    .fetch_add(r.requeued.len() as u64, Ordering::Relaxed);
                 if !r.requeued.is_empty() || !r.failed.is_empty() {
                     tracing::info!(
                         requeued = r.requeued.len(),
