@@ -3,13 +3,38 @@
 
 use std::process::ExitCode;
 
+/// Stack of rayon's threads. The LAZ decoder recurses deeply on some corrupt input and
+/// rayon's default (2 MiB) overflows, which aborts the process instead of giving an
+/// error naming the file.
+const RAYON_STACK_BYTES: usize = 64 << 20;
+
 fn main() -> ExitCode {
-    match tetto::cli::run() {
-        Ok(code) => code,
-        Err(err) => {
+    // Panics inside a building or a decoder are caught and reported as that building's
+    // or file's error; the default hook would also print them, so it only does so when
+    // RUST_BACKTRACE asks for detail.
+    if std::env::var_os("RUST_BACKTRACE").is_none() {
+        std::panic::set_hook(Box::new(|info| {
+            tracing::debug!(panic = %info, "panic (caught where it is handled)");
+        }));
+    }
+    let _ = rayon::ThreadPoolBuilder::new()
+        .stack_size(RAYON_STACK_BYTES)
+        .build_global();
+    match std::panic::catch_unwind(tetto::cli::run) {
+        Ok(Ok(code)) => code,
+        Ok(Err(err)) => {
             // `{:#}` prints the whole context chain on one line: "importing x.laz: ..."
             eprintln!("tetto: error: {err:#}");
             ExitCode::from(1)
+        }
+        Err(panic) => {
+            let msg = panic
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown panic".into());
+            eprintln!("tetto: internal error (a bug; please report it): {msg}");
+            ExitCode::from(101)
         }
     }
 }

@@ -96,6 +96,7 @@ pub(crate) fn run(global: &Global, args: DemoArgs) -> anyhow::Result<ExitCode> {
             FootprintArgs {
                 file: files.footprints.clone(),
                 ref_field: Some("ref".into()),
+                index_as_ref: false,
                 layer: None,
                 srid: None,
                 reproject: false,

@@ -79,6 +79,10 @@ pub(crate) struct FootprintArgs {
     /// Property or column holding the source identifier (default: the feature id).
     #[arg(long, value_name = "NAME")]
     pub(crate) ref_field: Option<String>,
+    /// Give features without a ref `<file stem>/<index>` (stable only while the file
+    /// does not change).
+    #[arg(long, conflicts_with = "ref_field")]
+    pub(crate) index_as_ref: bool,
     /// GeoPackage layer (default: the first features table).
     #[arg(long)]
     pub(crate) layer: Option<String>,
@@ -130,7 +134,7 @@ pub(crate) async fn import_footprints(
     let opts = io::footprints::ReadOptions {
         ref_field: args.ref_field.clone(),
         layer: args.layer.clone(),
-        index_as_ref: false,
+        index_as_ref: args.index_as_ref,
     };
     let path = args.file.clone();
     let read = tokio::task::spawn_blocking(move || io::footprints::read(&path, &opts))
@@ -254,27 +258,37 @@ pub(crate) async fn import_points(target: &DbTarget, args: PointArgs) -> anyhow:
     Ok(ExitCode::SUCCESS)
 }
 
-/// The file's CRS must be the database's; `--srid` speaks for files without one.
+/// The file's CRS must be the database's; `--srid` speaks for files without one. Files
+/// in feet are refused whatever is said: tetto's heights and buffers are metres.
 fn check_crs(src: &io::las::LasSource, srid: Option<i32>, db_srid: i32) -> anyhow::Result<()> {
     let file = src.path.display();
+    let feet = match src.crs.units {
+        io::las::LinearUnit::Foot => Some("feet"),
+        io::las::LinearUnit::UsFoot => Some("US survey feet"),
+        _ => None,
+    };
+    if let Some(unit) = feet {
+        bail!(
+            "{file}: coordinates are in {unit}; tetto needs metres: reproject the file first (e.g. pdal translate with filters.reprojection out_srs=EPSG:{db_srid})"
+        );
+    }
     let epsg = match (src.crs.epsg, srid) {
         (Some(e), Some(s)) if e as i32 != s => {
             bail!("{file}: the file says EPSG:{e} but --srid {s} was given; drop --srid or fix the file")
         }
         (Some(e), _) => e as i32,
         (None, Some(s)) => s,
-        (None, None) => bail!(
-            "{file}: the file has no CRS record; pass --srid N to say which (the database is EPSG:{db_srid})"
-        ),
+        (None, None) => {
+            let what = match src.crs.source {
+                io::las::CrsSource::None => "the file has no CRS record",
+                _ => "the file's CRS record names no EPSG code",
+            };
+            bail!("{file}: {what}; pass --srid N to say which (the database is EPSG:{db_srid})")
+        }
     };
     if epsg != db_srid {
-        let units = match src.crs.units {
-            io::las::LinearUnit::Foot => " (coordinates in feet)",
-            io::las::LinearUnit::UsFoot => " (coordinates in US survey feet)",
-            _ => "",
-        };
         bail!(
-            "{file}: the file is in EPSG:{epsg}{units}, the database in EPSG:{db_srid}; reproject the file first (e.g. pdal translate with filters.reprojection out_srs=EPSG:{db_srid})"
+            "{file}: the file is in EPSG:{epsg}, the database in EPSG:{db_srid}; reproject the file first (e.g. pdal translate with filters.reprojection out_srs=EPSG:{db_srid})"
         );
     }
     if src.crs.both_present_and_disagree {

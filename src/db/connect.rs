@@ -151,7 +151,7 @@ impl DbTarget {
     pub async fn connect_raw(&self) -> Result<(Client, DbConnection), DbError> {
         let err = |e| DbError::Connect {
             target: self.to_string(),
-            source: e,
+            cause: e,
         };
         if self.config.get_ssl_mode() == SslMode::Disable {
             return self.config.connect(BoxedTls(NoTls)).await.map_err(err);

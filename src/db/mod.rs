@@ -22,11 +22,11 @@ pub use connect::DbTarget;
 pub enum DbError {
     #[error("invalid database address: {0}")]
     BadTarget(String),
-    #[error("cannot connect to {target}: {source}")]
+    // The driver's text is in the message, not a source: `{:#}` would print it twice.
+    #[error("cannot connect to {target}: {}", error_chain(cause))]
     Connect {
         target: String,
-        #[source]
-        source: tokio_postgres::Error,
+        cause: tokio_postgres::Error,
     },
     #[error("PostGIS is not installed on the server ({detail}); on Debian/Ubuntu: apt-get install postgresql-{major}-postgis-3")]
     PostgisMissing { major: String, detail: String },
@@ -60,6 +60,21 @@ impl DbError {
             _ => false,
         }
     }
+}
+
+/// An error and its causes on one line: "error connecting to server: Connection refused".
+pub fn error_chain(e: &dyn std::error::Error) -> String {
+    let mut s = e.to_string();
+    let mut cur = e.source();
+    while let Some(c) = cur {
+        let next = c.to_string();
+        if !s.ends_with(&next) {
+            s.push_str(": ");
+            s.push_str(&next);
+        }
+        cur = c.source();
+    }
+    s
 }
 
 /// Whether a driver error is worth a retry.

@@ -80,11 +80,12 @@ pub enum FootprintError {
         #[source]
         source: std::io::Error,
     },
-    #[error("footprint file '{path}': not valid JSON: {source}")]
+    // The cause is in the message (with line and column), so it is not also a source:
+    // `{:#}` would print it twice.
+    #[error("footprint file '{path}': not valid JSON: {cause}")]
     Json {
         path: PathBuf,
-        #[source]
-        source: serde_json::Error,
+        cause: serde_json::Error,
     },
     #[error("footprint file '{path}': {reason}")]
     Structure { path: PathBuf, reason: String },
@@ -216,9 +217,9 @@ fn read_geojson_bytes(
         path: path.to_path_buf(),
         reason,
     };
-    let doc: Value = serde_json::from_slice(bytes).map_err(|source| FootprintError::Json {
+    let doc: Value = serde_json::from_slice(bytes).map_err(|cause| FootprintError::Json {
         path: path.to_path_buf(),
-        source,
+        cause,
     })?;
     let Value::Object(doc) = doc else {
         return Err(structure("top level is not a JSON object".into()));
