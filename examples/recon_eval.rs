@@ -27,18 +27,26 @@ fn read_laz(path: &Path) -> Result<Vec<LidarPoint>> {
     use las::Reader;
     let mut reader =
         Reader::from_path(path).with_context(|| format!("opening {}", path.display()))?;
-    let mut out = Vec::new();
-    for p in reader.points() {
-        let p = p.with_context(|| format!("reading {}", path.display()))?;
-        out.push(LidarPoint {
-            x: p.x,
-            y: p.y,
-            z: p.z,
-            class: u8::from(p.classification),
-            return_number: p.return_number,
-            number_of_returns: p.number_of_returns,
-        });
-    }
+    let pd = reader
+        .read_all()
+        .with_context(|| format!("reading {}", path.display()))?;
+    let out = pd
+        .x()
+        .zip(pd.y())
+        .zip(pd.z())
+        .zip(pd.classification())
+        .zip(pd.return_number().zip(pd.number_of_returns()))
+        .map(
+            |((((x, y), z), class), (return_number, number_of_returns))| LidarPoint {
+                x,
+                y,
+                z,
+                class,
+                return_number,
+                number_of_returns,
+            },
+        )
+        .collect();
     Ok(out)
 }
 
@@ -131,7 +139,7 @@ fn main() -> Result<()> {
 
     let mut counts = [0usize; 3];
     let mut invalid = Vec::new();
-    let mut rmses: Vec<(f64, String, &'static str, usize)> = Vec::new();
+    let mut rmses: Vec<(f64, String, &'static str, usize, String)> = Vec::new();
     let mut times = Vec::new();
     let mut errors = Vec::new();
     let mut solvers: std::collections::BTreeMap<&'static str, usize> =
@@ -168,6 +176,13 @@ fn main() -> Result<()> {
         } else {
             quantile(&gz, 0.1)
         });
+        if std::env::var("RECON_DUMP").ok().as_deref() == Some(id.as_str()) {
+            let text: String = crop
+                .iter()
+                .map(|p| format!("{} {} {} {}\n", p.x, p.y, p.z, p.class))
+                .collect();
+            std::fs::write(format!("/tmp/{id}.xyz"), text)?;
+        }
         let input = BuildingInput {
             footprint: fp,
             points: &crop,
@@ -203,7 +218,24 @@ fn main() -> Result<()> {
                     .collect();
                 if !b6.is_empty() {
                     let d = attributes::distances(s, &b6);
-                    rmses.push((attributes::rms(&d), id.clone(), rec.best.as_str(), b6.len()));
+                    let a = &rec.attributes;
+                    let info = format!(
+                        "planes {}/{} lines {} cells {} inliers {:.2} type {} area {:.0}",
+                        a.roof_planes,
+                        a.planes_detected,
+                        a.roof_lines,
+                        a.cells,
+                        a.inlier_fraction,
+                        a.roof_type.as_str(),
+                        a.roof_area
+                    );
+                    rmses.push((
+                        attributes::rms(&d),
+                        id.clone(),
+                        rec.best.as_str(),
+                        b6.len(),
+                        info,
+                    ));
                 }
             }
         }
@@ -236,8 +268,8 @@ fn main() -> Result<()> {
     );
     rmses.sort_by(|a, b| b.0.total_cmp(&a.0));
     println!("worst ten:");
-    for (r, id, lod, n) in rmses.iter().take(10) {
-        println!("  {id}  rmse {r:.3} m  lod {lod}  {n} pts");
+    for (r, id, lod, n, info) in rmses.iter().take(10) {
+        println!("  {id}  rmse {r:.3} m  lod {lod}  {n} pts  {info}");
     }
     println!(
         "time per building: median {:.2} ms  p95 {:.2} ms  max {:.2} ms  total {:.2} s",

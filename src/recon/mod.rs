@@ -193,6 +193,12 @@ pub struct Attributes {
     pub error_codes: Vec<u16>,
     /// How the cells were labelled.
     pub solver: &'static str,
+    /// Planes detected, roof lines found and arrangement cells made (LoD2.2 attempt).
+    pub planes_detected: usize,
+    pub roof_lines: usize,
+    pub cells: usize,
+    /// Share of the roof points that lie on a detected plane.
+    pub inlier_fraction: f64,
     pub elapsed: Elapsed,
     /// One per face of the best solid, in face order.
     pub faces: Vec<FaceAttributes>,
@@ -439,6 +445,7 @@ pub fn reconstruct(input: &BuildingInput, params: &Params) -> Result<Reconstruct
     let mut roof_type = RoofType::Flat;
     let mut roof_planes = 0;
     let mut solver = "none";
+    let (mut planes_detected, mut n_lines, mut n_cells, mut inlier_fraction) = (0, 0, 0, 0.0);
     let t = Instant::now();
     let detected = if pts.len() >= min_points.max(3) {
         Some(planes::detect(&pts, &plane_cfg, &directions))
@@ -453,6 +460,9 @@ pub fn reconstruct(input: &BuildingInput, params: &Params) -> Result<Reconstruct
         )),
         Some(pl) if pl.planes.is_empty() => reasons.push("planes: no roof plane found".to_string()),
         Some(pl) => {
+            planes_detected = pl.planes.len();
+            inlier_fraction = pl.label.iter().filter(|&&l| l != planes::NONE).count() as f64
+                / pl.label.len().max(1) as f64;
             let t = Instant::now();
             let line_cfg = lines::LineConfig {
                 min_links: 3,
@@ -467,6 +477,7 @@ pub fn reconstruct(input: &BuildingInput, params: &Params) -> Result<Reconstruct
             let roof_lines = lines::detect(&pts, &pl, &line_cfg, &directions, &anchors);
             elapsed.lines = t.elapsed();
             let t = Instant::now();
+            n_lines = roof_lines.len();
             let segs: Vec<lines::Line2> = roof_lines.iter().map(|l| l.line).collect();
             let cells = arrangement::partition(&fp, &segs, params.min_cell_area_m2);
             let graph = arrangement::reconcile(&cells);
@@ -474,6 +485,7 @@ pub fn reconstruct(input: &BuildingInput, params: &Params) -> Result<Reconstruct
             match graph {
                 Err(e) => reasons.push(e.to_string()),
                 Ok(graph) => {
+                    n_cells = graph.cells.len();
                     let t = Instant::now();
                     let cells_pts = select::points_per_cell(&graph, &pts);
                     let sel_cfg = select::SelectConfig {
@@ -641,6 +653,10 @@ pub fn reconstruct(input: &BuildingInput, params: &Params) -> Result<Reconstruct
         valid: error_codes.is_empty(),
         error_codes,
         solver,
+        planes_detected,
+        roof_lines: n_lines,
+        cells: n_cells,
+        inlier_fraction,
         elapsed,
         faces,
     };

@@ -64,8 +64,8 @@ pub struct PlaneConfig {
     pub snap_angle_deg: f64,
 }
 
-/// The detected planes, a plane label per point (`usize::MAX` for none) and the
-/// neighbour lists.
+/// The detected planes, a plane label per point (`usize::MAX` for none) and the 2D
+/// neighbour lists of the labelled points (empty for the others).
 #[derive(Debug, Clone)]
 pub struct Planes {
     pub planes: Vec<RoofPlane>,
@@ -87,6 +87,26 @@ pub fn knn(pts: &[[f64; 3]], k: usize) -> Vec<Vec<usize>> {
         .enumerate()
         .map(|(i, p)| {
             tree.nearest_neighbor_iter(&[p[0], p[1]])
+                .map(|g| g.data)
+                .filter(|&j| j != i)
+                .take(k)
+                .collect()
+        })
+        .collect()
+}
+
+/// k nearest neighbours in 3D (the point itself excluded).
+pub fn knn3(pts: &[[f64; 3]], k: usize) -> Vec<Vec<usize>> {
+    let tree: RTree<GeomWithData<[f64; 3], usize>> = RTree::bulk_load(
+        pts.iter()
+            .enumerate()
+            .map(|(i, p)| GeomWithData::new(*p, i))
+            .collect(),
+    );
+    pts.iter()
+        .enumerate()
+        .map(|(i, p)| {
+            tree.nearest_neighbor_iter(p)
                 .map(|g| g.data)
                 .filter(|&j| j != i)
                 .take(k)
@@ -156,7 +176,8 @@ fn refit(pts: &[[f64; 3]], inl: &[usize]) -> Option<(RoofPlane, Vector3<f64>)> {
 
 /// Detects roof planes by region growing on the k-nearest-neighbour graph.
 pub fn detect(pts: &[[f64; 3]], cfg: &PlaneConfig, directions: &[f64]) -> Planes {
-    let neighbours = knn(pts, cfg.k);
+    // 3D neighbours for normals and growing: 2D ones would mix the two levels of a step.
+    let neighbours = knn3(pts, cfg.k);
     let n = pts.len();
     let mut normals = vec![Vector3::new(0.0, 0.0, 1.0); n];
     let mut curv = vec![1.0; n];
@@ -228,9 +249,18 @@ pub fn detect(pts: &[[f64; 3]], cfg: &PlaneConfig, directions: &[f64]) -> Planes
         label,
         neighbours,
     };
+    expand(pts, &mut out, cfg.epsilon_m);
+    // From here on neighbours are 2D links between labelled points: they join planes
+    // across steps, which is where the lines are.
+    let labelled: Vec<usize> = (0..n).filter(|&i| out.label[i] != NONE).collect();
+    let sub: Vec<[f64; 3]> = labelled.iter().map(|&i| pts[i]).collect();
+    let mut nb2 = vec![Vec::new(); n];
+    for (k, ns) in knn(&sub, cfg.k).into_iter().enumerate() {
+        nb2[labelled[k]] = ns.into_iter().map(|j| labelled[j]).collect();
+    }
+    out.neighbours = nb2;
     merge_coplanar(pts, &mut out, cfg);
     regularize(pts, &mut out, cfg, directions);
-    expand(pts, &mut out, cfg.epsilon_m);
     out
 }
 

@@ -500,3 +500,43 @@ fn l_shape_with_wings_at_two_heights_steps_at_the_corner() {
     };
     check(&case, "l-shape two heights", 0.05);
 }
+
+#[test]
+fn scratch_planes() {
+    let Ok(text) = std::fs::read_to_string("/tmp/scratch.xyz") else {
+        return;
+    };
+    let pts: Vec<[f64; 3]> = text
+        .lines()
+        .filter_map(|l| {
+            let v: Vec<f64> = l
+                .split_whitespace()
+                .filter_map(|s| s.parse().ok())
+                .collect();
+            (v.len() == 4 && (v[3] == 6.0 || v[3] == 1.0) && v[2] > 2.0)
+                .then(|| [v[0] - 84880.0, v[1] - 447500.0, v[2]])
+        })
+        .collect();
+    let cfg = planes::PlaneConfig {
+        k: 10,
+        epsilon_m: 0.2,
+        normal_angle_deg: 20.0,
+        min_points: 15,
+        merge_angle_deg: 8.0,
+        flat_slope_deg: 4.0,
+        snap_angle_deg: 10.0,
+    };
+    let pl = planes::detect(&pts, &cfg, &[0.0]);
+    for p in &pl.planes {
+        eprintln!(
+            "plane z {:.2} slope {:.1} n {}",
+            p.c[2],
+            p.slope_deg(),
+            p.inliers.len()
+        );
+    }
+    eprintln!(
+        "unlabelled {}",
+        pl.label.iter().filter(|&&l| l == planes::NONE).count()
+    );
+}
