@@ -205,6 +205,24 @@ fn main() -> Result<()> {
                     reasons.push(format!("{id} -> {}: {reason}", rec.best.as_str()));
                 }
                 let s = rec.best_solid();
+                if std::env::var("RECON_DUMP").ok().as_deref() == Some(id.as_str()) {
+                    for (f, a) in s.faces.iter().zip(&rec.attributes.faces) {
+                        let zs: Vec<String> = f
+                            .exterior
+                            .iter()
+                            .map(|p| {
+                                format!("({:.1},{:.1},{:.2})", p.x - 84900.0, p.y - 447500.0, p.z)
+                            })
+                            .collect();
+                        println!(
+                            "{:?} area {:.1} slope {:.0}: {}",
+                            f.kind,
+                            a.area,
+                            a.slope_deg,
+                            zs.join(" ")
+                        );
+                    }
+                }
                 let errs = validate(s);
                 if !errs.is_empty() {
                     invalid.push(format!("{id}: {}", errs[0]));

@@ -59,6 +59,123 @@ fn line_through(points: &[[f64; 2]], dir: [f64; 2], through: [f64; 2], extend: f
     }
 }
 
+/// Step edges along a plane boundary: sequentially the straight line (in a dominant
+/// or the principal direction) that carries the most boundary midpoints within 0.25 m,
+/// cut into runs at gaps over 1.5 m; a pair of planes can meet along several edges.
+fn step_lines(
+    mids: &[[f64; 2]],
+    directions: &[f64],
+    anchors: &[[f64; 2]],
+    cfg: &LineConfig,
+) -> Vec<RoofLine> {
+    const TOL: f64 = 0.25;
+    const GAP: f64 = 1.5;
+    let mut out = Vec::new();
+    let mut left: Vec<[f64; 2]> = mids.to_vec();
+    let snap = cfg.snap_angle_deg.to_radians();
+    for _ in 0..6 {
+        if left.len() < cfg.min_links {
+            break;
+        }
+        let n = left.len() as f64;
+        let c = [
+            left.iter().map(|m| m[0]).sum::<f64>() / n,
+            left.iter().map(|m| m[1]).sum::<f64>() / n,
+        ];
+        let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
+        for m in &left {
+            let (dx, dy) = (m[0] - c[0], m[1] - c[1]);
+            sxx += dx * dx;
+            sxy += dx * dy;
+            syy += dy * dy;
+        }
+        let theta = 0.5 * (2.0 * sxy).atan2(sxx - syy);
+        let mut dirs: Vec<[f64; 2]> = vec![snap_dir([theta.cos(), theta.sin()], directions, snap)];
+        for &d in directions {
+            dirs.push([d.cos(), d.sin()]);
+            dirs.push([-d.sin(), d.cos()]);
+        }
+        // Best (direction, offset): most midpoints within TOL.
+        let mut best: Option<(usize, [f64; 2], f64)> = None;
+        for d in &dirs {
+            let nrm = [-d[1], d[0]];
+            let mut offs: Vec<f64> = left.iter().map(|m| m[0] * nrm[0] + m[1] * nrm[1]).collect();
+            offs.sort_by(f64::total_cmp);
+            let mut lo = 0;
+            for hi in 0..offs.len() {
+                while offs[hi] - offs[lo] > 2.0 * TOL {
+                    lo += 1;
+                }
+                let count = hi - lo + 1;
+                if best.is_none_or(|(b, _, _)| count > b) {
+                    best = Some((count, *d, offs[(lo + hi) / 2]));
+                }
+            }
+        }
+        let Some((count, d, o)) = best else { break };
+        if count < cfg.min_links {
+            break;
+        }
+        let nrm = [-d[1], d[0]];
+        let (inl, rest): (Vec<[f64; 2]>, Vec<[f64; 2]>) = left
+            .iter()
+            .partition(|m| (m[0] * nrm[0] + m[1] * nrm[1] - o).abs() <= TOL);
+        left = rest;
+        let mut offs: Vec<f64> = inl.iter().map(|m| m[0] * nrm[0] + m[1] * nrm[1]).collect();
+        offs.sort_by(f64::total_cmp);
+        let o = offs[offs.len() / 2];
+        // Runs along the line.
+        let mut along: Vec<f64> = inl.iter().map(|m| m[0] * d[0] + m[1] * d[1]).collect();
+        along.sort_by(f64::total_cmp);
+        let mut runs: Vec<(f64, f64, usize)> = Vec::new();
+        for t in along {
+            match runs.last_mut() {
+                Some(r) if t - r.1 <= GAP => {
+                    r.1 = t;
+                    r.2 += 1;
+                }
+                _ => runs.push((t, t, 1)),
+            }
+        }
+        for (t0, t1, k) in runs {
+            if k < cfg.min_links {
+                continue;
+            }
+            let base = [nrm[0] * o, nrm[1] * o];
+            let ends = [
+                [base[0] + d[0] * t0, base[1] + d[1] * t0],
+                [base[0] + d[0] * t1, base[1] + d[1] * t1],
+            ];
+            let mut through = base;
+            // Collinearity: a footprint corner within `anchor_m` of the line, near its
+            // span, is where the step starts; move the line through it.
+            let mut anchor: Option<(f64, [f64; 2])> = None;
+            for &v in anchors {
+                let off = v[0] * nrm[0] + v[1] * nrm[1] - o;
+                let (ds, _) = seg_dist(v, ends[0], ends[1]);
+                if off.abs() < cfg.anchor_m
+                    && ds < 1.0 + off.abs()
+                    && anchor.is_none_or(|(b, _)| off.abs() < b)
+                {
+                    anchor = Some((off.abs(), v));
+                }
+            }
+            if let Some((_, v)) = anchor {
+                through = v;
+            }
+            let line = line_through(&ends, d, through, cfg.spacing_m);
+            if line.len() >= cfg.min_length_m {
+                out.push(RoofLine {
+                    line,
+                    support: k,
+                    intersection: false,
+                });
+            }
+        }
+    }
+    out
+}
+
 fn seg_dist(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> (f64, f64) {
     let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
     let l2 = (dx * dx + dy * dy).max(1e-12);
@@ -180,52 +297,7 @@ pub fn detect(
             }
         }
         if chosen.is_none() {
-            // Step edge: principal direction of the midpoints.
-            let n = mids.len() as f64;
-            let c = [
-                mids.iter().map(|m| m[0]).sum::<f64>() / n,
-                mids.iter().map(|m| m[1]).sum::<f64>() / n,
-            ];
-            let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
-            for m in &mids {
-                let (dx, dy) = (m[0] - c[0], m[1] - c[1]);
-                sxx += dx * dx;
-                sxy += dx * dy;
-                syy += dy * dy;
-            }
-            let theta = 0.5 * (2.0 * sxy).atan2(sxx - syy);
-            let d = snap_dir([theta.cos(), theta.sin()], directions, snap);
-            // The line goes through the median offset of the midpoints.
-            let nrm = [-d[1], d[0]];
-            let mut offs: Vec<f64> = mids
-                .iter()
-                .map(|m| (m[0] - c[0]) * nrm[0] + (m[1] - c[1]) * nrm[1])
-                .collect();
-            offs.sort_by(f64::total_cmp);
-            let o = offs[offs.len() / 2];
-            let mut through = [c[0] + nrm[0] * o, c[1] + nrm[1] * o];
-            // Collinearity: a footprint corner within `anchor_m` of the line, near its
-            // span, is where the step starts; move the line through it.
-            let span = line_through(&mids, d, through, 1.0);
-            let mut best: Option<(f64, [f64; 2])> = None;
-            for &v in anchors {
-                let off = (v[0] - through[0]) * nrm[0] + (v[1] - through[1]) * nrm[1];
-                let (ds, _) = seg_dist(v, span.a, span.b);
-                if off.abs() < cfg.anchor_m
-                    && ds < 1.0 + off.abs()
-                    && best.is_none_or(|(b, _)| off.abs() < b)
-                {
-                    best = Some((off.abs(), v));
-                }
-            }
-            if let Some((_, v)) = best {
-                through = v;
-            }
-            chosen = Some(RoofLine {
-                line: line_through(&mids, d, through, cfg.spacing_m),
-                support: mids.len(),
-                intersection: false,
-            });
+            out.extend(step_lines(&mids, directions, anchors, cfg));
         }
         if let Some(l) = chosen {
             if l.line.len() >= cfg.min_length_m {
