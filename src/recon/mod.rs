@@ -291,6 +291,70 @@ pub fn dominant_directions(fp: &MultiPolygon<f64>) -> Vec<f64> {
     out
 }
 
+/// Relabelling attempts after a failed LoD2.2 extrusion or validation.
+const MAX_REPAIRS: usize = 6;
+
+/// Gives the smallest cell touching one of `spots` (local xy) the plane of the
+/// neighbour it shares the longest boundary with; false when no cell can change.
+fn repair_labels(
+    graph: &arrangement::PlanarGraph,
+    labels: &mut [usize],
+    spots: &[[f64; 2]],
+) -> bool {
+    let adj = select::cell_adjacency(graph);
+    let touches = |c: usize| {
+        graph.ring_coords(c).iter().any(|r| {
+            (0..r.len()).any(|i| {
+                let (a, b) = (r[i], r[(i + 1) % r.len()]);
+                spots.iter().any(|p| seg_point_dist(*p, a, b) < 1e-3)
+            })
+        })
+    };
+    let mut best: Option<(f64, usize, usize)> = None;
+    for c in 0..graph.cells.len() {
+        if !touches(c) {
+            continue;
+        }
+        let mut shared: std::collections::BTreeMap<usize, f64> = std::collections::BTreeMap::new();
+        for &(a, b, len) in &adj {
+            let other = if a == c {
+                b
+            } else if b == c {
+                a
+            } else {
+                continue;
+            };
+            if labels[other] != labels[c] {
+                *shared.entry(labels[other]).or_default() += len;
+            }
+        }
+        let Some((&l, _)) = shared
+            .iter()
+            .max_by(|x, y| x.1.total_cmp(y.1).then(y.0.cmp(x.0)))
+        else {
+            continue;
+        };
+        let area = graph.cell_area(c);
+        if best.is_none_or(|(ba, _, _)| area < ba) {
+            best = Some((area, c, l));
+        }
+    }
+    match best {
+        Some((_, c, l)) => {
+            labels[c] = l;
+            true
+        }
+        None => false,
+    }
+}
+
+fn seg_point_dist(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let l2 = (dx * dx + dy * dy).max(1e-18);
+    let t = (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / l2).clamp(0.0, 1.0);
+    (p[0] - a[0] - t * dx).hypot(p[1] - a[1] - t * dy)
+}
+
 fn flat_graph_labels(n: usize) -> Vec<usize> {
     vec![0; n]
 }
@@ -479,8 +543,33 @@ pub fn reconstruct(input: &BuildingInput, params: &Params) -> Result<Reconstruct
             let t = Instant::now();
             n_lines = roof_lines.len();
             let segs: Vec<lines::Line2> = roof_lines.iter().map(|l| l.line).collect();
-            let cells = arrangement::partition(&fp, &segs, params.min_cell_area_m2);
-            let graph = arrangement::reconcile(&cells);
+            // A partition that does not reconcile is retried with the weaker half of the
+            // lines dropped, down to the footprint alone.
+            let mut keep = segs.len();
+            let mut graph = Err(arrangement::ArrangementError::Empty);
+            let mut first_err: Option<arrangement::ArrangementError> = None;
+            loop {
+                let cells = arrangement::partition(&fp, &segs[..keep], params.min_cell_area_m2);
+                match arrangement::reconcile(&cells) {
+                    Ok(g) => {
+                        graph = Ok(g);
+                        break;
+                    }
+                    Err(e) => {
+                        let first = first_err.get_or_insert(e).clone();
+                        if keep == 0 {
+                            graph = Err(first);
+                            break;
+                        }
+                        keep /= 2;
+                    }
+                }
+            }
+            if keep < segs.len() {
+                if let Some(e) = &first_err {
+                    tracing::debug!(error = %e, kept = keep, "arrangement retried with fewer lines");
+                }
+            }
             elapsed.arrangement = t.elapsed();
             match graph {
                 Err(e) => reasons.push(e.to_string()),
@@ -495,7 +584,7 @@ pub fn reconstruct(input: &BuildingInput, params: &Params) -> Result<Reconstruct
                         time_limit_s: params.ilp_time_limit_s,
                         mip_rel_gap: params.mip_rel_gap,
                     };
-                    let (labels, how) =
+                    let (mut labels, how) =
                         select::select(&graph, &pl.planes, &pts, &cells_pts, &sel_cfg);
                     solver = match how {
                         select::Solver::Trivial => "trivial",
@@ -504,6 +593,56 @@ pub fn reconstruct(input: &BuildingInput, params: &Params) -> Result<Reconstruct
                     };
                     elapsed.selection = t.elapsed();
                     let t = Instant::now();
+                    // Extrude and validate; on failure relabel the smallest cell at the
+                    // fault to its neighbour's plane and try again.
+                    let mut first_failure: Option<String> = None;
+                    for attempt in 0..=MAX_REPAIRS {
+                        let outcome = match solid::extrude(&graph, &labels, &pl.planes, &ground) {
+                            Err(e) => {
+                                let spots = match &e {
+                                    solid::SolidError::RoofBelowGround { x, y, .. } => {
+                                        vec![[x - origin[0], y - origin[1]]]
+                                    }
+                                    _ => Vec::new(),
+                                };
+                                Err((format!("lod2.2: {e}"), spots))
+                            }
+                            Ok(s) => {
+                                let errs = validate(&s);
+                                if errs.is_empty() {
+                                    Ok(s)
+                                } else {
+                                    let spots: Vec<[f64; 2]> = errs[0]
+                                        .face
+                                        .and_then(|f| s.faces.get(f))
+                                        .map(|f| f.exterior.iter().map(|p| [p.x, p.y]).collect())
+                                        .unwrap_or_default();
+                                    let msg = errs
+                                        .iter()
+                                        .take(3)
+                                        .map(|e| e.to_string())
+                                        .collect::<Vec<_>>()
+                                        .join("; ");
+                                    Err((format!("lod2.2 invalid: {msg}"), spots))
+                                }
+                            }
+                        };
+                        match outcome {
+                            Ok(s) => {
+                                lod22 = Some(s);
+                                break;
+                            }
+                            Err((msg, spots)) => {
+                                let first = first_failure.get_or_insert(msg).clone();
+                                if attempt == MAX_REPAIRS
+                                    || !repair_labels(&graph, &mut labels, &spots)
+                                {
+                                    reasons.push(first);
+                                    break;
+                                }
+                            }
+                        }
+                    }
                     // Roof type from the planes in use.
                     let mut shapes: Vec<attributes::PlaneShape> = Vec::new();
                     let mut used: Vec<usize> = labels.clone();
@@ -523,24 +662,8 @@ pub fn reconstruct(input: &BuildingInput, params: &Params) -> Result<Reconstruct
                         });
                     }
                     roof_planes = used.len();
-                    match solid::extrude(&graph, &labels, &pl.planes, &ground) {
-                        Ok(s) => {
-                            let errs = validate(&s);
-                            roof_type = attributes::roof_type(&shapes, &s, params.flat_slope_deg);
-                            if errs.is_empty() {
-                                lod22 = Some(s);
-                            } else {
-                                reasons.push(format!(
-                                    "lod2.2 invalid: {}",
-                                    errs.iter()
-                                        .take(3)
-                                        .map(|e| e.to_string())
-                                        .collect::<Vec<_>>()
-                                        .join("; ")
-                                ));
-                            }
-                        }
-                        Err(e) => reasons.push(format!("lod2.2: {e}")),
+                    if let Some(s) = &lod22 {
+                        roof_type = attributes::roof_type(&shapes, s, params.flat_slope_deg);
                     }
                     // LoD1.3: one flat height per cluster of plane heights.
                     let mut per_label: Vec<Vec<f64>> = vec![Vec::new(); pl.planes.len()];
