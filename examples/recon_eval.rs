@@ -145,6 +145,7 @@ fn main() -> Result<()> {
     let mut solvers: std::collections::BTreeMap<&'static str, usize> =
         std::collections::BTreeMap::new();
     let mut reasons = Vec::new();
+    let mut stages: Vec<[f64; 8]> = Vec::new();
     for (id, fp) in &fps {
         let Some(r) = fp.bounding_rect() else {
             continue;
@@ -201,6 +202,20 @@ fn main() -> Result<()> {
                     Lod::Lod22 => 2,
                 }] += 1;
                 *solvers.entry(rec.attributes.solver).or_default() += 1;
+                let e = &rec.attributes.elapsed;
+                stages.push(
+                    [
+                        e.points,
+                        e.planes,
+                        e.lines,
+                        e.arrangement,
+                        e.selection,
+                        e.solids,
+                        e.attributes,
+                        e.total,
+                    ]
+                    .map(|d| d.as_secs_f64() * 1000.0),
+                );
                 if let Some(reason) = &rec.lod_reason {
                     reasons.push(format!("{id} -> {}: {reason}", rec.best.as_str()));
                 }
@@ -296,5 +311,27 @@ fn main() -> Result<()> {
         times.iter().cloned().fold(0.0, f64::max),
         times.iter().sum::<f64>() / 1000.0
     );
+    let names = [
+        "points",
+        "planes",
+        "lines",
+        "arrangement",
+        "selection",
+        "solids",
+        "attributes",
+        "total",
+    ];
+    let per: Vec<String> = (0..8)
+        .map(|k| {
+            let v: Vec<f64> = stages.iter().map(|s| s[k]).collect();
+            format!(
+                "{} {:.2}/{:.2}",
+                names[k],
+                quantile(&v, 0.5),
+                v.iter().sum::<f64>() / v.len().max(1) as f64
+            )
+        })
+        .collect();
+    println!("stage ms median/mean: {}", per.join("  "));
     Ok(())
 }

@@ -461,11 +461,11 @@ pub fn validate(solid: &Solid) -> Vec<ValidationError> {
     // Cheap self-intersection: edges of one face piercing another face.
     for i in 0..prepared.len() {
         let Some(pi) = &prepared[i] else { continue };
-        for j in 0..prepared.len() {
+        for (j, pj) in prepared.iter().enumerate() {
             if i == j {
                 continue;
             }
-            let Some(pj) = &prepared[j] else { continue };
+            let Some(pj) = pj else { continue };
             if (0..3).any(|k| pi.max[k] < pj.min[k] - 1e-9 || pj.max[k] < pi.min[k] - 1e-9) {
                 continue;
             }
@@ -593,7 +593,7 @@ mod tests {
     #[test]
     fn bow_tie_is_104_and_duplicate_is_102() {
         let mut s = cube();
-        s.faces[1].exterior = vec![p(0., 0., 1.), p(1., 1., 1.), p(1., 0., 1.), p(0., 1., 1.)];
+        s.faces[1].exterior = vec![p(0., 0., 1.), p(1., 1., 1.), p(1., 0., 1.), p(0., 0.5, 1.)];
         assert!(validate(&s).iter().any(|e| e.code == 104));
         let mut s = cube();
         s.faces[1].exterior.insert(1, p(0., 0., 1.));

@@ -244,7 +244,6 @@ pub fn detect(
     anchors: &[[f64; 2]],
 ) -> Vec<RoofLine> {
     let mut out = Vec::new();
-    let snap = cfg.snap_angle_deg.to_radians();
     // All links between different planes, by pair, in one pass.
     let mut links: std::collections::BTreeMap<(usize, usize), Vec<(usize, usize)>> =
         std::collections::BTreeMap::new();

@@ -400,7 +400,7 @@ pub fn reconstruct(input: &BuildingInput, params: &Params) -> Result<Reconstruct
             reason: "footprint has no polygon".to_string(),
         });
     };
-    if !(area > 0.01) || !area.is_finite() {
+    if area.is_nan() || area <= 0.01 || !area.is_finite() {
         return Err(ReconError::InvalidFootprint {
             reason: format!("footprint area is {area:.3} m2"),
         });
@@ -546,7 +546,7 @@ pub fn reconstruct(input: &BuildingInput, params: &Params) -> Result<Reconstruct
             // A partition that does not reconcile is retried with the weaker half of the
             // lines dropped, down to the footprint alone.
             let mut keep = segs.len();
-            let mut graph = Err(arrangement::ArrangementError::Empty);
+            let graph;
             let mut first_err: Option<arrangement::ArrangementError> = None;
             loop {
                 let cells = arrangement::partition(&fp, &segs[..keep], params.min_cell_area_m2);

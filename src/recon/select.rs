@@ -222,9 +222,14 @@ pub fn select(
     if cands.iter().all(|v| v.len() == 1) || nvars > cfg.max_vars {
         return (label, Solver::Greedy);
     }
-    match solve_ilp(&data, &cands, &adj, cfg) {
-        Some(l) => (l, Solver::Highs),
-        None => (label, Solver::Greedy),
+    // The LP relaxation is usually integral (always for two planes); only when it is
+    // not does the branch-and-bound run.
+    match solve_ilp(&data, &cands, &adj, cfg, false) {
+        Some((l, true)) => (l, Solver::Highs),
+        _ => match solve_ilp(&data, &cands, &adj, cfg, true) {
+            Some((l, _)) => (l, Solver::Highs),
+            None => (label, Solver::Greedy),
+        },
     }
 }
 
@@ -233,7 +238,8 @@ fn solve_ilp(
     cands: &[Vec<usize>],
     adj: &[(usize, usize, f64)],
     cfg: &SelectConfig,
-) -> Option<Vec<usize>> {
+    integer: bool,
+) -> Option<(Vec<usize>, bool)> {
     let mut pb = RowProblem::default();
     // Column indices are kept alongside the handles (HiGHS numbers columns in order).
     let mut x: Vec<BTreeMap<usize, (highs::Col, usize)>> = Vec::with_capacity(cands.len());
@@ -241,7 +247,8 @@ fn solve_ilp(
     for (c, cs) in cands.iter().enumerate() {
         let mut m = BTreeMap::new();
         for &l in cs {
-            m.insert(l, (pb.add_integer_column(data[c][l], 0..=1), ncols));
+            let col = pb.add_column_with_integrality(data[c][l], 0.0..=1.0, integer);
+            m.insert(l, (col, ncols));
             ncols += 1;
         }
         x.push(m);
@@ -262,14 +269,14 @@ fn solve_ilp(
             let y = pb.add_column(w, 0.0..=1.0);
             match (x[a].get(&l).map(|v| v.0), x[b].get(&l).map(|v| v.0)) {
                 (Some(xa), Some(xb)) => {
-                    pb.add_row(0.0.., &[(y, 1.0), (xa, -1.0), (xb, 1.0)]);
-                    pb.add_row(0.0.., &[(y, 1.0), (xa, 1.0), (xb, -1.0)]);
+                    pb.add_row(0.0.., [(y, 1.0), (xa, -1.0), (xb, 1.0)]);
+                    pb.add_row(0.0.., [(y, 1.0), (xa, 1.0), (xb, -1.0)]);
                 }
                 (Some(xa), None) => {
-                    pb.add_row(0.0.., &[(y, 1.0), (xa, -1.0)]);
+                    pb.add_row(0.0.., [(y, 1.0), (xa, -1.0)]);
                 }
                 (None, Some(xb)) => {
-                    pb.add_row(0.0.., &[(y, 1.0), (xb, -1.0)]);
+                    pb.add_row(0.0.., [(y, 1.0), (xb, -1.0)]);
                 }
                 (None, None) => {}
             }
@@ -279,7 +286,9 @@ fn solve_ilp(
     model.make_quiet();
     model.set_option("threads", 1);
     model.set_option("time_limit", cfg.time_limit_s);
-    model.set_option("mip_rel_gap", cfg.mip_rel_gap);
+    if integer {
+        model.set_option("mip_rel_gap", cfg.mip_rel_gap);
+    }
     model.set_option("random_seed", 0);
     let solved = model.try_solve().ok()?;
     let ok = matches!(
@@ -292,6 +301,10 @@ fn solve_ilp(
     let sol = solved.get_solution();
     let cols = sol.columns();
     let mut out = Vec::with_capacity(cands.len());
+    let integral = x.iter().flat_map(|m| m.values()).all(|&(_, i)| {
+        let v = cols.get(i).copied().unwrap_or(0.5);
+        v.min(1.0 - v).abs() < 1e-6
+    });
     for m in &x {
         let best = m.iter().max_by(|a, b| {
             let va = cols.get(a.1 .1).copied().unwrap_or(0.0);
@@ -300,5 +313,5 @@ fn solve_ilp(
         })?;
         out.push(*best.0);
     }
-    Some(out)
+    Some((out, integral))
 }
