@@ -676,12 +676,58 @@ fn triangulate_base(f: &Face) -> Result<Vec<Face>, SolidError> {
             cdt.add_constraint(a, b);
         }
     }
-    let rings2d: Vec<Vec<[f64; 2]>> = rings
-        .iter()
-        .map(|r| r.iter().map(|p| [p.x, p.y]).collect())
+    // Inside = crossed an odd number of constraint edges from the outer face (a 0-1
+    // breadth-first search); a centroid test fails on the slivers that collinear
+    // boundary vertices produce.
+    let n = cdt.num_all_faces();
+    let mut depth: Vec<u32> = vec![u32::MAX; n];
+    let mut queue: std::collections::VecDeque<(usize, u32)> = std::collections::VecDeque::new();
+    for f in cdt.inner_faces() {
+        for e in f.adjacent_edges() {
+            if e.rev().face().fix().is_outer() {
+                let d = u32::from(e.is_constraint_edge());
+                let idx = f.fix().index();
+                if d < depth[idx] {
+                    depth[idx] = d;
+                    if d == 0 {
+                        queue.push_front((idx, d));
+                    } else {
+                        queue.push_back((idx, d));
+                    }
+                }
+            }
+        }
+    }
+    let inner: BTreeMap<usize, spade::handles::FixedFaceHandle<spade::handles::InnerTag>> = cdt
+        .inner_faces()
+        .map(|f| (f.fix().index(), f.fix()))
         .collect();
+    while let Some((idx, d)) = queue.pop_front() {
+        if d > depth[idx] {
+            continue;
+        }
+        let Some(&fh) = inner.get(&idx) else { continue };
+        for e in cdt.face(fh).adjacent_edges() {
+            let Some(g) = e.rev().face().fix().as_inner() else {
+                continue;
+            };
+            let nd = d + u32::from(e.is_constraint_edge());
+            let gi = g.index();
+            if nd < depth[gi] {
+                depth[gi] = nd;
+                if nd == d {
+                    queue.push_front((gi, nd));
+                } else {
+                    queue.push_back((gi, nd));
+                }
+            }
+        }
+    }
     let mut out = Vec::new();
     for face in cdt.inner_faces() {
+        if depth[face.fix().index()] % 2 == 0 {
+            continue;
+        }
         let vs = face.vertices();
         let ps: Vec<Point3<f64>> = vs
             .iter()
@@ -691,14 +737,6 @@ fn triangulate_base(f: &Face) -> Result<Vec<Face>, SolidError> {
             return Err(SolidError::Base(
                 "triangle vertex without height".to_string(),
             ));
-        }
-        let c = [
-            (ps[0].x + ps[1].x + ps[2].x) / 3.0,
-            (ps[0].y + ps[1].y + ps[2].y) / 3.0,
-        ];
-        let inside = rings2d.iter().filter(|r| point_in_ring(c, r)).count() % 2 == 1;
-        if !inside {
-            continue;
         }
         let tri = oriented(ps, Vector3::new(0.0, 0.0, -1.0));
         out.push(Face {

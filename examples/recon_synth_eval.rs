@@ -1,0 +1,209 @@
+//! Evaluates `recon::reconstruct` on a synthetic town with exact truth.
+//!
+//! ```text
+//! cargo run --release --example recon_synth_eval -- [buildings] [seed]
+//! ```
+//!
+//! Generates a town with `tetto::synth` (default 150 buildings, seed 1, 8 pts/m2,
+//! 4 cm noise, trees, gaps, wall points), takes its DTM as the ground, crops the points
+//! per footprint (0.5 m buffer) and reconstructs single-threaded. Prints the LoD
+//! counts, validity, the roof-height RMSE against the truth roof (0.25 m grid inside
+//! the footprint; chimneys and dormers are not part of the truth), the share of
+//! buildings under 0.30 m, roof type accuracy for single-wing buildings and the time
+//! per building.
+
+use std::time::Instant;
+
+use anyhow::Result;
+use geo::{BoundingRect, Contains, Distance, Euclidean, Point};
+use rstar::{primitives::GeomWithData, RTree, AABB};
+use tetto::geom::{validate::validate, LidarPoint, Solid, SurfaceKind};
+use tetto::recon::{reconstruct, BuildingInput, Lod, Params};
+use tetto::synth::{generate_town, TownParams};
+use tetto::terrain::DtmMosaic;
+
+fn inside(p: [f64; 2], ring: &[[f64; 2]]) -> bool {
+    let mut c = false;
+    for i in 0..ring.len() {
+        let (a, b) = (ring[i], ring[(i + 1) % ring.len()]);
+        if (a[1] > p[1]) != (b[1] > p[1])
+            && a[0] + (p[1] - a[1]) / (b[1] - a[1]) * (b[0] - a[0]) > p[0]
+        {
+            c = !c;
+        }
+    }
+    c
+}
+
+/// The model's roof height at (x, y): the highest roof face above it.
+fn model_height(s: &Solid, x: f64, y: f64) -> Option<f64> {
+    let mut best: Option<f64> = None;
+    for f in s.faces.iter().filter(|f| f.kind == SurfaceKind::Roof) {
+        let ring2 = |r: &Vec<nalgebra::Point3<f64>>| -> Vec<[f64; 2]> {
+            r.iter().map(|p| [p.x, p.y]).collect()
+        };
+        let mut ins = inside([x, y], &ring2(&f.exterior));
+        for h in &f.interiors {
+            if inside([x, y], &ring2(h)) {
+                ins = !ins;
+            }
+        }
+        if !ins {
+            continue;
+        }
+        let n = tetto::geom::validate::area_vector(f);
+        if n.z.abs() < 1e-9 {
+            continue;
+        }
+        let p = f.exterior[0];
+        let z = p.z - (n.x * (x - p.x) + n.y * (y - p.y)) / n.z;
+        best = Some(best.map_or(z, |b: f64| b.max(z)));
+    }
+    best
+}
+
+fn quantile(v: &[f64], q: f64) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    s[((q * (s.len() - 1) as f64).round() as usize).min(s.len() - 1)]
+}
+
+fn main() -> Result<()> {
+    let n: usize = std::env::args()
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(150);
+    let seed: u64 = std::env::args()
+        .nth(2)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1);
+    let town = generate_town(&TownParams {
+        buildings: n,
+        seed,
+        ..TownParams::default()
+    });
+    let ground = DtmMosaic::new(vec![town.dtm.clone()])?;
+    let tree: RTree<GeomWithData<[f64; 2], usize>> = RTree::bulk_load(
+        town.points
+            .iter()
+            .enumerate()
+            .map(|(i, p)| GeomWithData::new([p.x, p.y], i))
+            .collect(),
+    );
+    let params = Params::default();
+    let mut counts = [0usize; 3];
+    let mut invalid = 0;
+    let mut rmses: Vec<(f64, String, String, String)> = Vec::new();
+    let (mut single, mut single_right) = (0, 0);
+    let (mut all_right, mut errors) = (0, 0);
+    let mut times = Vec::new();
+    for b in &town.buildings {
+        let Some(r) = b.footprint.bounding_rect() else {
+            continue;
+        };
+        let env = AABB::from_corners(
+            [r.min().x - 0.5, r.min().y - 0.5],
+            [r.max().x + 0.5, r.max().y + 0.5],
+        );
+        let crop: Vec<LidarPoint> = tree
+            .locate_in_envelope(&env)
+            .map(|g| town.points[g.data])
+            .filter(|p| {
+                let q = Point::new(p.x, p.y);
+                b.footprint.contains(&q) || Euclidean.distance(&q, &b.footprint) <= 0.5
+            })
+            .collect();
+        let input = BuildingInput {
+            footprint: &b.footprint,
+            points: &crop,
+            ground: &ground,
+        };
+        let t = Instant::now();
+        let res = reconstruct(&input, &params);
+        times.push(t.elapsed().as_secs_f64() * 1000.0);
+        let rec = match res {
+            Ok(r) => r,
+            Err(e) => {
+                println!("  {}: {e}", b.reference);
+                errors += 1;
+                continue;
+            }
+        };
+        counts[match rec.best {
+            Lod::Lod12 => 0,
+            Lod::Lod13 => 1,
+            Lod::Lod22 => 2,
+        }] += 1;
+        let s = rec.best_solid();
+        if !validate(s).is_empty() {
+            invalid += 1;
+        }
+        let (mut sum, mut k) = (0.0, 0usize);
+        let mut y = r.min().y + 0.125;
+        while y < r.max().y {
+            let mut x = r.min().x + 0.125;
+            while x < r.max().x {
+                if let Some(truth) = b.roof_height(x, y) {
+                    let d = model_height(s, x, y).map_or(10.0, |m| m - truth);
+                    sum += d * d;
+                    k += 1;
+                }
+                x += 0.25;
+            }
+            y += 0.25;
+        }
+        let rmse = (sum / k.max(1) as f64).sqrt();
+        let got = rec.attributes.roof_type.as_str();
+        let want = b.roof_type.as_str();
+        if got == want {
+            all_right += 1;
+        }
+        if b.wings.len() == 1 {
+            single += 1;
+            if got == want {
+                single_right += 1;
+            }
+        }
+        rmses.push((
+            rmse,
+            b.reference.clone(),
+            format!("{} {}", b.kind.as_str(), want),
+            format!("{} lod {} {:?}", got, rec.best.as_str(), rec.lod_reason),
+        ));
+    }
+    let v: Vec<f64> = rmses.iter().map(|r| r.0).collect();
+    println!(
+        "buildings {}  best LoD: 1.2 {}  1.3 {}  2.2 {}  errors {errors}  invalid {invalid}",
+        town.buildings.len(),
+        counts[0],
+        counts[1],
+        counts[2]
+    );
+    println!(
+        "roof height rmse vs truth: median {:.4} m  mean {:.4} m  p90 {:.4} m  under 0.30 m {:.1}%",
+        quantile(&v, 0.5),
+        v.iter().sum::<f64>() / v.len().max(1) as f64,
+        quantile(&v, 0.9),
+        100.0 * v.iter().filter(|&&x| x < 0.30).count() as f64 / v.len().max(1) as f64
+    );
+    println!(
+        "roof type right: single-wing {single_right}/{single} ({:.1}%), all {all_right}/{}",
+        100.0 * single_right as f64 / single.max(1) as f64,
+        v.len()
+    );
+    rmses.sort_by(|a, b| b.0.total_cmp(&a.0));
+    println!("worst ten:");
+    for (r, id, truth, got) in rmses.iter().take(10) {
+        println!("  {id}  rmse {r:.3}  truth {truth}  got {got}");
+    }
+    println!(
+        "time per building: median {:.2} ms  p95 {:.2} ms  max {:.2} ms",
+        quantile(&times, 0.5),
+        quantile(&times, 0.95),
+        times.iter().cloned().fold(0.0, f64::max)
+    );
+    Ok(())
+}
