@@ -100,6 +100,7 @@ fn main() -> Result<()> {
     let (mut single, mut single_right) = (0, 0);
     let (mut all_right, mut errors) = (0, 0);
     let mut times = Vec::new();
+    let mut surface_rmses: Vec<f64> = Vec::new();
     for b in &town.buildings {
         let Some(r) = b.footprint.bounding_rect() else {
             continue;
@@ -138,17 +139,58 @@ fn main() -> Result<()> {
             Lod::Lod22 => 2,
         }] += 1;
         let s = rec.best_solid();
+        if std::env::var("RECON_DUMP").ok().as_deref() == Some(b.reference.as_str()) {
+            for (f, a) in s.faces.iter().zip(&rec.attributes.faces) {
+                if f.kind == SurfaceKind::Roof {
+                    let zs: Vec<String> = f
+                        .exterior
+                        .iter()
+                        .map(|p| {
+                            format!("({:.1},{:.1},{:.2})", p.x - r.min().x, p.y - r.min().y, p.z)
+                        })
+                        .collect();
+                    println!(
+                        "roof area {:.1} slope {:.0} az {:?}: {}",
+                        a.area,
+                        a.slope_deg,
+                        a.azimuth_deg.map(|x| x.round()),
+                        zs.join(" ")
+                    );
+                }
+            }
+            for d in &b.details {
+                println!(
+                    "detail {} {:?} top {:.2}",
+                    d.kind.as_str(),
+                    d.rect.center,
+                    d.top_z
+                );
+            }
+            for w in &b.wings {
+                println!(
+                    "wing {} eave {:.2} ridge {:.2} rect {:?}",
+                    w.roof.as_str(),
+                    w.eave_z,
+                    w.ridge_z,
+                    w.rect
+                );
+            }
+            println!("bbox min {:?}", r.min());
+        }
         if !validate(s).is_empty() {
             invalid += 1;
         }
-        let (mut sum, mut k) = (0.0, 0usize);
+        let (mut sum, mut k, mut sum_s) = (0.0, 0usize, 0.0);
         let mut y = r.min().y + 0.125;
         while y < r.max().y {
             let mut x = r.min().x + 0.125;
             while x < r.max().x {
                 if let Some(truth) = b.roof_height(x, y) {
-                    let d = model_height(s, x, y).map_or(10.0, |m| m - truth);
+                    let m = model_height(s, x, y);
+                    let d = m.map_or(10.0, |m| m - truth);
                     sum += d * d;
+                    let ds = m.map_or(10.0, |m| m - b.surface_height(x, y).unwrap_or(truth));
+                    sum_s += ds * ds;
                     k += 1;
                 }
                 x += 0.25;
@@ -156,6 +198,7 @@ fn main() -> Result<()> {
             y += 0.25;
         }
         let rmse = (sum / k.max(1) as f64).sqrt();
+        surface_rmses.push((sum_s / k.max(1) as f64).sqrt());
         let got = rec.attributes.roof_type.as_str();
         let want = b.roof_type.as_str();
         if got == want {
@@ -165,6 +208,20 @@ fn main() -> Result<()> {
             single += 1;
             if got == want {
                 single_right += 1;
+            } else {
+                println!(
+                    "  type {}: truth {} {} got {got} (planes {}/{}, faces {})",
+                    b.reference,
+                    b.kind.as_str(),
+                    want,
+                    rec.attributes.roof_planes,
+                    rec.attributes.planes_detected,
+                    rec.attributes
+                        .faces
+                        .iter()
+                        .filter(|f| f.kind == SurfaceKind::Roof)
+                        .count()
+                );
             }
         }
         rmses.push((
@@ -188,6 +245,14 @@ fn main() -> Result<()> {
         v.iter().sum::<f64>() / v.len().max(1) as f64,
         quantile(&v, 0.9),
         100.0 * v.iter().filter(|&&x| x < 0.30).count() as f64 / v.len().max(1) as f64
+    );
+    let w = &surface_rmses;
+    println!(
+        "surface (roof with chimneys and dormers) rmse: median {:.4} m  mean {:.4} m  p90 {:.4} m  under 0.30 m {:.1}%",
+        quantile(w, 0.5),
+        w.iter().sum::<f64>() / w.len().max(1) as f64,
+        quantile(w, 0.9),
+        100.0 * w.iter().filter(|&&x| x < 0.30).count() as f64 / w.len().max(1) as f64
     );
     println!(
         "roof type right: single-wing {single_right}/{single} ({:.1}%), all {all_right}/{}",

@@ -292,6 +292,42 @@ pub fn dominant_directions(fp: &MultiPolygon<f64>) -> Vec<f64> {
     out
 }
 
+/// Planes that neither touch the footprint boundary nor border more than one other
+/// plane: dormers, chimneys, roof windows.
+fn superstructures(
+    graph: &arrangement::PlanarGraph,
+    labels: &[usize],
+) -> std::collections::BTreeSet<usize> {
+    use std::collections::{BTreeMap, BTreeSet};
+    let mut he: BTreeSet<(usize, usize)> = BTreeSet::new();
+    for cell in &graph.cells {
+        for r in &cell.rings {
+            for i in 0..r.len() {
+                he.insert((r[i], r[(i + 1) % r.len()]));
+            }
+        }
+    }
+    let mut outer: BTreeSet<usize> = BTreeSet::new();
+    for (c, cell) in graph.cells.iter().enumerate() {
+        for r in &cell.rings {
+            if (0..r.len()).any(|i| !he.contains(&(r[(i + 1) % r.len()], r[i]))) {
+                outer.insert(labels[c]);
+            }
+        }
+    }
+    let mut nbrs: BTreeMap<usize, BTreeSet<usize>> = BTreeMap::new();
+    for (a, b, _) in select::cell_adjacency(graph) {
+        if labels[a] != labels[b] {
+            nbrs.entry(labels[a]).or_default().insert(labels[b]);
+            nbrs.entry(labels[b]).or_default().insert(labels[a]);
+        }
+    }
+    nbrs.into_iter()
+        .filter(|(l, n)| n.len() == 1 && !outer.contains(l))
+        .map(|(l, _)| l)
+        .collect()
+}
+
 /// Relabelling attempts after a failed LoD2.2 extrusion or validation.
 const MAX_REPAIRS: usize = 6;
 
@@ -644,12 +680,14 @@ pub fn reconstruct(input: &BuildingInput, params: &Params) -> Result<Reconstruct
                             }
                         }
                     }
-                    // Roof type from the planes in use.
+                    // Roof type from the planes in use, superstructures (dormers,
+                    // chimneys: planes inside one other plane) left out.
                     let mut shapes: Vec<attributes::PlaneShape> = Vec::new();
                     let mut used: Vec<usize> = labels.clone();
                     used.sort_unstable();
                     used.dedup();
-                    for &l in &used {
+                    let islands = superstructures(&graph, &labels);
+                    for &l in used.iter().filter(|l| !islands.contains(l)) {
                         let a: f64 = (0..graph.cells.len())
                             .filter(|&c| labels[c] == l)
                             .map(|c| graph.cell_area(c))
