@@ -5,13 +5,13 @@
 //! The midpoints of those links trace their common boundary. When the planes'
 //! intersection line runs along that boundary (median distance under
 //! `max(0.5 m, 2 spacing)`) and the two planes agree in height there, the line is the
-//! exact intersection (so the roofs meet without a wall); otherwise it is the
-//! least-squares line through the midpoints, a step edge. Step edges are snapped to the
-//! footprint's dominant directions when within the snap angle (a robust snapping in
-//! place of the regularization QP; sloped planes were already regularized so their
-//! intersections inherit the directions) and moved through a footprint corner lying
-//! within `anchor_m` of them (collinearity). Each line's extent is the span of its
-//! boundary midpoints.
+//! exact intersection (so the roofs meet without a wall); otherwise the midpoints give
+//! one or more step edges (sequential best-supported straight lines, cut at gaps).
+//! Step edges are snapped to the footprint's dominant directions when within the snap
+//! angle (a robust snapping in place of the regularization QP; sloped planes were
+//! already regularized so their intersections inherit the directions) and moved
+//! through a footprint corner lying within `anchor_m` of them (collinearity). Each
+//! line's extent is the span of its boundary midpoints.
 
 use super::planes::{Planes, RoofPlane, NONE};
 
