@@ -500,3 +500,40 @@ fn l_shape_with_wings_at_two_heights_steps_at_the_corner() {
     };
     check(&case, "l-shape two heights", 0.05);
 }
+
+#[test]
+fn synthetic_town_is_all_valid_lod22_on_its_dtm() {
+    use crate::synth::{generate_town, TownParams};
+    let town = generate_town(&TownParams {
+        buildings: 24,
+        seed: 3,
+        ..TownParams::default()
+    });
+    let ground = crate::terrain::DtmMosaic::new(vec![town.dtm.clone()]).expect("dtm");
+    let mut rmses = Vec::new();
+    for b in &town.buildings {
+        let pts: Vec<LidarPoint> = town
+            .points
+            .iter()
+            .filter(|p| {
+                let q = geo::Point::new(p.x, p.y);
+                use geo::{Distance, Euclidean};
+                b.footprint.contains(&q) || Euclidean.distance(&q, &b.footprint) <= 0.5
+            })
+            .copied()
+            .collect();
+        let input = BuildingInput {
+            footprint: &b.footprint,
+            points: &pts,
+            ground: &ground,
+        };
+        let r = reconstruct(&input, &Params::default()).expect("reconstruct");
+        assert_eq!(r.best, Lod::Lod22, "{}: {:?}", b.reference, r.lod_reason);
+        assert!(validate(r.best_solid()).is_empty(), "{}", b.reference);
+        rmses.push(r.attributes.rmse);
+    }
+    rmses.sort_by(f64::total_cmp);
+    let median = rmses[rmses.len() / 2];
+    // 4 cm noise plus chimneys, trees and wall points, which no roof face explains.
+    assert!(median < 0.08, "median point-to-model rmse {median:.3}");
+}
