@@ -189,6 +189,15 @@ fn main() -> Result<()> {
                     let m = model_height(s, x, y);
                     let d = m.map_or(10.0, |m| m - truth);
                     sum += d * d;
+                    if d.abs() > 1.0
+                        && std::env::var("RECON_DUMP").ok().as_deref() == Some(b.reference.as_str())
+                    {
+                        println!(
+                            "miss ({:.2},{:.2}) truth {truth:.2} model {m:?}",
+                            x - r.min().x,
+                            y - r.min().y
+                        );
+                    }
                     let ds = m.map_or(10.0, |m| m - b.surface_height(x, y).unwrap_or(truth));
                     sum_s += ds * ds;
                     k += 1;
