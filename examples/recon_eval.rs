@@ -27,18 +27,26 @@ fn read_laz(path: &Path) -> Result<Vec<LidarPoint>> {
     use las::Reader;
     let mut reader =
         Reader::from_path(path).with_context(|| format!("opening {}", path.display()))?;
-    let mut out = Vec::new();
-    for p in reader.points() {
-        let p = p.with_context(|| format!("reading {}", path.display()))?;
-        out.push(LidarPoint {
-            x: p.x,
-            y: p.y,
-            z: p.z,
-            class: u8::from(p.classification),
-            return_number: p.return_number,
-            number_of_returns: p.number_of_returns,
-        });
-    }
+    let pd = reader
+        .read_all()
+        .with_context(|| format!("reading {}", path.display()))?;
+    let out = pd
+        .x()
+        .zip(pd.y())
+        .zip(pd.z())
+        .zip(pd.classification())
+        .zip(pd.return_number().zip(pd.number_of_returns()))
+        .map(
+            |((((x, y), z), class), (return_number, number_of_returns))| LidarPoint {
+                x,
+                y,
+                z,
+                class,
+                return_number,
+                number_of_returns,
+            },
+        )
+        .collect();
     Ok(out)
 }
 
@@ -131,12 +139,13 @@ fn main() -> Result<()> {
 
     let mut counts = [0usize; 3];
     let mut invalid = Vec::new();
-    let mut rmses: Vec<(f64, String, &'static str, usize)> = Vec::new();
+    let mut rmses: Vec<(f64, String, &'static str, usize, String)> = Vec::new();
     let mut times = Vec::new();
     let mut errors = Vec::new();
     let mut solvers: std::collections::BTreeMap<&'static str, usize> =
         std::collections::BTreeMap::new();
     let mut reasons = Vec::new();
+    let mut stages: Vec<[f64; 8]> = Vec::new();
     for (id, fp) in &fps {
         let Some(r) = fp.bounding_rect() else {
             continue;
@@ -168,6 +177,13 @@ fn main() -> Result<()> {
         } else {
             quantile(&gz, 0.1)
         });
+        if std::env::var("RECON_DUMP").ok().as_deref() == Some(id.as_str()) {
+            let text: String = crop
+                .iter()
+                .map(|p| format!("{} {} {} {}\n", p.x, p.y, p.z, p.class))
+                .collect();
+            std::fs::write(format!("/tmp/{id}.xyz"), text)?;
+        }
         let input = BuildingInput {
             footprint: fp,
             points: &crop,
@@ -186,10 +202,42 @@ fn main() -> Result<()> {
                     Lod::Lod22 => 2,
                 }] += 1;
                 *solvers.entry(rec.attributes.solver).or_default() += 1;
+                let e = &rec.attributes.elapsed;
+                stages.push(
+                    [
+                        e.points,
+                        e.planes,
+                        e.lines,
+                        e.arrangement,
+                        e.selection,
+                        e.solids,
+                        e.attributes,
+                        e.total,
+                    ]
+                    .map(|d| d.as_secs_f64() * 1000.0),
+                );
                 if let Some(reason) = &rec.lod_reason {
                     reasons.push(format!("{id} -> {}: {reason}", rec.best.as_str()));
                 }
                 let s = rec.best_solid();
+                if std::env::var("RECON_DUMP").ok().as_deref() == Some(id.as_str()) {
+                    for (f, a) in s.faces.iter().zip(&rec.attributes.faces) {
+                        let zs: Vec<String> = f
+                            .exterior
+                            .iter()
+                            .map(|p| {
+                                format!("({:.1},{:.1},{:.2})", p.x - 84900.0, p.y - 447500.0, p.z)
+                            })
+                            .collect();
+                        println!(
+                            "{:?} area {:.1} slope {:.0}: {}",
+                            f.kind,
+                            a.area,
+                            a.slope_deg,
+                            zs.join(" ")
+                        );
+                    }
+                }
                 let errs = validate(s);
                 if !errs.is_empty() {
                     invalid.push(format!("{id}: {}", errs[0]));
@@ -203,7 +251,24 @@ fn main() -> Result<()> {
                     .collect();
                 if !b6.is_empty() {
                     let d = attributes::distances(s, &b6);
-                    rmses.push((attributes::rms(&d), id.clone(), rec.best.as_str(), b6.len()));
+                    let a = &rec.attributes;
+                    let info = format!(
+                        "planes {}/{} lines {} cells {} inliers {:.2} type {} area {:.0}",
+                        a.roof_planes,
+                        a.planes_detected,
+                        a.roof_lines,
+                        a.cells,
+                        a.inlier_fraction,
+                        a.roof_type.as_str(),
+                        a.roof_area
+                    );
+                    rmses.push((
+                        attributes::rms(&d),
+                        id.clone(),
+                        rec.best.as_str(),
+                        b6.len(),
+                        info,
+                    ));
                 }
             }
         }
@@ -236,8 +301,8 @@ fn main() -> Result<()> {
     );
     rmses.sort_by(|a, b| b.0.total_cmp(&a.0));
     println!("worst ten:");
-    for (r, id, lod, n) in rmses.iter().take(10) {
-        println!("  {id}  rmse {r:.3} m  lod {lod}  {n} pts");
+    for (r, id, lod, n, info) in rmses.iter().take(10) {
+        println!("  {id}  rmse {r:.3} m  lod {lod}  {n} pts  {info}");
     }
     println!(
         "time per building: median {:.2} ms  p95 {:.2} ms  max {:.2} ms  total {:.2} s",
@@ -246,5 +311,27 @@ fn main() -> Result<()> {
         times.iter().cloned().fold(0.0, f64::max),
         times.iter().sum::<f64>() / 1000.0
     );
+    let names = [
+        "points",
+        "planes",
+        "lines",
+        "arrangement",
+        "selection",
+        "solids",
+        "attributes",
+        "total",
+    ];
+    let per: Vec<String> = (0..8)
+        .map(|k| {
+            let v: Vec<f64> = stages.iter().map(|s| s[k]).collect();
+            format!(
+                "{} {:.2}/{:.2}",
+                names[k],
+                quantile(&v, 0.5),
+                v.iter().sum::<f64>() / v.len().max(1) as f64
+            )
+        })
+        .collect();
+    println!("stage ms median/mean: {}", per.join("  "));
     Ok(())
 }

@@ -5,13 +5,13 @@
 //! The midpoints of those links trace their common boundary. When the planes'
 //! intersection line runs along that boundary (median distance under
 //! `max(0.5 m, 2 spacing)`) and the two planes agree in height there, the line is the
-//! exact intersection (so the roofs meet without a wall); otherwise it is the
-//! least-squares line through the midpoints, a step edge. Step edges are snapped to the
-//! footprint's dominant directions when within the snap angle (a robust snapping in
-//! place of the regularization QP; sloped planes were already regularized so their
-//! intersections inherit the directions) and moved through a footprint corner lying
-//! within `anchor_m` of them (collinearity). Each line's extent is the span of its
-//! boundary midpoints.
+//! exact intersection (so the roofs meet without a wall); otherwise the midpoints give
+//! one or more step edges (sequential best-supported straight lines, cut at gaps).
+//! Step edges are snapped to the footprint's dominant directions when within the snap
+//! angle (a robust snapping in place of the regularization QP; sloped planes were
+//! already regularized so their intersections inherit the directions) and moved
+//! through a footprint corner lying within `anchor_m` of them (collinearity). Each
+//! line's extent is the span of its boundary midpoints.
 
 use super::planes::{Planes, RoofPlane, NONE};
 
@@ -57,6 +57,123 @@ fn line_through(points: &[[f64; 2]], dir: [f64; 2], through: [f64; 2], extend: f
         a: [through[0] + dir[0] * lo, through[1] + dir[1] * lo],
         b: [through[0] + dir[0] * hi, through[1] + dir[1] * hi],
     }
+}
+
+/// Step edges along a plane boundary: sequentially the straight line (in a dominant
+/// or the principal direction) that carries the most boundary midpoints within 0.25 m,
+/// cut into runs at gaps over 1.5 m; a pair of planes can meet along several edges.
+fn step_lines(
+    mids: &[[f64; 2]],
+    directions: &[f64],
+    anchors: &[[f64; 2]],
+    cfg: &LineConfig,
+) -> Vec<RoofLine> {
+    const TOL: f64 = 0.25;
+    const GAP: f64 = 1.5;
+    let mut out = Vec::new();
+    let mut left: Vec<[f64; 2]> = mids.to_vec();
+    let snap = cfg.snap_angle_deg.to_radians();
+    for _ in 0..6 {
+        if left.len() < cfg.min_links {
+            break;
+        }
+        let n = left.len() as f64;
+        let c = [
+            left.iter().map(|m| m[0]).sum::<f64>() / n,
+            left.iter().map(|m| m[1]).sum::<f64>() / n,
+        ];
+        let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
+        for m in &left {
+            let (dx, dy) = (m[0] - c[0], m[1] - c[1]);
+            sxx += dx * dx;
+            sxy += dx * dy;
+            syy += dy * dy;
+        }
+        let theta = 0.5 * (2.0 * sxy).atan2(sxx - syy);
+        let mut dirs: Vec<[f64; 2]> = vec![snap_dir([theta.cos(), theta.sin()], directions, snap)];
+        for &d in directions {
+            dirs.push([d.cos(), d.sin()]);
+            dirs.push([-d.sin(), d.cos()]);
+        }
+        // Best (direction, offset): most midpoints within TOL.
+        let mut best: Option<(usize, [f64; 2], f64)> = None;
+        for d in &dirs {
+            let nrm = [-d[1], d[0]];
+            let mut offs: Vec<f64> = left.iter().map(|m| m[0] * nrm[0] + m[1] * nrm[1]).collect();
+            offs.sort_by(f64::total_cmp);
+            let mut lo = 0;
+            for hi in 0..offs.len() {
+                while offs[hi] - offs[lo] > 2.0 * TOL {
+                    lo += 1;
+                }
+                let count = hi - lo + 1;
+                if best.is_none_or(|(b, _, _)| count > b) {
+                    best = Some((count, *d, offs[(lo + hi) / 2]));
+                }
+            }
+        }
+        let Some((count, d, o)) = best else { break };
+        if count < cfg.min_links {
+            break;
+        }
+        let nrm = [-d[1], d[0]];
+        let (inl, rest): (Vec<[f64; 2]>, Vec<[f64; 2]>) = left
+            .iter()
+            .partition(|m| (m[0] * nrm[0] + m[1] * nrm[1] - o).abs() <= TOL);
+        left = rest;
+        let mut offs: Vec<f64> = inl.iter().map(|m| m[0] * nrm[0] + m[1] * nrm[1]).collect();
+        offs.sort_by(f64::total_cmp);
+        let o = offs[offs.len() / 2];
+        // Runs along the line.
+        let mut along: Vec<f64> = inl.iter().map(|m| m[0] * d[0] + m[1] * d[1]).collect();
+        along.sort_by(f64::total_cmp);
+        let mut runs: Vec<(f64, f64, usize)> = Vec::new();
+        for t in along {
+            match runs.last_mut() {
+                Some(r) if t - r.1 <= GAP => {
+                    r.1 = t;
+                    r.2 += 1;
+                }
+                _ => runs.push((t, t, 1)),
+            }
+        }
+        for (t0, t1, k) in runs {
+            if k < cfg.min_links {
+                continue;
+            }
+            let base = [nrm[0] * o, nrm[1] * o];
+            let ends = [
+                [base[0] + d[0] * t0, base[1] + d[1] * t0],
+                [base[0] + d[0] * t1, base[1] + d[1] * t1],
+            ];
+            let mut through = base;
+            // Collinearity: a footprint corner within `anchor_m` of the line, near its
+            // span, is where the step starts; move the line through it.
+            let mut anchor: Option<(f64, [f64; 2])> = None;
+            for &v in anchors {
+                let off = v[0] * nrm[0] + v[1] * nrm[1] - o;
+                let (ds, _) = seg_dist(v, ends[0], ends[1]);
+                if off.abs() < cfg.anchor_m
+                    && ds < 1.0 + off.abs()
+                    && anchor.is_none_or(|(b, _)| off.abs() < b)
+                {
+                    anchor = Some((off.abs(), v));
+                }
+            }
+            if let Some((_, v)) = anchor {
+                through = v;
+            }
+            let line = line_through(&ends, d, through, cfg.spacing_m);
+            if line.len() >= cfg.min_length_m {
+                out.push(RoofLine {
+                    line,
+                    support: k,
+                    intersection: false,
+                });
+            }
+        }
+    }
+    out
 }
 
 fn seg_dist(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> (f64, f64) {
@@ -127,7 +244,6 @@ pub fn detect(
     anchors: &[[f64; 2]],
 ) -> Vec<RoofLine> {
     let mut out = Vec::new();
-    let snap = cfg.snap_angle_deg.to_radians();
     // All links between different planes, by pair, in one pass.
     let mut links: std::collections::BTreeMap<(usize, usize), Vec<(usize, usize)>> =
         std::collections::BTreeMap::new();
@@ -180,52 +296,7 @@ pub fn detect(
             }
         }
         if chosen.is_none() {
-            // Step edge: principal direction of the midpoints.
-            let n = mids.len() as f64;
-            let c = [
-                mids.iter().map(|m| m[0]).sum::<f64>() / n,
-                mids.iter().map(|m| m[1]).sum::<f64>() / n,
-            ];
-            let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
-            for m in &mids {
-                let (dx, dy) = (m[0] - c[0], m[1] - c[1]);
-                sxx += dx * dx;
-                sxy += dx * dy;
-                syy += dy * dy;
-            }
-            let theta = 0.5 * (2.0 * sxy).atan2(sxx - syy);
-            let d = snap_dir([theta.cos(), theta.sin()], directions, snap);
-            // The line goes through the median offset of the midpoints.
-            let nrm = [-d[1], d[0]];
-            let mut offs: Vec<f64> = mids
-                .iter()
-                .map(|m| (m[0] - c[0]) * nrm[0] + (m[1] - c[1]) * nrm[1])
-                .collect();
-            offs.sort_by(f64::total_cmp);
-            let o = offs[offs.len() / 2];
-            let mut through = [c[0] + nrm[0] * o, c[1] + nrm[1] * o];
-            // Collinearity: a footprint corner within `anchor_m` of the line, near its
-            // span, is where the step starts; move the line through it.
-            let span = line_through(&mids, d, through, 1.0);
-            let mut best: Option<(f64, [f64; 2])> = None;
-            for &v in anchors {
-                let off = (v[0] - through[0]) * nrm[0] + (v[1] - through[1]) * nrm[1];
-                let (ds, _) = seg_dist(v, span.a, span.b);
-                if off.abs() < cfg.anchor_m
-                    && ds < 1.0 + off.abs()
-                    && best.is_none_or(|(b, _)| off.abs() < b)
-                {
-                    best = Some((off.abs(), v));
-                }
-            }
-            if let Some((_, v)) = best {
-                through = v;
-            }
-            chosen = Some(RoofLine {
-                line: line_through(&mids, d, through, cfg.spacing_m),
-                support: mids.len(),
-                intersection: false,
-            });
+            out.extend(step_lines(&mids, directions, anchors, cfg));
         }
         if let Some(l) = chosen {
             if l.line.len() >= cfg.min_length_m {
