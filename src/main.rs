@@ -3,11 +3,6 @@
 
 use std::process::ExitCode;
 
-/// Stack of rayon's threads. The LAZ decoder recurses deeply on some corrupt input and
-/// rayon's default (2 MiB) overflows, which aborts the process instead of giving an
-/// error naming the file.
-const RAYON_STACK_BYTES: usize = 64 << 20;
-
 fn main() -> ExitCode {
     // Panics inside a building or a decoder are caught and reported as that building's
     // or file's error; the default hook would also print them, so it only does so when
@@ -17,9 +12,6 @@ fn main() -> ExitCode {
             tracing::debug!(panic = %info, "panic (caught where it is handled)");
         }));
     }
-    let _ = rayon::ThreadPoolBuilder::new()
-        .stack_size(RAYON_STACK_BYTES)
-        .build_global();
     match std::panic::catch_unwind(tetto::cli::run) {
         Ok(Ok(code)) => code,
         Ok(Err(err)) => {

@@ -117,11 +117,8 @@ impl Global {
 
 /// A multi-threaded runtime for the async edge.
 pub(crate) fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
-    // Large stacks for the blocking threads: the LAZ decoder recurses deeply on some
-    // corrupt input, and a stack overflow aborts instead of failing the one file.
     Ok(tokio::runtime::Builder::new_multi_thread()
         .enable_all()
-        .thread_stack_size(64 << 20)
         .build()?)
 }
 
@@ -132,8 +129,9 @@ fn init_tracing(format: LogFormat, verbose: u8) {
         1 => "debug",
         _ => "trace",
     };
-    let filter = EnvFilter::try_from_default_env()
-        .unwrap_or_else(|_| EnvFilter::new(format!("{default},refinery_core=warn,tokio_postgres=warn")));
+    let filter = EnvFilter::try_from_default_env().unwrap_or_else(|_| {
+        EnvFilter::new(format!("{default},refinery_core=warn,tokio_postgres=warn"))
+    });
     let builder = tracing_subscriber::fmt()
         .with_env_filter(filter)
         .with_writer(std::io::stderr);
