@@ -10,6 +10,7 @@ mod import;
 mod qgis;
 mod reprocess;
 mod status;
+mod synth;
 mod work;
 
 use std::process::ExitCode;
@@ -57,6 +58,8 @@ enum Command {
     /// Without --db or DATABASE_URL a private cluster is started under --dir and left
     /// running for QGIS; running the demo again rebuilds it from scratch.
     Demo(demo::DemoArgs),
+    /// Generate a synthetic town with exact truth (LAZ, GeoJSON footprints, GeoTIFF DTM).
+    Synth(synth::SynthArgs),
     /// Write the results as CityJSON, CityJSONSeq or OBJ.
     #[command(subcommand)]
     Export(export::ExportCommand),
@@ -90,6 +93,7 @@ pub fn run() -> anyhow::Result<ExitCode> {
         Command::Import(cmd) => import::run(&global, cmd),
         Command::Demo(args) => demo::run(&global, args),
         Command::Export(cmd) => export::run(&global, cmd),
+        Command::Synth(args) => synth::run(args),
         Command::Work(args) => work::run(&global, args),
         Command::Status(args) => status::run(&global, args),
         Command::Reprocess(args) => reprocess::run(&global, args),
