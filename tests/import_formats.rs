@@ -227,8 +227,9 @@ async fn a_file_with_zero_points_imports_nothing_and_says_so() {
 }
 
 #[tokio::test]
-async fn two_crs_records_wkt_wins_so_a_wkt_without_code_needs_srid() {
-    // Also in a database in the GeoTIFF keys' CRS: the keys must not be used.
+async fn two_crs_records_wkt_wins_so_its_us_feet_are_refused() {
+    // WKT wins (src/io/las.rs); it says US survey feet, which no --srid can fix. Also in
+    // a database in the GeoTIFF keys' CRS: the keys must not be used.
     for srid in [32104, 28992] {
         let db = TestDb::migrated(srid).await;
         let dir = tempfile::tempdir().unwrap();
@@ -241,7 +242,7 @@ async fn two_crs_records_wkt_wins_so_a_wkt_without_code_needs_srid() {
         let out = db.tetto(&["import", "points", s(&data(TWO_CRS))]);
         assert_refused(&db, &out).await;
         assert!(
-            stderr(&out).contains("--srid"),
+            stderr(&out).contains("US survey feet"),
             "db {srid}: {}",
             output_text(&out)
         );
@@ -254,7 +255,7 @@ async fn two_crs_records_refusal_does_not_claim_the_file_has_no_crs() {
     let out = db.tetto(&["import", "points", s(&data(TWO_CRS))]);
     assert_refused(&db, &out).await;
     let e = stderr(&out);
-    assert!(e.contains("--srid"), "{}", output_text(&out));
+    assert!(e.contains("reproject"), "{}", output_text(&out));
     assert!(
         !e.contains("no CRS record"),
         "the file has two CRS records (its WKT has no EPSG code); the message must not deny it: {}",

@@ -18,10 +18,35 @@ pub(crate) enum DbCommand {
         #[arg(long)]
         srid: Option<i32>,
     },
+    /// Let ROLE run workers: read inputs, claim and finish jobs, write results; nothing
+    /// more (no DDL, no writes to the inputs). Creates the role (LOGIN) if missing.
+    GrantWorker {
+        /// Role name (letters, digits, underscores).
+        role: String,
+    },
+    /// Let ROLE read every table and view of the tetto schema, and nothing else (for
+    /// QGIS users). Creates the role (LOGIN) if missing.
+    GrantReader {
+        /// Role name (letters, digits, underscores).
+        role: String,
+    },
 }
 
 pub(crate) fn run(global: &Global, cmd: DbCommand) -> anyhow::Result<ExitCode> {
+    let grant = |role: String, which: crate::db::grants::Grant| -> anyhow::Result<ExitCode> {
+        let target = global.target()?;
+        runtime()?.block_on(async {
+            let mut client = target.connect().await?;
+            crate::db::grants::grant(&mut client, &role, which)
+                .await
+                .with_context(|| format!("granting on {target}"))?;
+            println!("{role}: {which:?} grants in place");
+            Ok(ExitCode::SUCCESS)
+        })
+    };
     match cmd {
+        DbCommand::GrantWorker { role } => grant(role, crate::db::grants::Grant::Worker),
+        DbCommand::GrantReader { role } => grant(role, crate::db::grants::Grant::Reader),
         DbCommand::Migrate { srid } => {
             let target = global.target()?;
             runtime()?.block_on(async {

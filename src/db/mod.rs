@@ -6,6 +6,7 @@
 pub mod cluster;
 pub mod connect;
 pub mod export;
+pub mod grants;
 pub mod import;
 pub mod inputs;
 pub mod migrate;
