@@ -4,7 +4,6 @@
 mod common;
 
 use common::{output_text, tetto_cmd, TestDb};
-use tetto::synth::{self, TownParams};
 
 /// The test database's URL with another user.
 fn as_user(url: &str, user: &str) -> String {
@@ -23,26 +22,7 @@ async fn refused(client: &tokio_postgres::Client, sql: &str) -> bool {
 #[tokio::test]
 async fn a_worker_role_works_and_a_reader_only_reads() {
     let db = TestDb::migrated(28992).await;
-    let dir = tempfile::tempdir().unwrap();
-    let town = synth::generate_town(&TownParams {
-        seed: 5,
-        buildings: 6,
-        ..TownParams::default()
-    });
-    let files = synth::write_town(&town, dir.path()).unwrap();
-    for args in [
-        vec![
-            "import",
-            "footprints",
-            files.footprints.to_str().unwrap(),
-            "--ref-field",
-            "ref",
-        ],
-        vec!["import", "points", files.points.to_str().unwrap()],
-    ] {
-        let out = db.tetto(&args);
-        assert!(out.status.success(), "{}", output_text(&out));
-    }
+    let _town = common::import_town(&db, 5, 6);
     let suffix = std::process::id();
     let (worker, reader) = (format!("tetto_w_{suffix}"), format!("tetto_r_{suffix}"));
     for (cmd, role) in [("grant-worker", &worker), ("grant-reader", &reader)] {

@@ -6,8 +6,7 @@ mod common;
 use std::io::{Read, Write};
 use std::time::{Duration, Instant};
 
-use common::{output_text, tetto_cmd, TestDb};
-use tetto::synth::{self, TownParams};
+use common::{tetto_cmd, TestDb};
 
 fn scrape(addr: &str) -> Option<String> {
     let mut s = std::net::TcpStream::connect(addr).ok()?;
@@ -28,26 +27,7 @@ fn metric(text: &str, name: &str) -> Option<f64> {
 #[tokio::test]
 async fn metrics_answer_while_the_worker_runs() {
     let db = TestDb::migrated(28992).await;
-    let dir = tempfile::tempdir().unwrap();
-    let town = synth::generate_town(&TownParams {
-        seed: 3,
-        buildings: 8,
-        ..TownParams::default()
-    });
-    let files = synth::write_town(&town, dir.path()).unwrap();
-    for args in [
-        vec![
-            "import",
-            "footprints",
-            files.footprints.to_str().unwrap(),
-            "--ref-field",
-            "ref",
-        ],
-        vec!["import", "points", files.points.to_str().unwrap()],
-    ] {
-        let out = db.tetto(&args);
-        assert!(out.status.success(), "{}", output_text(&out));
-    }
+    let _town = common::import_town(&db, 3, 8);
     let port = std::net::TcpListener::bind("127.0.0.1:0")
         .unwrap()
         .local_addr()

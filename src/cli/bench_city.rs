@@ -111,7 +111,11 @@ fn bench_database(
         if !given.starts_with("postgres") {
             bail!("bench needs --db as a postgres:// URL");
         }
-        Ok((target, replace_dbname(&given, BENCH_DB), None))
+        Ok((
+            target,
+            crate::db::connect::url_with_dbname(&given, BENCH_DB),
+            None,
+        ))
     } else {
         let cluster = PrivateCluster::start(&dir.join("pg"))
             .context("starting the private PostGIS cluster")?;
@@ -119,22 +123,6 @@ fn bench_database(
         let target = fresh_database(&admin, BENCH_DB)?;
         Ok((target, cluster.url(BENCH_DB), Some(cluster)))
     }
-}
-
-fn replace_dbname(url: &str, dbname: &str) -> String {
-    let (base, query) = url
-        .split_once('?')
-        .map_or((url, None), |(b, q)| (b, Some(q)));
-    let scheme_end = base.find("://").map_or(0, |i| i + 3);
-    let authority_end = base[scheme_end..]
-        .find('/')
-        .map_or(base.len(), |i| scheme_end + i);
-    let mut out = format!("{}/{}", &base[..authority_end], dbname);
-    if let Some(q) = query {
-        out.push('?');
-        out.push_str(q);
-    }
-    out
 }
 
 fn town(dir: &Path, buildings: usize, density: f64) -> anyhow::Result<synth::TownFiles> {

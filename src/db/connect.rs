@@ -162,6 +162,23 @@ impl DbTarget {
     }
 }
 
+/// Replaces the database name in a `postgres://` URL, keeping everything else.
+pub fn url_with_dbname(url: &str, dbname: &str) -> String {
+    let (base, query) = url
+        .split_once('?')
+        .map_or((url, None), |(b, q)| (b, Some(q)));
+    let scheme_end = base.find("://").map_or(0, |i| i + 3);
+    let authority_end = base[scheme_end..]
+        .find('/')
+        .map_or(base.len(), |i| scheme_end + i);
+    let mut out = format!("{}/{}", &base[..authority_end], dbname);
+    if let Some(q) = query {
+        out.push('?');
+        out.push_str(q);
+    }
+    out
+}
+
 /// Takes `sslmode` and `sslrootcert` out of a URL's query or a key=value string.
 fn take_tls_params(s: &str) -> (String, Option<String>, Option<String>) {
     let (mut mode, mut root) = (None, None);
@@ -361,6 +378,18 @@ mod tests {
         let t = DbTarget::from_libpq_env(env);
         assert_eq!(t.to_string(), "bob@10.1.2.3:5433/gis");
         assert_eq!(t.config().get_password(), Some(&b"pw"[..]));
+    }
+
+    #[test]
+    fn the_dbname_of_a_url_is_replaced_and_the_rest_kept() {
+        assert_eq!(
+            url_with_dbname("postgres://a:b@h:1/old?sslmode=require", "new"),
+            "postgres://a:b@h:1/new?sslmode=require"
+        );
+        assert_eq!(
+            url_with_dbname("postgres://a@h", "new"),
+            "postgres://a@h/new"
+        );
     }
 
     #[test]

@@ -123,19 +123,34 @@ impl Drop for TestDb {
 
 /// Replaces the database name in a `postgres://` URL.
 pub fn with_dbname(url: &str, dbname: &str) -> String {
-    let (base, query) = url
-        .split_once('?')
-        .map_or((url, None), |(b, q)| (b, Some(q)));
-    let scheme_end = base.find("://").map_or(0, |i| i + 3);
-    let authority_end = base[scheme_end..]
-        .find('/')
-        .map_or(base.len(), |i| scheme_end + i);
-    let mut out = format!("{}/{}", &base[..authority_end], dbname);
-    if let Some(q) = query {
-        out.push('?');
-        out.push_str(q);
+    tetto::db::connect::url_with_dbname(url, dbname)
+}
+
+/// Writes a generated town to a tempdir and imports its footprints and points (no
+/// DTM: the ground comes from the points) into `db`.
+pub fn import_town(db: &TestDb, seed: u64, buildings: usize) -> tempfile::TempDir {
+    use tetto::synth::{self, TownParams};
+    let dir = tempfile::tempdir().expect("tempdir");
+    let town = synth::generate_town(&TownParams {
+        seed,
+        buildings,
+        ..TownParams::default()
+    });
+    let files = synth::write_town(&town, dir.path()).expect("writing the town");
+    for args in [
+        vec![
+            "import",
+            "footprints",
+            files.footprints.to_str().unwrap(),
+            "--ref-field",
+            "ref",
+        ],
+        vec!["import", "points", files.points.to_str().unwrap()],
+    ] {
+        let out = db.tetto(&args);
+        assert!(out.status.success(), "{}", output_text(&out));
     }
-    out
+    dir
 }
 
 /// A `tetto` command with a clean environment for the database variables.
