@@ -22,27 +22,8 @@ pub const TETTO_VERSION: &str = env!("CARGO_PKG_VERSION");
 /// Below this slope (degrees) a face is horizontal and has no azimuth.
 const FLAT_SLOPE_DEG: f64 = 0.1;
 
-/// The level of detail of a model, as `building.lod` spells it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub enum Lod {
-    /// One height: a prism.
-    Lod12,
-    /// Stepped flat roofs.
-    Lod13,
-    /// Roof planes.
-    Lod22,
-}
-
-impl Lod {
-    /// `"1.2"`, `"1.3"` or `"2.2"`.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Lod::Lod12 => "1.2",
-            Lod::Lod13 => "1.3",
-            Lod::Lod22 => "2.2",
-        }
-    }
-}
+/// The level of detail of a model; `as_str` is how `building.lod` spells it.
+pub use crate::recon::Lod;
 
 /// Area, slope and azimuth of one face, as `tetto.surface` stores them.
 #[derive(Debug, Clone, Copy, PartialEq)]

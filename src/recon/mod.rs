@@ -135,7 +135,7 @@ pub struct BuildingInput<'a> {
 }
 
 /// Level of detail.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum Lod {
     Lod12,
     Lod13,

@@ -15,7 +15,7 @@ use geo::MultiPolygon;
 
 use super::{JobError, Reconstruct};
 use crate::db::inputs::BuildingInputs;
-use crate::db::store::{BuildingAttrs, BuildingModel, Lod, SurfaceAttrs};
+use crate::db::store::{BuildingAttrs, BuildingModel, SurfaceAttrs};
 use crate::geom::{class, FlatGround, Ground};
 use crate::io::pgraster;
 use crate::recon::{self, BuildingInput, Params, ReconError};
@@ -214,11 +214,7 @@ fn flatten(g: BuildingGround, mode: BaseMode, footprint: &MultiPolygon<f64>) -> 
 
 fn model(r: recon::Reconstruction, ground: &BuildingGround, base_mode: BaseMode) -> BuildingModel {
     let a = &r.attributes;
-    let lod = match r.best {
-        recon::Lod::Lod12 => Lod::Lod12,
-        recon::Lod::Lod13 => Lod::Lod13,
-        recon::Lod::Lod22 => Lod::Lod22,
-    };
+    let lod = r.best;
     let solid = r.best_solid().clone();
     let surfaces = solid.faces.iter().map(SurfaceAttrs::of).collect();
     let finite = |v: f64| v.is_finite().then_some(v);
