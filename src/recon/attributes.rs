@@ -5,8 +5,8 @@ use nalgebra::{Point3, Vector3};
 
 use crate::geom::{validate::area_vector, Face, Solid, SurfaceKind};
 
-/// The roof shape, as 3D BAG names them.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+/// The roof shape, as 3D BAG names them (also the synthetic towns' truth).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum RoofType {
     Flat,
     Shed,

@@ -184,7 +184,15 @@ fn seg_dist(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> (f64, f64) {
 }
 
 fn snap_dir(dir: [f64; 2], directions: &[f64], snap: f64) -> [f64; 2] {
-    let theta = dir[1].atan2(dir[0]);
+    match snap_angle(dir[1].atan2(dir[0]), directions, snap) {
+        Some(c) => [c.cos(), c.sin()],
+        None => dir,
+    }
+}
+
+/// The footprint direction (or one of its right angles) closest to `theta`, when it
+/// is within `snap` radians.
+pub(crate) fn snap_angle(theta: f64, directions: &[f64], snap: f64) -> Option<f64> {
     let mut best: Option<(f64, f64)> = None;
     for &d in directions {
         for k in 0..4 {
@@ -198,10 +206,7 @@ fn snap_dir(dir: [f64; 2], directions: &[f64], snap: f64) -> [f64; 2] {
             }
         }
     }
-    match best {
-        Some((_, c)) => [c.cos(), c.sin()],
-        None => dir,
-    }
+    best.map(|(_, c)| c)
 }
 
 /// The intersection of two planes as a 2D line (point, unit direction), when they are

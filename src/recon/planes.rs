@@ -371,20 +371,7 @@ fn regularize(pts: &[[f64; 3]], pl: &mut Planes, cfg: &PlaneConfig, directions: 
             continue;
         }
         let theta = p.g[1].atan2(p.g[0]);
-        let mut best: Option<(f64, f64)> = None;
-        for &d in directions {
-            for k in 0..4 {
-                let cand = d + k as f64 * std::f64::consts::FRAC_PI_2;
-                let mut diff = (theta - cand).rem_euclid(std::f64::consts::TAU);
-                if diff > std::f64::consts::PI {
-                    diff -= std::f64::consts::TAU;
-                }
-                if diff.abs() < snap && best.is_none_or(|(bd, _)| diff.abs() < bd) {
-                    best = Some((diff.abs(), cand));
-                }
-            }
-        }
-        if let Some((_, dir)) = best {
+        if let Some(dir) = super::lines::snap_angle(theta, directions, snap) {
             // z = c + s * (u . (x - cx)): least squares in s with the centroid fixed.
             let u = [dir.cos(), dir.sin()];
             let (mut num, mut den) = (0.0, 0.0);

@@ -203,32 +203,10 @@ impl BuildingKind {
     }
 }
 
-/// The roof type of a whole building.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum RoofType {
-    /// All roof surfaces horizontal, possibly at several levels.
-    Flat,
-    Shed,
-    Gable,
-    Hip,
-    Pyramid,
-    /// Several wings with pitched roofs (cross gables).
-    Complex,
-}
-
-impl RoofType {
-    /// Lower-case name as written to the footprint and truth files.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            RoofType::Flat => "flat",
-            RoofType::Shed => "shed",
-            RoofType::Gable => "gable",
-            RoofType::Hip => "hip",
-            RoofType::Pyramid => "pyramid",
-            RoofType::Complex => "complex",
-        }
-    }
-}
+/// The roof type of a whole building: the reconstruction's own names, so truth and
+/// result compare directly. Multi-level flat blocks are `Flat`; several pitched wings
+/// (cross gables) are `Complex`.
+pub use crate::recon::RoofType;
 
 /// One synthetic building with its exact truth.
 #[derive(Debug, Clone, PartialEq)]
