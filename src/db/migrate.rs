@@ -21,6 +21,10 @@ const MIGRATIONS: &[(&str, &str)] = &[
         "V2__queue_triggers",
         include_str!("../../migrations/V2__queue_triggers.sql"),
     ),
+    (
+        "V3__building_column_comments",
+        include_str!("../../migrations/V3__building_column_comments.sql"),
+    ),
 ];
 
 /// `pg_advisory_lock` key for migrations (any constant shared by all tetto processes).

@@ -42,7 +42,7 @@ pub use model::{
     WingRoof,
 };
 pub use terrain::{Terrain, TerrainKind, TERRAIN_BASE_M};
-pub use write::TownFiles;
+pub use write::{LazSink, TownFiles};
 
 use sample::{Sample, Source};
 

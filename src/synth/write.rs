@@ -30,7 +30,7 @@ pub struct TownFiles {
 const LAZ_BATCH_POINTS: usize = 250_000;
 
 /// LAZ output that takes points one at a time, so a town never has to be in memory.
-pub(crate) struct LazSink {
+pub struct LazSink {
     writer: las::Writer<BufWriter<File>>,
     path: PathBuf,
     pulses: u64,

@@ -71,8 +71,42 @@ pub fn fill_nodata(
     if grid.values.iter().all(|v| v.is_nan()) {
         return Err(TerrainError::NoData);
     }
-    report.from_neighbours = fill_from_neighbours(grid);
+    report.from_neighbours = fill_across(grid) + fill_from_neighbours(grid);
     Ok(report)
+}
+
+/// Fills NaN cells by linear interpolation across the hole: a TIN of the valid cells
+/// that border a NaN cell (8-neighbourhood), rasterised into the NaN cells inside it.
+/// Exact on planes, so a hole on a hillside takes the slope, not the mean of its rim.
+/// Returns how many cells it set; cells outside the rim's hull stay NaN.
+fn fill_across(grid: &mut Raster) -> usize {
+    let (w, h) = (grid.width, grid.height);
+    if w == 0 || h == 0 || grid.values.len() != w * h {
+        return 0;
+    }
+    let nan = |c: usize, r: usize| grid.values[r * w + c].is_nan();
+    let mut rim = Vec::new();
+    for r in 0..h {
+        for c in 0..w {
+            if nan(c, r) {
+                continue;
+            }
+            let borders = (r.saturating_sub(1)..(r + 2).min(h))
+                .any(|rr| (c.saturating_sub(1)..(c + 2).min(w)).any(|cc| nan(cc, rr)));
+            if borders {
+                rim.push([
+                    grid.origin_x + (c as f64 + 0.5) * grid.cell_x,
+                    grid.origin_y - (r as f64 + 0.5) * grid.cell_y,
+                    grid.values[r * w + c],
+                ]);
+            }
+        }
+    }
+    // Too few or collinear rim cells: the neighbour fill does it all.
+    match Tin::new(rim) {
+        Ok(tin) => tin.rasterise(grid),
+        Err(_) => 0,
+    }
 }
 
 /// Fills NaN cells ring by ring from valid ones; returns how many it filled. A grid
@@ -185,9 +219,14 @@ mod tests {
         );
         assert_eq!(report.filled(), 17);
         assert_eq!(g.nodata, None);
-        for (a, b) in g.values.iter().zip(&truth.values) {
-            // A mean of neighbours on a plane stays within the hole's height range.
-            assert!((a - b).abs() < 1.5, "{a} vs {b}");
+        for (i, (a, b)) in g.values.iter().zip(&truth.values).enumerate() {
+            if i == 0 {
+                // The corner lies outside the rim's hull: a mean of its neighbours.
+                assert!((a - b).abs() < 1.5, "{a} vs {b}");
+            } else {
+                // Inside, the interpolation across the hole is exact on a plane.
+                assert!((a - b).abs() < 1e-9, "cell {i}: {a} vs {b}");
+            }
         }
         // Untouched cells keep their values exactly.
         assert_eq!(g.values[12 * 2 + 2], truth.values[12 * 2 + 2]);

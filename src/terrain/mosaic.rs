@@ -44,6 +44,8 @@ const T_EPS: f64 = 1e-9;
 pub struct DtmMosaic {
     grid: Raster,
     fill: FillReport,
+    /// Row-major flags of the cells that had no data before the fill.
+    filled: Vec<bool>,
     chord_tolerance_m: Option<f64>,
 }
 
@@ -79,10 +81,16 @@ impl DtmMosaic {
         ground_points: Option<&[LidarPoint]>,
     ) -> Result<DtmMosaic, TerrainError> {
         let mut grid = merge(&tiles)?;
+        let filled = grid
+            .values
+            .iter()
+            .map(|v| v.is_nan() || grid.nodata == Some(*v))
+            .collect();
         let fill = fill_nodata(&mut grid, ground_points)?;
         Ok(DtmMosaic {
             grid,
             fill,
+            filled,
             chord_tolerance_m: Some(DEFAULT_CHORD_TOLERANCE_M),
         })
     }
@@ -98,6 +106,27 @@ impl DtmMosaic {
     /// How many cells had no data and were filled, and from what.
     pub fn fill_report(&self) -> FillReport {
         self.fill
+    }
+
+    /// Filled cells that the surface inside the box `min`-`max` depends on: those whose
+    /// centre lies within one cell of it (a bilinear patch reads its four corner
+    /// centres). A building records this, not the fill of its neighbours' tiles.
+    pub fn filled_within(&self, min: [f64; 2], max: [f64; 2]) -> usize {
+        let g = &self.grid;
+        let (u0, v0) = self.to_grid(min[0], max[1]);
+        let (u1, v1) = self.to_grid(max[0], min[1]);
+        let span = |a: f64, b: f64, n: usize| -> Option<(usize, usize)> {
+            let lo = (a.min(b) - 1.0).ceil().max(0.0);
+            let hi = (a.max(b) + 1.0).floor().min(n as f64 - 1.0);
+            (lo.is_finite() && hi.is_finite() && lo <= hi).then_some((lo as usize, hi as usize))
+        };
+        let (Some((c0, c1)), Some((r0, r1))) = (span(u0, u1, g.width), span(v0, v1, g.height))
+        else {
+            return 0;
+        };
+        (r0..=r1)
+            .map(|r| (c0..=c1).filter(|&c| self.filled[r * g.width + c]).count())
+            .sum()
     }
 
     /// The merged, filled grid (every cell valid, `nodata` is `None`).
@@ -529,6 +558,13 @@ mod tests {
         // Filled cells stay between the surrounding heights.
         let z = m.height(85_003.5, 447_014.0);
         assert!((z - plane(85_003.5, 447_014.0)).abs() < 0.5, "{z}");
+        // A box over the hole counts its 16 cells; one over valid data, none.
+        let hole = m.filled_within([85_002.5, 447_013.0], [85_004.5, 447_015.0]);
+        assert_eq!(hole, 16);
+        assert_eq!(
+            m.filled_within([85_010.0, 447_016.0], [85_012.0, 447_018.0]),
+            0
+        );
     }
 
     #[test]
