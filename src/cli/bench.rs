@@ -29,6 +29,9 @@ pub(crate) enum BenchCommand {
     /// A generated city through import, work and store: buildings per second and peak
     /// memory per worker, with 1 and 2 worker processes.
     E2e(super::bench_city::E2eBench),
+    /// Workers SIGKILLed at random moments and PostgreSQL restarted during a run:
+    /// buildings lost and duplicated (both must be 0).
+    Chaos(super::bench_chaos::ChaosBench),
 }
 
 #[derive(Debug, Args)]
@@ -73,6 +76,7 @@ pub(crate) fn run(global: &Global, cmd: BenchCommand) -> anyhow::Result<ExitCode
         BenchCommand::Queue(args) => run_queue(global, args),
         BenchCommand::Import(args) => super::bench_city::run_import(global, args),
         BenchCommand::E2e(args) => super::bench_city::run_e2e(global, args),
+        BenchCommand::Chaos(args) => super::bench_chaos::run(global, args),
     }
 }
 

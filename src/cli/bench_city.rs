@@ -48,16 +48,16 @@ pub(crate) struct E2eBench {
     dir: PathBuf,
 }
 
-const BENCH_DB: &str = "tetto_bench";
+pub(crate) const BENCH_DB: &str = "tetto_bench";
 
 /// A child's wall time and peak resident memory.
-struct Measured {
+pub(crate) struct Measured {
     elapsed: Duration,
     peak_rss_mb: f64,
 }
 
 /// Runs the `tetto` binary with `args` against `target`, sampling its peak memory.
-fn run_tetto(args: &[&str], url: &str) -> anyhow::Result<Measured> {
+pub(crate) fn run_tetto(args: &[&str], url: &str) -> anyhow::Result<Measured> {
     let exe = std::env::current_exe().context("finding the tetto binary")?;
     let start = Instant::now();
     let mut child = Command::new(exe)
@@ -95,7 +95,7 @@ fn run_tetto(args: &[&str], url: &str) -> anyhow::Result<Measured> {
 }
 
 /// A fresh scratch database and its URL; the cluster, if one was started.
-fn bench_database(
+pub(crate) fn bench_database(
     global: &Global,
     dir: &Path,
 ) -> anyhow::Result<(DbTarget, String, Option<PrivateCluster>)> {
@@ -125,7 +125,7 @@ fn bench_database(
     }
 }
 
-fn town(dir: &Path, buildings: usize, density: f64) -> anyhow::Result<synth::TownFiles> {
+pub(crate) fn town(dir: &Path, buildings: usize, density: f64) -> anyhow::Result<synth::TownFiles> {
     let params = TownParams {
         seed: 42,
         buildings,
@@ -142,7 +142,7 @@ fn town(dir: &Path, buildings: usize, density: f64) -> anyhow::Result<synth::Tow
     Ok(files)
 }
 
-fn path_str(p: &Path) -> String {
+pub(crate) fn path_str(p: &Path) -> String {
     p.display().to_string()
 }
 

@@ -2,6 +2,7 @@
 //! calling the library. Errors are `anyhow` here and only here.
 
 mod bench;
+mod bench_chaos;
 mod bench_city;
 mod db;
 mod demo;

@@ -126,6 +126,33 @@ impl PrivateCluster {
         )
     }
 
+    /// Restarts the server (fast shutdown: sessions are cut, as in a failover), keeping
+    /// its port and options; returns once it accepts connections again.
+    pub fn restart(&self) -> Result<(), ClusterError> {
+        // The server must log to its file: with pg_ctl's stdout it would hold our pipe
+        // open and `output()` would never return.
+        let log = self.data_dir.parent().map_or_else(
+            || self.data_dir.join("server.log"),
+            |d| d.join("server.log"),
+        );
+        let mut cmd = self.pg_command("pg_ctl");
+        cmd.arg("-D")
+            .arg(&self.data_dir)
+            .arg("-l")
+            .arg(log)
+            .args(["-w", "-m", "fast", "restart"]);
+        self.run("pg_ctl restart", &mut cmd)
+    }
+
+    /// Stops the server (fast shutdown).
+    pub fn stop(&self) -> Result<(), ClusterError> {
+        let mut cmd = self.pg_command("pg_ctl");
+        cmd.arg("-D")
+            .arg(&self.data_dir)
+            .args(["-w", "-m", "fast", "stop"]);
+        self.run("pg_ctl stop", &mut cmd)
+    }
+
     /// The port of a server already running on this data directory.
     fn running_port(&self) -> Option<u16> {
         let mut status = self.pg_command("pg_ctl");
