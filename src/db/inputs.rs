@@ -21,6 +21,7 @@ use crate::geom::LidarPoint;
 const INPUTS_FOOTPRINT: &str = include_str!("../../sql/building_inputs_footprint.sql");
 const INPUTS_POINTS: &str = include_str!("../../sql/building_inputs_points.sql");
 const INPUTS_DTM: &str = include_str!("../../sql/building_inputs_dtm.sql");
+const INPUTS_POINT_COUNTS: &str = include_str!("../../sql/building_inputs_point_counts.sql");
 
 /// A raw DTM tile as stored (`rast::bytea`, PostGIS raster WKB), shared between the
 /// buildings of a batch that lie on it.
@@ -54,6 +55,17 @@ pub enum InputError {
     BadGeometry { id: i64, reason: String },
     #[error("footprint {id}: stored points are corrupt: {reason}")]
     CorruptPoints { id: i64, reason: String },
+}
+
+/// Stored points per footprint of `ids` (absent: none), read from the chunk headers
+/// without their data.
+pub async fn point_counts(client: &Client, ids: &[i64]) -> Result<BTreeMap<i64, i64>, DbError> {
+    let ids_vec = ids.to_vec();
+    let rows = client
+        .query_typed(INPUTS_POINT_COUNTS, &[(&ids_vec, Type::INT8_ARRAY)])
+        .await
+        .map_err(DbError::query("counting building points"))?;
+    Ok(rows.iter().map(|r| (r.get(0), r.get(1))).collect())
 }
 
 /// Loads the inputs of `ids`, with DTM tiles within `dtm_margin` (CRS units) of each

@@ -47,6 +47,10 @@ pub struct Params {
     pub min_height_m: f64,
     /// Clouds denser than this (pts/m2 inside the footprint) are thinned to it.
     pub thin_above_density: f64,
+    /// At most about this many points are reconstructed from: larger buildings are
+    /// thinned further (100,000 m2 at 20 pts/m2 to 3 pts/m2), which bounds the time
+    /// and memory of one building.
+    pub max_points: usize,
     /// Neighbours per point for normals and region growing.
     pub knn: usize,
     /// Largest point-to-plane distance in region growing, m.
@@ -95,6 +99,7 @@ impl Default for Params {
         Params {
             min_height_m: 1.0,
             thin_above_density: 20.0,
+            max_points: 300_000,
             knn: 10,
             plane_epsilon_m: 0.2,
             plane_normal_angle_deg: 20.0,
@@ -478,7 +483,10 @@ pub fn reconstruct(input: &BuildingInput, params: &Params) -> Result<Reconstruct
         });
     }
     let density = n_inside as f64 / area;
-    let ids = points::thin(input.points, ids, density, params.thin_above_density);
+    let thin_to = params
+        .thin_above_density
+        .min(params.max_points as f64 / area);
+    let ids = points::thin(input.points, ids, density, thin_to);
     let pts: Vec<[f64; 3]> = ids
         .iter()
         .map(|&i| {

@@ -3,8 +3,11 @@
 //! result onto the rows of `tetto.building` and `tetto.surface`.
 //!
 //! Ground, in order: the DTM tiles under the footprint (merged across seams, holes
-//! filled and counted in `dtm_filled`); else the ground-class points around the
-//! footprint (their 10th percentile, flat); else the lowest roof point ("fallback").
+//! filled and counted in `dtm_filled`; tiles without any data there, filled wholly from
+//! the ground points' TIN, count as "ground points"); else the ground-class points
+//! around the footprint (their 10th percentile, flat); else the lowest roof point
+//! ("fallback"). Footprints are checked first and very long outlines simplified
+//! ([`MAX_FOOTPRINT_VERTICES`]).
 //!
 //! Job parameters (`tetto.job.params`, JSON): `base_mode` = `terrain` (default: every
 //! base vertex on the bilinear DTM), `flat-min` (the lowest terrain height under the
@@ -78,12 +81,13 @@ impl Reconstruct for Lod22 {
                 .map_err(|e| permanent(format!("parameter recon: {e}")))?,
             None => Params::default(),
         };
+        let footprint = usable_footprint(input).map_err(permanent)?;
         let ground = building_ground(input).map_err(permanent)?;
-        let ground = flatten(ground, base_mode, &input.footprint);
+        let ground = flatten(ground, base_mode, &footprint);
         let run = |g: &BuildingGround| {
             recon::reconstruct(
                 &BuildingInput {
-                    footprint: &input.footprint,
+                    footprint: &footprint,
                     points: &input.points,
                     ground: g.ground.as_ref(),
                 },
@@ -99,7 +103,7 @@ impl Reconstruct for Lod22 {
         // A base that follows the terrain is worth less than a valid LoD2.2 solid: try
         // the 3D BAG's flat base before settling for an invalid or lower-LoD model.
         let codes = result.attributes.error_codes.clone();
-        let flat = flatten(ground, BaseMode::FlatPercentile, &input.footprint);
+        let flat = flatten(ground, BaseMode::FlatPercentile, &footprint);
         let mut retry = run(&flat)?;
         let better =
             retry.attributes.valid && (!result.attributes.valid || retry.best > result.best);
@@ -118,6 +122,60 @@ impl Reconstruct for Lod22 {
         m.attrs.val3dity_codes = codes.iter().map(|&c| c as i32).collect();
         Ok(m)
     }
+}
+
+/// Footprints with more vertices are simplified before reconstruction (a 10,000-vertex
+/// outline is already far beyond any surveyed building; arrangement and wall building
+/// grow with the vertex count).
+pub const MAX_FOOTPRINT_VERTICES: usize = 10_000;
+
+/// Tolerance of that simplification, m.
+const SIMPLIFY_TOLERANCE_M: f64 = 0.01;
+
+/// The footprint as reconstruction may use it: checked with the importer's rules
+/// (rows written by SQL or QGIS skip the importer), and simplified when it has more
+/// than [`MAX_FOOTPRINT_VERTICES`] vertices.
+fn usable_footprint(input: &BuildingInputs) -> Result<MultiPolygon<f64>, String> {
+    use crate::io::footprints::{validate, FootprintFeature};
+    use geo::{CoordsIter, SimplifyVwPreserve};
+    let check = |geom: MultiPolygon<f64>| {
+        let feature = FootprintFeature {
+            index: 0,
+            reference: input.footprint_ref.clone(),
+            geom,
+            attrs: Default::default(),
+        };
+        match validate(&feature) {
+            Ok(()) => Ok(feature.geom),
+            Err(e) => Err(format!(
+                "invalid geometry: {}{}",
+                e.problem,
+                e.at.map(|(x, y)| format!(" at ({x:.3}, {y:.3})"))
+                    .unwrap_or_default()
+            )),
+        }
+    };
+    let footprint = check(input.footprint.clone())?;
+    let n = footprint.coords_count();
+    if n <= MAX_FOOTPRINT_VERTICES {
+        return Ok(footprint);
+    }
+    // Visvalingam-Whyatt with topology preservation: the result stays valid. Its
+    // tolerance is an area; a vertex off the line by d over a span L has area d * L / 2.
+    let simplified = footprint.simplify_vw_preserve(SIMPLIFY_TOLERANCE_M * SIMPLIFY_TOLERANCE_M);
+    let m = simplified.coords_count();
+    if m > MAX_FOOTPRINT_VERTICES {
+        return Err(format!(
+            "{n} vertices, still {m} after simplification; at most {MAX_FOOTPRINT_VERTICES} are reconstructed"
+        ));
+    }
+    tracing::warn!(
+        footprint = input.footprint_id,
+        vertices = n,
+        simplified = m,
+        "footprint simplified before reconstruction"
+    );
+    check(simplified).map_err(|e| format!("after simplifying {n} vertices to {m}: {e}"))
 }
 
 fn building_ground(input: &BuildingInputs) -> Result<BuildingGround, String> {
@@ -145,11 +203,21 @@ fn building_ground(input: &BuildingInputs) -> Result<BuildingGround, String> {
         };
         match mosaic {
             Ok(m) => {
-                let filled = m.fill_report().filled();
+                // Only the holes under this footprint count, not its neighbours'.
+                let filled = footprint_box(&input.footprint)
+                    .map_or(0, |(min, max)| m.filled_within(min, max));
+                // Tiles with no data at all under here: the surface is the ground
+                // points' TIN, and the building says so.
+                let report = m.fill_report();
+                let source = if report.filled() == report.cells {
+                    "ground points"
+                } else {
+                    "dtm"
+                };
                 return Ok(BuildingGround {
                     filled: Some(filled.min(i32::MAX as usize) as i32),
                     ground: Box::new(m),
-                    source: "dtm",
+                    source,
                 });
             }
             // A DTM with no data at all under the footprint: use the points instead.
@@ -184,6 +252,14 @@ fn building_ground(input: &BuildingInputs) -> Result<BuildingGround, String> {
         source: "fallback",
         filled: None,
     })
+}
+
+/// The footprint's bounding box, `None` when it has no vertex.
+fn footprint_box(footprint: &MultiPolygon<f64>) -> Option<([f64; 2], [f64; 2])> {
+    use geo::BoundingRect;
+    footprint
+        .bounding_rect()
+        .map(|r| ([r.min().x, r.min().y], [r.max().x, r.max().y]))
 }
 
 /// For the flat base modes, one height from the terrain under the footprint vertices.

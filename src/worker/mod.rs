@@ -36,7 +36,7 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use sha2::{Digest, Sha256};
-use tokio::sync::{mpsc, Notify, Semaphore};
+use tokio::sync::{mpsc, Notify, OwnedSemaphorePermit, Semaphore};
 use tracing::Instrument;
 
 use crate::db::inputs::{self, BuildingInputs};
@@ -185,6 +185,8 @@ struct Shared {
     /// Signalled by NOTIFY tetto_jobs and by rescues.
     wake: Notify,
     metrics: Arc<metrics::Metrics>,
+    /// One permit per loaded point, [`MAX_LOADED_POINTS`] in all.
+    point_budget: Arc<Semaphore>,
 }
 
 impl Shared {
@@ -253,6 +255,7 @@ pub async fn run<R: Reconstruct>(
         room: Notify::new(),
         wake: Notify::new(),
         metrics: cfg.metrics.clone(),
+        point_budget: Arc::new(Semaphore::new(MAX_LOADED_POINTS as usize)),
         cfg,
     });
     tracing::info!(
@@ -396,7 +399,18 @@ async fn claim_loop<R: Reconstruct>(
     }
 }
 
-/// Loads a batch's inputs and reconstructs each building on a blocking thread.
+/// Points a worker holds loaded at once, over all buildings in hand (about 32 bytes
+/// each decoded): the budget that keeps its memory independent of how big the city or
+/// its buildings are. A building with more points than this is loaded alone.
+pub const MAX_LOADED_POINTS: i64 = 3_000_000;
+
+/// A building with more stored points is refused rather than loaded: beyond this a
+/// footprint is a whole block or the cloud needs thinning, and one worker thread would
+/// hold about 300 MB for it.
+pub const MAX_BUILDING_POINTS: i64 = 8_000_000;
+
+/// Loads a batch's inputs, in parts that fit the worker's point budget, and
+/// reconstructs each building on a blocking thread.
 async fn run_batch<R: Reconstruct>(
     claims: Vec<Claim>,
     client: Arc<tokio_postgres::Client>,
@@ -404,54 +418,104 @@ async fn run_batch<R: Reconstruct>(
     recon: Arc<R>,
     sem: Arc<Semaphore>,
     tx: mpsc::UnboundedSender<Outcome>,
-    shutdown: Shutdown,
+    mut shutdown: Shutdown,
 ) {
-    let ids: Vec<i64> = claims.iter().map(|c| c.lease.footprint_id).collect();
-    let loaded = match inputs::load(&client, &ids, shared.cfg.dtm_margin).await {
-        Ok(v) => v,
-        Err(e) => {
-            tracing::warn!(error = %e, n = claims.len(), "loading inputs failed");
-            for c in &claims {
-                let _ = tx.send(Outcome::Failed(failure(
-                    &shared,
-                    c,
-                    &JobError::Retryable(format!("loading inputs: {e}")),
-                )));
-            }
-            return;
+    let fail_all = |claims: &[Claim], e: &DbError| {
+        tracing::warn!(error = %e, n = claims.len(), "loading inputs failed");
+        for c in claims {
+            let _ = tx.send(Outcome::Failed(failure(
+                &shared,
+                c,
+                &JobError::Retryable(format!("loading inputs: {e}")),
+            )));
         }
     };
-    for (claim, (_, input)) in claims.into_iter().zip(loaded) {
-        let span = tracing::info_span!(
-            "building",
-            footprint_id = claim.lease.footprint_id,
-            footprint_ref = tracing::field::Empty,
-            attempt = claim.attempt
-        );
-        let task = building(
-            claim,
-            input,
-            shared.clone(),
-            recon.clone(),
-            sem.clone(),
-            shutdown.clone(),
-            span.clone(),
-        );
-        let tx = tx.clone();
-        tokio::spawn(
-            async move {
-                let outcome = task.await;
-                let _ = tx.send(outcome);
+    let ids: Vec<i64> = claims.iter().map(|c| c.lease.footprint_id).collect();
+    let counts = match inputs::point_counts(&client, &ids).await {
+        Ok(c) => c,
+        Err(e) => return fail_all(&claims, &e),
+    };
+    let mut parts: Vec<(Vec<Claim>, i64)> = Vec::new();
+    for claim in claims {
+        let n = counts.get(&claim.lease.footprint_id).copied().unwrap_or(0);
+        if n > MAX_BUILDING_POINTS {
+            let err = JobError::Permanent(format!(
+                "footprint {}: {n} stored points, more than the {MAX_BUILDING_POINTS} a worker loads for one building (split the footprint or thin the cloud)",
+                claim.lease.footprint_id
+            ));
+            tracing::warn!(footprint_id = claim.lease.footprint_id, error = %err, "building refused");
+            let _ = tx.send(Outcome::Failed(failure(&shared, &claim, &err)));
+            continue;
+        }
+        // Half the budget per part, so one part can load while another reconstructs.
+        match parts.last_mut() {
+            Some((part, total)) if *total + n <= MAX_LOADED_POINTS / 2 => {
+                part.push(claim);
+                *total += n;
             }
-            .instrument(span),
-        );
+            _ => parts.push((vec![claim], n)),
+        }
+    }
+    for (part, total) in parts {
+        let permits = total.clamp(1, MAX_LOADED_POINTS) as u32;
+        let budget = tokio::select! {
+            biased;
+            p = shared.point_budget.clone().acquire_many_owned(permits) => p.ok(),
+            _ = shutdown.wait() => None,
+        };
+        let Some(mut budget) = budget else {
+            for c in part {
+                let _ = tx.send(Outcome::Release(c.lease));
+            }
+            continue;
+        };
+        let ids: Vec<i64> = part.iter().map(|c| c.lease.footprint_id).collect();
+        let loaded = match inputs::load(&client, &ids, shared.cfg.dtm_margin).await {
+            Ok(v) => v,
+            Err(e) => {
+                fail_all(&part, &e);
+                continue;
+            }
+        };
+        for (claim, (_, input)) in part.into_iter().zip(loaded) {
+            // Each building gives its share of the budget back when it ends.
+            let n = counts.get(&claim.lease.footprint_id).copied().unwrap_or(0);
+            let share = (n.clamp(0, MAX_LOADED_POINTS) as usize).min(budget.num_permits());
+            let share = budget.split(share);
+            let span = tracing::info_span!(
+                "building",
+                footprint_id = claim.lease.footprint_id,
+                footprint_ref = tracing::field::Empty,
+                attempt = claim.attempt
+            );
+            let task = building(
+                claim,
+                input,
+                share,
+                shared.clone(),
+                recon.clone(),
+                sem.clone(),
+                shutdown.clone(),
+                span.clone(),
+            );
+            let tx = tx.clone();
+            tokio::spawn(
+                async move {
+                    let outcome = task.await;
+                    let _ = tx.send(outcome);
+                }
+                .instrument(span),
+            );
+        }
     }
 }
 
 /// One building: wait for a thread, reconstruct under the time limit, catch panics.
+#[allow(clippy::too_many_arguments)]
 async fn building<R: Reconstruct>(
     claim: Claim,
     input: Result<BuildingInputs, inputs::InputError>,
+    budget: Option<OwnedSemaphorePermit>,
     shared: Arc<Shared>,
     recon: Arc<R>,
     sem: Arc<Semaphore>,
@@ -492,6 +556,7 @@ async fn building<R: Reconstruct>(
     // slot until it really ends, so runaway threads cannot pile up beyond `threads`.
     let handle = tokio::task::spawn_blocking(move || {
         let _permit = permit;
+        let _budget = budget;
         inner_span.in_scope(|| {
             std::panic::catch_unwind(AssertUnwindSafe(|| recon.reconstruct(&input, &params)))
         })
