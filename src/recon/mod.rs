@@ -20,6 +20,7 @@
 
 pub mod arrangement;
 pub mod attributes;
+pub mod grid;
 pub mod lines;
 pub mod planes;
 pub mod points;

@@ -9,7 +9,8 @@
 //! are refitted with that direction, so that ridges come out parallel to the walls.
 
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
-use rstar::{primitives::GeomWithData, RTree};
+
+use super::grid::PointGrid;
 
 /// Steeper planes are not roofs.
 pub const MAX_ROOF_SLOPE_DEG: f64 = 70.0;
@@ -75,42 +76,25 @@ pub struct Planes {
 
 pub const NONE: usize = usize::MAX;
 
-/// k nearest neighbours in the xy plane (the point itself excluded), by index order.
+/// k nearest neighbours in the xy plane (the point itself excluded), nearest first,
+/// ties by index.
 pub fn knn(pts: &[[f64; 3]], k: usize) -> Vec<Vec<usize>> {
-    let tree: RTree<GeomWithData<[f64; 2], usize>> = RTree::bulk_load(
-        pts.iter()
-            .enumerate()
-            .map(|(i, p)| GeomWithData::new([p[0], p[1]], i))
-            .collect(),
-    );
-    pts.iter()
-        .enumerate()
-        .map(|(i, p)| {
-            tree.nearest_neighbor_iter(&[p[0], p[1]])
-                .map(|g| g.data)
-                .filter(|&j| j != i)
-                .take(k)
-                .collect()
-        })
-        .collect()
+    knn_by(pts, k, false)
 }
 
-/// k nearest neighbours in 3D (the point itself excluded).
+/// k nearest neighbours in 3D (the point itself excluded), nearest first, ties by index.
 pub fn knn3(pts: &[[f64; 3]], k: usize) -> Vec<Vec<usize>> {
-    let tree: RTree<GeomWithData<[f64; 3], usize>> = RTree::bulk_load(
-        pts.iter()
-            .enumerate()
-            .map(|(i, p)| GeomWithData::new(*p, i))
-            .collect(),
-    );
-    pts.iter()
-        .enumerate()
-        .map(|(i, p)| {
-            tree.nearest_neighbor_iter(p)
-                .map(|g| g.data)
-                .filter(|&j| j != i)
-                .take(k)
-                .collect()
+    knn_by(pts, k, true)
+}
+
+fn knn_by(pts: &[[f64; 3]], k: usize, use_z: bool) -> Vec<Vec<usize>> {
+    let grid = PointGrid::new(pts);
+    let mut best = Vec::with_capacity(k + 1);
+    let mut out = Vec::with_capacity(k);
+    (0..pts.len())
+        .map(|i| {
+            grid.knn_into(pts, i, k, use_z, &mut best, &mut out);
+            out.clone()
         })
         .collect()
 }
