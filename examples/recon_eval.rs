@@ -9,7 +9,8 @@
 //! ground as a flat plane at the 10th percentile of the class-2 points within 5 m of the
 //! footprint, reconstructs single-threaded and prints the LoD counts, validity, the
 //! point-to-model RMSE (every class-6 point inside the footprint to the nearest face,
-//! walls included) and the time per building.
+//! walls included) and the time per building (the fastest of `RECON_REPEAT` runs,
+//! default 1).
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -136,6 +137,11 @@ fn main() -> Result<()> {
     );
     let params = Params::default();
     println!("params {}", &params.hash()[..12]);
+    let repeat: usize = std::env::var("RECON_REPEAT")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1)
+        .max(1);
 
     let mut counts = [0usize; 3];
     let mut invalid = Vec::new();
@@ -189,9 +195,19 @@ fn main() -> Result<()> {
             points: &crop,
             ground: &ground,
         };
-        let t = Instant::now();
-        let res = reconstruct(&input, &params);
-        let dt = t.elapsed().as_secs_f64() * 1000.0;
+        // RECON_REPEAT=n reconstructs each building n times and keeps the fastest run,
+        // which filters out the noise of a shared machine (the result is the same
+        // every time: reconstruction is deterministic).
+        let mut best: Option<(f64, _)> = None;
+        for _ in 0..repeat {
+            let t = Instant::now();
+            let res = reconstruct(&input, &params);
+            let dt = t.elapsed().as_secs_f64() * 1000.0;
+            if best.as_ref().is_none_or(|(b, _)| dt < *b) {
+                best = Some((dt, res));
+            }
+        }
+        let Some((dt, res)) = best else { continue };
         match res {
             Err(e) => errors.push(format!("{id}: {e}")),
             Ok(rec) => {

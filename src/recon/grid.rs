@@ -126,6 +126,16 @@ impl PointGrid {
                 // Cells of ring r only: the full rows at its top and bottom, the two
                 // end cells of the rows in between.
                 let mut visit = |ix: usize| {
+                    // A cell farther than the k-th candidate holds nothing better.
+                    if best.len() == k {
+                        let x_lo = self.lo[0] + ix as f64 * self.cell;
+                        let y_lo = self.lo[1] + iy as f64 * self.cell;
+                        let gx = (x_lo - q[0]).max(q[0] - x_lo - self.cell).max(0.0);
+                        let gy = (y_lo - q[1]).max(q[1] - y_lo - self.cell).max(0.0);
+                        if gx * gx + gy * gy > best[k - 1].0 {
+                            return;
+                        }
+                    }
                     for &j in self.bucket(ix, iy) {
                         let j = j as usize;
                         if j == i {
