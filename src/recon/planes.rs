@@ -119,12 +119,67 @@ fn pca(
     for v in &mut c {
         *v /= n;
     }
-    let mut m = Matrix3::zeros();
+    // Upper triangle of the scatter matrix: xx, xy, xz, yy, yz, zz.
+    let mut m = [0.0; 6];
     for i in idx {
-        let d = Vector3::new(pts[i][0] - c[0], pts[i][1] - c[1], pts[i][2] - c[2]);
-        m += d * d.transpose();
+        let d = [pts[i][0] - c[0], pts[i][1] - c[1], pts[i][2] - c[2]];
+        m[0] += d[0] * d[0];
+        m[1] += d[0] * d[1];
+        m[2] += d[0] * d[2];
+        m[3] += d[1] * d[1];
+        m[4] += d[1] * d[2];
+        m[5] += d[2] * d[2];
     }
-    let eig = SymmetricEigen::new(m);
+    let (vmin, mut nrm, sum) = smallest_eigen(m);
+    if nrm.z < 0.0 {
+        nrm = -nrm;
+    }
+    Some((c, nrm, vmin.max(0.0) / sum.max(1e-12)))
+}
+
+/// Smallest eigenvalue of the symmetric 3 x 3 matrix `m` (upper triangle
+/// `[xx, xy, xz, yy, yz, zz]`), its unit eigenvector and the eigenvalue sum (the trace).
+///
+/// Closed form (trigonometric solution of the characteristic cubic, eigenvector from
+/// the cross products of two rows of `m - l I`), ten times cheaper than the iterative
+/// solver. When the smallest eigenvalue is (nearly) repeated the cross products lose
+/// their meaning and the iterative solver answers instead.
+fn smallest_eigen(m: [f64; 6]) -> (f64, Vector3<f64>, f64) {
+    let [a, b, c, d, e, f] = m;
+    let trace = a + d + f;
+    let off = b * b + c * c + e * e;
+    let q = trace / 3.0;
+    let p2 = (a - q).powi(2) + (d - q).powi(2) + (f - q).powi(2) + 2.0 * off;
+    let p = (p2 / 6.0).sqrt();
+    if p > 0.0 && p.is_finite() {
+        let (ba, bd, bf, bb, bc, be) = ((a - q) / p, (d - q) / p, (f - q) / p, b / p, c / p, e / p);
+        let det = ba * (bd * bf - be * be) - bb * (bb * bf - be * bc) + bc * (bb * be - bd * bc);
+        let r = (det / 2.0).clamp(-1.0, 1.0);
+        let phi = r.acos() / 3.0;
+        let largest = q + 2.0 * p * phi.cos();
+        let smallest = q + 2.0 * p * (phi + 2.0 * std::f64::consts::FRAC_PI_3).cos();
+        let middle = trace - largest - smallest;
+        let r0 = Vector3::new(a - smallest, b, c);
+        let r1 = Vector3::new(b, d - smallest, e);
+        let r2 = Vector3::new(c, e, f - smallest);
+        let cands = [r0.cross(&r1), r0.cross(&r2), r1.cross(&r2)];
+        let (mut best, mut best_n2) = (cands[0], cands[0].norm_squared());
+        for v in &cands[1..] {
+            let n2 = v.norm_squared();
+            if n2 > best_n2 {
+                best = *v;
+                best_n2 = n2;
+            }
+        }
+        // Well separated: the cross product's length is about the product of the two
+        // other eigenvalue gaps.
+        let gap = middle - smallest;
+        if gap > 1e-6 * p && best_n2 > (1e-6 * p * gap).powi(2) && best_n2.is_finite() {
+            return (smallest, best / best_n2.sqrt(), trace);
+        }
+    }
+    let mat = Matrix3::new(a, b, c, b, d, e, c, e, f);
+    let eig = SymmetricEigen::new(mat);
     let (mut imin, mut vmin) = (0, f64::MAX);
     for k in 0..3 {
         if eig.eigenvalues[k] < vmin {
@@ -132,12 +187,11 @@ fn pca(
             imin = k;
         }
     }
-    let mut nrm: Vector3<f64> = eig.eigenvectors.column(imin).into();
-    if nrm.z < 0.0 {
-        nrm = -nrm;
-    }
-    let sum = eig.eigenvalues.sum().max(1e-12);
-    Some((c, nrm, vmin.max(0.0) / sum))
+    (
+        vmin,
+        eig.eigenvectors.column(imin).into(),
+        eig.eigenvalues.sum(),
+    )
 }
 
 fn explicit(c: [f64; 3], n: Vector3<f64>) -> Option<RoofPlane> {
@@ -385,6 +439,58 @@ mod tests {
             merge_angle_deg: 10.0,
             flat_slope_deg: 4.0,
             snap_angle_deg: 10.0,
+        }
+    }
+
+    #[test]
+    fn closed_form_eigen_matches_the_iterative_solver() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        for case in 0..2000 {
+            // Flat-ish scatter matrices as roof neighbourhoods give, plus isotropic,
+            // degenerate (collinear, repeated) and arbitrary ones.
+            let scale = [
+                1.0,
+                1.0 + rng.random::<f64>(),
+                1e-4 + rng.random::<f64>() * 0.1,
+            ];
+            let m = match case % 4 {
+                0 => [scale[0], 0.0, 0.0, scale[1], 0.0, scale[2]],
+                1 => [1.0, 0.0, 0.0, 1.0, 0.0, 1.0],
+                2 => [1.0, 1.0, 0.0, 1.0, 0.0, 0.0],
+                _ => [
+                    rng.random::<f64>() + 2.0,
+                    rng.random::<f64>() - 0.5,
+                    rng.random::<f64>() * 0.1,
+                    rng.random::<f64>() + 2.0,
+                    rng.random::<f64>() * 0.1,
+                    rng.random::<f64>() * 0.05,
+                ],
+            };
+            // Rotate the diagonal cases so the eigenvectors are not the axes.
+            let r = nalgebra::Rotation3::from_euler_angles(
+                rng.random::<f64>(),
+                rng.random::<f64>(),
+                rng.random::<f64>(),
+            );
+            let mat = Matrix3::new(m[0], m[1], m[2], m[1], m[3], m[4], m[2], m[4], m[5]);
+            let rot = r.matrix() * mat * r.matrix().transpose();
+            let m = [
+                rot[(0, 0)],
+                rot[(0, 1)],
+                rot[(0, 2)],
+                rot[(1, 1)],
+                rot[(1, 2)],
+                rot[(2, 2)],
+            ];
+            let (l, v, sum) = smallest_eigen(m);
+            let eig = SymmetricEigen::new(rot);
+            let lmin = eig.eigenvalues.min();
+            assert!((l - lmin).abs() < 1e-9, "case {case}: {l} vs {lmin}");
+            assert!((sum - eig.eigenvalues.sum()).abs() < 1e-9);
+            // v is an eigenvector of the smallest eigenvalue: |A v - l v| small.
+            assert!((rot * v - v * l).norm() < 1e-7, "case {case}");
+            assert!((v.norm() - 1.0).abs() < 1e-9);
         }
     }
 
