@@ -622,8 +622,24 @@ pub fn reconstruct(input: &BuildingInput, params: &Params) -> Result<Reconstruct
                         time_limit_s: params.ilp_time_limit_s,
                         mip_rel_gap: params.mip_rel_gap,
                     };
-                    let (mut labels, how) =
-                        select::select(&graph, &pl.planes, &pts, &cells_pts, &sel_cfg);
+                    // A plane under the ground at a cell corner cannot be that cell's
+                    // roof (the extrusion would refuse it); the selection avoids it.
+                    let ground_at: Vec<f64> =
+                        graph.verts.iter().map(|v| ground.height(*v)).collect();
+                    let below_ground = |c: usize, p: &RoofPlane| {
+                        graph.cells[c].rings.iter().flatten().any(|&v| {
+                            let q = graph.verts[v];
+                            p.z(q[0], q[1]) - ground_at[v] < solid::MIN_ROOF_ABOVE_GROUND
+                        })
+                    };
+                    let (mut labels, how) = select::select(
+                        &graph,
+                        &pl.planes,
+                        &pts,
+                        &cells_pts,
+                        &below_ground,
+                        &sel_cfg,
+                    );
                     solver = match how {
                         select::Solver::Trivial => "trivial",
                         select::Solver::Highs => "highs",

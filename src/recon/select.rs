@@ -91,12 +91,20 @@ pub fn cell_adjacency(graph: &PlanarGraph) -> Vec<(usize, usize, f64)> {
     adj.into_iter().map(|((a, b), l)| (a, b, l)).collect()
 }
 
-/// Labels every cell with a plane index.
+/// Data cost of a plane that would put the cell's roof under the ground: more than any
+/// fit (at most the residual cap times the points), finite so that a cell with no other choice still gets a label (and the
+/// extrusion reports the fault).
+const BELOW_GROUND_COST: f64 = 1e6;
+
+/// Labels every cell with a plane index. `below_ground(c, p)` says whether plane `p`
+/// passes under the ground somewhere on cell `c`; such labels cost
+/// [`BELOW_GROUND_COST`].
 pub fn select(
     graph: &PlanarGraph,
     planes: &[RoofPlane],
     pts: &[[f64; 3]],
     cells_pts: &[Vec<usize>],
+    below_ground: &dyn Fn(usize, &RoofPlane) -> bool,
     cfg: &SelectConfig,
 ) -> (Vec<usize>, Solver) {
     let nc = graph.cells.len();
@@ -106,17 +114,24 @@ pub fn select(
     }
     let data: Vec<Vec<f64>> = cells_pts
         .iter()
-        .map(|ids| {
+        .enumerate()
+        .map(|(c, ids)| {
             planes
                 .iter()
                 .map(|p| {
-                    ids.iter()
+                    let fit: f64 = ids
+                        .iter()
                         .map(|&i| {
                             (pts[i][2] - p.z(pts[i][0], pts[i][1]))
                                 .abs()
                                 .min(cfg.residual_cap_m)
                         })
-                        .sum()
+                        .sum();
+                    if below_ground(c, p) {
+                        fit + BELOW_GROUND_COST
+                    } else {
+                        fit
+                    }
                 })
                 .collect()
         })
@@ -215,6 +230,11 @@ pub fn select(
             }
             v.sort_unstable();
             v.dedup();
+            // Labels under the ground stay out of the program (their huge cost would
+            // only hurt its numerics), unless the cell has nothing else.
+            if v.iter().any(|&l| data[c][l] < BELOW_GROUND_COST) {
+                v.retain(|&l| data[c][l] < BELOW_GROUND_COST);
+            }
             v
         })
         .collect();
@@ -314,4 +334,50 @@ fn solve_ilp(
         out.push(*best.0);
     }
     Some((out, integral))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::recon::arrangement::Cell;
+
+    #[test]
+    fn a_plane_under_the_ground_is_not_chosen_where_another_fits() {
+        // Two unit squares side by side; all points at 5 m; plane 0 fits them exactly
+        // but passes under the ground on the right cell, plane 1 is 0.1 m higher.
+        let graph = PlanarGraph {
+            verts: vec![
+                [0.0, 0.0],
+                [1.0, 0.0],
+                [2.0, 0.0],
+                [2.0, 1.0],
+                [1.0, 1.0],
+                [0.0, 1.0],
+            ],
+            cells: vec![
+                Cell {
+                    rings: vec![vec![0, 1, 4, 5]],
+                },
+                Cell {
+                    rings: vec![vec![1, 2, 3, 4]],
+                },
+            ],
+        };
+        let pts: Vec<[f64; 3]> = (0..20).map(|i| [0.05 + 0.1 * i as f64, 0.5, 5.0]).collect();
+        let cells_pts = points_per_cell(&graph, &pts);
+        let planes = [RoofPlane::flat(5.0), RoofPlane::flat(5.1)];
+        let cfg = SelectConfig {
+            residual_cap_m: 0.6,
+            lambda: 0.1,
+            max_vars: 6000,
+            time_limit_s: 2.0,
+            mip_rel_gap: 1e-3,
+        };
+        let anywhere = |_: usize, _: &RoofPlane| false;
+        let (labels, _) = select(&graph, &planes, &pts, &cells_pts, &anywhere, &cfg);
+        assert_eq!(labels, vec![0, 0]);
+        let right_cell_low = |c: usize, p: &RoofPlane| c == 1 && p.c[2] < 5.05;
+        let (labels, _) = select(&graph, &planes, &pts, &cells_pts, &right_cell_low, &cfg);
+        assert_eq!(labels, vec![0, 1]);
+    }
 }
