@@ -62,8 +62,15 @@ fn line_through(points: &[[f64; 2]], dir: [f64; 2], through: [f64; 2], extend: f
 /// Step edges along a plane boundary: sequentially the straight line (in a dominant
 /// or the principal direction) that carries the most boundary midpoints within 0.25 m,
 /// cut into runs at gaps over 1.5 m; a pair of planes can meet along several edges.
+///
+/// `ends[k]` are the two linked points (on the first and on the second plane) whose
+/// midpoint is `mids[k]`. The edge lies between the two sides' points, so its offset
+/// is taken halfway between the inner quantiles of the two sides' link ends: a
+/// midpoint median wanders by about spacing / sqrt(links), the gap between the sides'
+/// inner points shrinks like spacing / links.
 fn step_lines(
     mids: &[[f64; 2]],
+    ends: &[([f64; 2], [f64; 2])],
     directions: &[f64],
     anchors: &[[f64; 2]],
     cfg: &LineConfig,
@@ -71,6 +78,7 @@ fn step_lines(
     const TOL: f64 = 0.25;
     const GAP: f64 = 1.5;
     let mut out = Vec::new();
+    let mut left_ids: Vec<usize> = (0..mids.len()).collect();
     let mut left: Vec<[f64; 2]> = mids.to_vec();
     let snap = cfg.snap_angle_deg.to_radians();
     for _ in 0..6 {
@@ -117,13 +125,14 @@ fn step_lines(
             break;
         }
         let nrm = [-d[1], d[0]];
-        let (inl, rest): (Vec<[f64; 2]>, Vec<[f64; 2]>) = left
+        let off_of = |m: &[f64; 2]| m[0] * nrm[0] + m[1] * nrm[1];
+        let (inl_ids, rest_ids): (Vec<usize>, Vec<usize>) = left_ids
             .iter()
-            .partition(|m| (m[0] * nrm[0] + m[1] * nrm[1] - o).abs() <= TOL);
-        left = rest;
-        let mut offs: Vec<f64> = inl.iter().map(|m| m[0] * nrm[0] + m[1] * nrm[1]).collect();
-        offs.sort_by(f64::total_cmp);
-        let o = offs[offs.len() / 2];
+            .partition(|&&k| (off_of(&mids[k]) - o).abs() <= TOL);
+        left_ids = rest_ids;
+        left = left_ids.iter().map(|&k| mids[k]).collect();
+        let inl: Vec<[f64; 2]> = inl_ids.iter().map(|&k| mids[k]).collect();
+        let o = edge_offset(&inl_ids, mids, ends, &off_of);
         // Runs along the line.
         let mut along: Vec<f64> = inl.iter().map(|m| m[0] * d[0] + m[1] * d[1]).collect();
         along.sort_by(f64::total_cmp);
@@ -174,6 +183,37 @@ fn step_lines(
         }
     }
     out
+}
+
+/// Offset of a step edge (along the normal `off_of` measures) from its links: halfway
+/// between the 0.9 quantile of the side with the smaller offsets and the 0.1 quantile
+/// of the other side; the median of the midpoints when the sides do not separate.
+fn edge_offset(
+    ids: &[usize],
+    mids: &[[f64; 2]],
+    ends: &[([f64; 2], [f64; 2])],
+    off_of: &dyn Fn(&[f64; 2]) -> f64,
+) -> f64 {
+    let mut mid_offs: Vec<f64> = ids.iter().map(|&k| off_of(&mids[k])).collect();
+    mid_offs.sort_by(f64::total_cmp);
+    let median = mid_offs[mid_offs.len() / 2];
+    let first: Vec<f64> = ids.iter().map(|&k| off_of(&ends[k].0)).collect();
+    let second: Vec<f64> = ids.iter().map(|&k| off_of(&ends[k].1)).collect();
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+    let (mut low, mut high) = if mean(&first) <= mean(&second) {
+        (first, second)
+    } else {
+        (second, first)
+    };
+    low.sort_by(f64::total_cmp);
+    high.sort_by(f64::total_cmp);
+    let q = |v: &[f64], f: f64| v[((f * (v.len() - 1) as f64).round() as usize).min(v.len() - 1)];
+    let (lo, hi) = (q(&low, 0.9), q(&high, 0.1));
+    if lo <= hi && (0.5 * (lo + hi) - median).abs() <= 0.25 {
+        0.5 * (lo + hi)
+    } else {
+        median
+    }
 }
 
 fn seg_dist(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> (f64, f64) {
@@ -271,10 +311,14 @@ pub fn detect(
         }
         let (pa, pb) = (&pl.planes[a], &pl.planes[b]);
         let mut mids: Vec<[f64; 2]> = Vec::new();
+        let mut ends: Vec<([f64; 2], [f64; 2])> = Vec::new();
         let mut gaps: Vec<f64> = Vec::new();
         for &(i, j) in pairs {
             let m = [(pts[i][0] + pts[j][0]) / 2.0, (pts[i][1] + pts[j][1]) / 2.0];
             mids.push(m);
+            // Plane a's point first.
+            let (pi, pj) = ([pts[i][0], pts[i][1]], [pts[j][0], pts[j][1]]);
+            ends.push(if pl.label[i] == a { (pi, pj) } else { (pj, pi) });
             gaps.push((pa.z(m[0], m[1]) - pb.z(m[0], m[1])).abs());
         }
         if mids.len() < cfg.min_links {
@@ -301,7 +345,7 @@ pub fn detect(
             }
         }
         if chosen.is_none() {
-            out.extend(step_lines(&mids, directions, anchors, cfg));
+            out.extend(step_lines(&mids, &ends, directions, anchors, cfg));
         }
         if let Some(l) = chosen {
             if l.line.len() >= cfg.min_length_m {
@@ -316,4 +360,43 @@ pub fn detect(
     });
     out.truncate(cfg.max_lines);
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn step_edge_offset_lies_between_the_two_sides_points() {
+        // Points at about 8 per m2 on both sides of a step at y = 2.85; links join
+        // each upper point to its nearest lower points.
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        let pts: Vec<[f64; 2]> = (0..160)
+            .map(|_| [rng.random::<f64>() * 10.0, 1.85 + rng.random::<f64>() * 2.0])
+            .collect();
+        let (up, down): (Vec<[f64; 2]>, Vec<[f64; 2]>) = pts.iter().partition(|p| p[1] >= 2.85);
+        let mut mids = Vec::new();
+        let mut ends = Vec::new();
+        // Links both ways, as a k-nearest-neighbour graph has them: every point within
+        // 0.6 m of the step to its two nearest points on the other side.
+        for (from, to, upper_first) in [(&up, &down, true), (&down, &up, false)] {
+            for u in from.iter().filter(|p| (p[1] - 2.85).abs() < 0.6) {
+                let mut near: Vec<&[f64; 2]> = to.iter().collect();
+                near.sort_by(|a, b| {
+                    let d = |p: &[f64; 2]| (p[0] - u[0]).hypot(p[1] - u[1]);
+                    d(a).total_cmp(&d(b))
+                });
+                for d in near.into_iter().take(2) {
+                    mids.push([(u[0] + d[0]) / 2.0, (u[1] + d[1]) / 2.0]);
+                    ends.push(if upper_first { (*u, *d) } else { (*d, *u) });
+                }
+            }
+        }
+        let ids: Vec<usize> = (0..mids.len()).collect();
+        let off_of = |m: &[f64; 2]| m[1];
+        let o = edge_offset(&ids, &mids, &ends, &off_of);
+        assert!((o - 2.85).abs() < 0.02, "{o}");
+    }
 }
