@@ -175,6 +175,14 @@ fn main() -> Result<()> {
                     w.rect
                 );
             }
+            if let Some(g) = &b.gap {
+                println!(
+                    "gap at ({:.1},{:.1}) radius {:.1}",
+                    g.center[0] - r.min().x,
+                    g.center[1] - r.min().y,
+                    g.radius_m
+                );
+            }
             println!("bbox min {:?}", r.min());
         }
         if !validate(s).is_empty() {
