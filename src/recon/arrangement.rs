@@ -103,40 +103,79 @@ pub fn partition(
     lines: &[Line2],
     min_cell_area_m2: f64,
 ) -> Vec<Polygon<f64>> {
+    let reach = reach_of(footprint);
     let mut cells: Vec<Polygon<f64>> = footprint.0.clone();
-    let reach = {
-        use geo::BoundingRect;
-        footprint
-            .bounding_rect()
-            .map(|r| r.width() + r.height() + 10.0)
-            .unwrap_or(100.0)
-            * 2.0
-    };
     for line in lines {
-        let mut next = Vec::with_capacity(cells.len() + 2);
-        for cell in cells {
-            let inside = length_inside(&cell, line);
-            if inside < (0.5 * line.len()).min(0.8) {
-                next.push(cell);
-                continue;
-            }
-            let (l, r) = split(&cell, line, reach);
-            let (al, ar) = (l.unsigned_area(), r.unsigned_area());
-            let smallest =
-                l.0.iter()
-                    .chain(r.0.iter())
-                    .map(|p| p.unsigned_area())
-                    .fold(f64::MAX, f64::min);
-            if al < min_cell_area_m2 || ar < min_cell_area_m2 || smallest < min_cell_area_m2 / 4.0 {
-                next.push(cell);
-                continue;
-            }
-            next.extend(l.0);
-            next.extend(r.0);
-        }
-        cells = next;
+        cells = cut(cells, line, reach, min_cell_area_m2);
     }
     cells
+}
+
+/// Like [`partition`] followed by [`reconcile`], but a line whose cut leaves cells that
+/// do not reconcile is skipped and the next one tried: one bad line (at a sliver of
+/// the footprint, say) then costs that line only, not the whole roof. Slower (one
+/// reconciliation per line), so for when the plain partition has failed.
+pub fn partition_line_by_line(
+    footprint: &MultiPolygon<f64>,
+    lines: &[Line2],
+    min_cell_area_m2: f64,
+) -> Result<PlanarGraph, ArrangementError> {
+    let reach = reach_of(footprint);
+    let mut cells: Vec<Polygon<f64>> = footprint.0.clone();
+    let mut graph = reconcile(&cells)?;
+    for line in lines {
+        let next = cut(cells.clone(), line, reach, min_cell_area_m2);
+        if next.len() == cells.len() {
+            continue;
+        }
+        if let Ok(g) = reconcile(&next) {
+            cells = next;
+            graph = g;
+        }
+    }
+    Ok(graph)
+}
+
+/// Half-plane size that covers the footprint whatever the line.
+fn reach_of(footprint: &MultiPolygon<f64>) -> f64 {
+    use geo::BoundingRect;
+    footprint
+        .bounding_rect()
+        .map(|r| r.width() + r.height() + 10.0)
+        .unwrap_or(100.0)
+        * 2.0
+}
+
+/// Splits every cell `line` runs through (over at least `min(0.8 m, half its length)`)
+/// unless a side would be smaller than `min_cell_area_m2`.
+fn cut(
+    cells: Vec<Polygon<f64>>,
+    line: &Line2,
+    reach: f64,
+    min_cell_area_m2: f64,
+) -> Vec<Polygon<f64>> {
+    let mut next = Vec::with_capacity(cells.len() + 2);
+    for cell in cells {
+        let inside = length_inside(&cell, line);
+        if inside < (0.5 * line.len()).min(0.8) {
+            next.push(cell);
+            continue;
+        }
+        let (l, r) = split(&cell, line, reach);
+        let (al, ar) = (l.unsigned_area(), r.unsigned_area());
+        let smallest =
+            l.0.iter()
+                .chain(r.0.iter())
+                .map(|p| p.unsigned_area())
+                .fold(f64::MAX, f64::min);
+        if al < min_cell_area_m2 || ar < min_cell_area_m2 || smallest < min_cell_area_m2 / 4.0 {
+            next.push(cell);
+            continue;
+        }
+        next.extend(l.0);
+        next.extend(r.0);
+    }
+    next
 }
 
 fn seg_dist(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> (f64, f64) {
@@ -282,4 +321,37 @@ pub fn reconcile(polys: &[Polygon<f64>]) -> Result<PlanarGraph, ArrangementError
         }
     }
     Ok(PlanarGraph { verts, cells })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn line_by_line_partition_equals_the_plain_one_when_every_cut_is_good() {
+        let fp = MultiPolygon(vec![Polygon::new(
+            LineString::from(vec![
+                (0.0, 0.0),
+                (10.0, 0.0),
+                (10.0, 6.0),
+                (0.0, 6.0),
+                (0.0, 0.0),
+            ]),
+            vec![],
+        )]);
+        let lines = [
+            Line2 {
+                a: [-1.0, 3.0],
+                b: [11.0, 3.0],
+            },
+            Line2 {
+                a: [4.0, -1.0],
+                b: [4.0, 7.0],
+            },
+        ];
+        let plain = reconcile(&partition(&fp, &lines, 0.3)).expect("plain partition");
+        let stepwise = partition_line_by_line(&fp, &lines, 0.3).expect("stepwise partition");
+        assert_eq!(plain.cells.len(), 4);
+        assert_eq!(plain, stepwise);
+    }
 }

@@ -581,33 +581,18 @@ pub fn reconstruct(input: &BuildingInput, params: &Params) -> Result<Reconstruct
             let t = Instant::now();
             n_lines = roof_lines.len();
             let segs: Vec<lines::Line2> = roof_lines.iter().map(|l| l.line).collect();
-            // A partition that does not reconcile is retried with the weaker half of the
-            // lines dropped, down to the footprint alone.
-            let mut keep = segs.len();
-            let graph;
-            let mut first_err: Option<arrangement::ArrangementError> = None;
-            loop {
-                let cells = arrangement::partition(&fp, &segs[..keep], params.min_cell_area_m2);
-                match arrangement::reconcile(&cells) {
-                    Ok(g) => {
-                        graph = Ok(g);
-                        break;
-                    }
-                    Err(e) => {
-                        let first = first_err.get_or_insert(e).clone();
-                        if keep == 0 {
-                            graph = Err(first);
-                            break;
-                        }
-                        keep /= 2;
-                    }
+            // A partition that does not reconcile is rebuilt line by line, skipping the
+            // lines whose cut breaks it (halving the line set instead lost whole roofs
+            // to one bad line at a footprint sliver).
+            let cells = arrangement::partition(&fp, &segs, params.min_cell_area_m2);
+            let graph = match arrangement::reconcile(&cells) {
+                Ok(g) => Ok(g),
+                Err(e) => {
+                    tracing::debug!(error = %e, "arrangement rebuilt line by line");
+                    arrangement::partition_line_by_line(&fp, &segs, params.min_cell_area_m2)
+                        .map_err(|_| e)
                 }
-            }
-            if keep < segs.len() {
-                if let Some(e) = &first_err {
-                    tracing::debug!(error = %e, kept = keep, "arrangement retried with fewer lines");
-                }
-            }
+            };
             elapsed.arrangement = t.elapsed();
             match graph {
                 Err(e) => reasons.push(e.to_string()),
