@@ -1,7 +1,7 @@
 //! Evaluates `recon::reconstruct` on a synthetic town with exact truth.
 //!
 //! ```text
-//! cargo run --release --example recon_synth_eval -- [buildings] [seed]
+//! cargo run --release --example recon_synth_eval -- [buildings] [seed] [pts_per_m2] [noise_m]
 //! ```
 //!
 //! Generates a town with `tetto::synth` (default 150 buildings, seed 1, 8 pts/m2,
@@ -80,10 +80,22 @@ fn main() -> Result<()> {
         .nth(2)
         .and_then(|s| s.parse().ok())
         .unwrap_or(1);
+    let defaults = TownParams::default();
+    let density: f64 = std::env::args()
+        .nth(3)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(defaults.density_pts_m2);
+    let noise: f64 = std::env::args()
+        .nth(4)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(defaults.noise_m);
+    println!("town: {n} buildings, seed {seed}, {density} pts/m2, noise {noise} m");
     let town = generate_town(&TownParams {
         buildings: n,
         seed,
-        ..TownParams::default()
+        density_pts_m2: density,
+        noise_m: noise,
+        ..defaults
     });
     let ground = DtmMosaic::new(vec![town.dtm.clone()])?;
     let tree: RTree<GeomWithData<[f64; 2], usize>> = RTree::bulk_load(
