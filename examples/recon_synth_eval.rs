@@ -71,6 +71,33 @@ fn quantile(v: &[f64], q: f64) -> f64 {
     s[((q * (s.len() - 1) as f64).round() as usize).min(s.len() - 1)]
 }
 
+/// Intersection over union of the solid's ground faces (projected) and the footprint.
+fn footprint_iou(s: &Solid, footprint: &geo::MultiPolygon<f64>) -> f64 {
+    use geo::{Area, BooleanOps, LineString, MultiPolygon, Polygon};
+    let ring = |r: &[nalgebra::Point3<f64>]| {
+        LineString::from(r.iter().map(|p| (p.x, p.y)).collect::<Vec<_>>())
+    };
+    let grounds: Vec<Polygon<f64>> = s
+        .faces
+        .iter()
+        .filter(|f| f.kind == SurfaceKind::Ground)
+        .map(|f| {
+            Polygon::new(
+                ring(&f.exterior),
+                f.interiors.iter().map(|r| ring(r)).collect(),
+            )
+        })
+        .collect();
+    let base = grounds.iter().fold(MultiPolygon::new(vec![]), |acc, g| {
+        acc.union(&MultiPolygon::new(vec![g.clone()]))
+    });
+    let union = base.union(footprint).unsigned_area();
+    if union <= 0.0 {
+        return 0.0;
+    }
+    base.intersection(footprint).unsigned_area() / union
+}
+
 fn main() -> Result<()> {
     let n: usize = std::env::args()
         .nth(1)
@@ -113,6 +140,7 @@ fn main() -> Result<()> {
     let (mut all_right, mut errors) = (0, 0);
     let mut times = Vec::new();
     let mut surface_rmses: Vec<f64> = Vec::new();
+    let mut ious: Vec<f64> = Vec::new();
     for b in &town.buildings {
         let Some(r) = b.footprint.bounding_rect() else {
             continue;
@@ -200,6 +228,7 @@ fn main() -> Result<()> {
         if !validate(s).is_empty() {
             invalid += 1;
         }
+        ious.push(footprint_iou(s, &b.footprint));
         let (mut sum, mut k, mut sum_s) = (0.0, 0usize, 0.0);
         let mut y = r.min().y + 0.125;
         while y < r.max().y {
@@ -288,6 +317,26 @@ fn main() -> Result<()> {
         100.0 * single_right as f64 / single.max(1) as f64,
         v.len()
     );
+    println!(
+        "footprint IoU (ground faces vs truth): median {:.4}  min {:.4}",
+        quantile(&ious, 0.5),
+        ious.iter().cloned().fold(f64::INFINITY, f64::min)
+    );
+    // Per kind: a terrace unit that took its neighbour's roof shows as a large RMSE.
+    let mut kinds: std::collections::BTreeMap<String, Vec<f64>> = Default::default();
+    for (r, _, truth, _) in &rmses {
+        let kind = truth.split(' ').next().unwrap_or("").to_string();
+        kinds.entry(kind).or_default().push(*r);
+    }
+    for (kind, v) in &kinds {
+        println!(
+            "  {kind}: {} buildings, rmse median {:.4} m  max {:.4} m  over 0.30 m {}",
+            v.len(),
+            quantile(v, 0.5),
+            v.iter().cloned().fold(0.0, f64::max),
+            v.iter().filter(|&&x| x >= 0.30).count()
+        );
+    }
     rmses.sort_by(|a, b| b.0.total_cmp(&a.0));
     println!("worst ten:");
     for (r, id, truth, got) in rmses.iter().take(10) {
