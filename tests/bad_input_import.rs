@@ -202,8 +202,9 @@ async fn corrupt_laz_point_data_is_refused_without_a_panic_message() {
     .await;
 }
 
+/// `laz` 0.13 recurses without bound in its GPS-time decoder on this input; tetto's
+/// stack guard (see `io::las`) turns that into an error instead of a stack overflow.
 #[tokio::test]
-#[ignore = "upstream: laz 0.13 recurses without bound in the GPS-time decoder (las/gps.rs:944 <-> :1134) on this input and overflows the stack, which no catch_unwind can stop; run with --ignored to check a fixed laz"]
 async fn laz_with_a_run_of_ff_bytes_is_refused_not_a_crash() {
     let dir = tempfile::tempdir().unwrap();
     let db = baseline(dir.path()).await;

@@ -36,14 +36,33 @@
 //!
 //! Every [`LasError`] names the file: missing file, not a LAS file (wrong signature),
 //! unreadable header or VLRs, a LAZ chunk table that cannot be read (it sits at the
-//! end of the file, so a cut-off LAZ fails here, at open), a scale factor that is 0 or not finite, a header point
+//! end of the file, so a cut-off LAZ fails here, at open), an extended VLR longer than
+//! the file (checked before the `las` crate allocates it), a scale factor that is 0 or not finite, a header point
 //! count larger than the file can hold (LAS) or than the LAZ chunk table lists, and
 //! point data that cannot be decoded (truncated or corrupt LAZ). The LAZ decoder is
 //! run under `catch_unwind`: a panic inside `laz` on corrupt input (its arithmetic
 //! decoder asserts, e.g. `sym < (1 << 16)`) becomes [`LasError::Corrupt`], never a
 //! crash of the importer. The default panic hook still prints that message to
 //! stderr; the CLI may install a quieter hook.
+//!
+//! # Runaway recursion in the LAZ GPS-time decoder
+//!
+//! `laz` 0.13 (the newest release) decodes GPS times recursively: a "switch
+//! sequence" code makes the decoder call itself, and corrupt data (a run of 0xFF
+//! bytes, say) can keep producing that code, so the recursion only ends when the
+//! stack does. A stack overflow aborts the process; `catch_unwind` cannot stop it.
+//! The guard: the decoder reads its input one byte at a time through a reader that
+//! measures how far the stack has grown below the `next_chunk` call, and fails the
+//! read (so the decoder unwinds with an error, [`LasError::Corrupt`]) beyond
+//! [`LAZ_STACK_BUDGET`]. That only works when the decoder reads from the file, i.e.
+//! sequential decoding; so LAZ files of the point formats that use this decoder
+//! (1, 3, 4, 5: LAS 1.0-1.3 formats with a GPS time) are always decoded sequentially,
+//! whatever `parallel` says. Formats 6-10 use the layered decoder, which reads each
+//! chunk's layers into memory first and recurses the same way (`las/point6.rs`); for
+//! them there is no hook and the abort remains possible until `laz` bounds the
+//! recursion.
 
+use std::cell::Cell;
 use std::fmt;
 use std::fs::File;
 use std::io::{BufReader, Read, Seek, SeekFrom};
@@ -196,6 +215,13 @@ pub enum LasError {
         axis: char,
         scale: f64,
     },
+    #[error("las file '{path}': the extended VLR at byte {start} claims {length} bytes, past the end of the file ({file_len} bytes)")]
+    EvlrTooLong {
+        path: PathBuf,
+        start: u64,
+        length: u64,
+        file_len: u64,
+    },
     #[error(
         "las file '{path}': header says {declared} points but the data holds at most {available}"
     )]
@@ -300,15 +326,40 @@ pub fn open_with(path: impl AsRef<Path>, parallel: bool) -> Result<LasSource, La
             });
         }
     }
+    // The `las` crate allocates an extended VLR's claimed length (a u64) before
+    // reading it: a corrupt length would abort the process. Check it against the file.
+    if let Some(evlr) = raw.evlr {
+        let start = evlr.start_of_first_evlr;
+        let mut len = [0u8; 8];
+        // reserved (2), user id (16), record id (2), then the u64 length.
+        if file.seek(SeekFrom::Start(start.saturating_add(20))).is_ok()
+            && read_up_to(&mut file, &mut len).map_err(io_err)? == 8
+        {
+            let length = u64::from_le_bytes(len);
+            if start.saturating_add(60).saturating_add(length) > file_len {
+                return Err(LasError::EvlrTooLong {
+                    path,
+                    start,
+                    length,
+                    file_len,
+                });
+            }
+        }
+    }
     file.seek(SeekFrom::Start(0)).map_err(io_err)?;
 
+    // See the module doc: the GPS-time decoder of these formats can only be guarded
+    // when it reads from the file, i.e. sequentially.
+    let guarded_gps = raw.point_data_record_format & 0xc0 != 0
+        && matches!(raw.point_data_record_format & 0x3f, 1 | 3 | 4 | 5);
+    let parallel = parallel && !guarded_gps;
     let options = ReaderOptions::default().with_laz_parallelism(if parallel {
         las::LazParallelism::Yes
     } else {
         las::LazParallelism::No
     });
     let reader = catch_unwind(AssertUnwindSafe(|| {
-        Reader::with_options(BufReader::with_capacity(1 << 20, file), options)
+        Reader::with_options(StackGuard(BufReader::with_capacity(1 << 20, file)), options)
     }))
     .map_err(|panic| LasError::Corrupt {
         path: path.clone(),
@@ -392,7 +443,10 @@ impl LasSource {
         let want = left.min(chunk.max(1) as u64);
         let reader = &mut self.reader;
         let raw = &mut self.raw;
-        let got = catch_unwind(AssertUnwindSafe(|| reader.fill_points(want, raw)))
+        DECODE_BASE.with(|b| b.set(stack_address()));
+        let got = catch_unwind(AssertUnwindSafe(|| reader.fill_points(want, raw)));
+        DECODE_BASE.with(|b| b.set(0));
+        let got = got
             .map_err(|panic| panic_message(&*panic))
             .and_then(|r| r.map_err(|e| error_chain(&e)))
             .map_err(|reason| LasError::Corrupt {
@@ -461,6 +515,48 @@ fn decode_records(raw: &PointData, out: &mut Vec<LidarPoint>) {
             return_number,
             number_of_returns,
         });
+    }
+}
+
+/// How far the stack may grow below [`LasSource::next_chunk`] while the LAZ decoder
+/// runs, bytes. Sound data needs a few kilobytes; the threads that read points have
+/// at least 2 MiB (tokio's blocking pool, rayon, std's default).
+pub const LAZ_STACK_BUDGET: usize = 512 << 10;
+
+thread_local! {
+    /// Stack address where the running `next_chunk` call on this thread started
+    /// decoding, 0 when none is.
+    static DECODE_BASE: Cell<usize> = const { Cell::new(0) };
+}
+
+/// An address in the caller's stack frame (stacks grow down on every supported
+/// target: x86_64, aarch64).
+#[inline(never)]
+fn stack_address() -> usize {
+    let marker = 0u8;
+    std::hint::black_box(&marker) as *const u8 as usize
+}
+
+/// The file as the LAS/LAZ reader sees it. While `next_chunk` decodes on this thread,
+/// every read first checks the stack depth against [`LAZ_STACK_BUDGET`] and fails
+/// beyond it; see the module doc.
+struct StackGuard<R>(R);
+
+impl<R: Read> Read for StackGuard<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let base = DECODE_BASE.with(Cell::get);
+        if base != 0 && base.saturating_sub(stack_address()) > LAZ_STACK_BUDGET {
+            return Err(std::io::Error::other(
+                "the LAZ decoder recursed too deep (corrupt GPS time data)",
+            ));
+        }
+        self.0.read(buf)
+    }
+}
+
+impl<R: Seek> Seek for StackGuard<R> {
+    fn seek(&mut self, pos: SeekFrom) -> std::io::Result<u64> {
+        self.0.seek(pos)
     }
 }
 
@@ -1037,6 +1133,30 @@ mod tests {
                 "{e}"
             );
             assert!(e.to_string().contains("garbled.laz"));
+        }
+    }
+
+    /// A run of 0xFF bytes in the point data sends `laz`'s GPS-time decoder into a
+    /// recursion without end; the stack guard turns it into an error. Test threads
+    /// have 2 MiB of stack, like the importer's.
+    #[test]
+    fn ff_run_in_laz_is_an_error_not_a_stack_overflow() {
+        let Some(p) = data("delft-3dfier-ahn3-bgt/ahn3/ahn3_cropped_2.laz") else {
+            return;
+        };
+        let mut bytes = std::fs::read(&p).unwrap();
+        let mid = bytes.len() / 2;
+        bytes[mid..mid + 20_000].fill(0xff);
+        let dir = tempfile::tempdir().unwrap();
+        let t = dir.path().join("ff.laz");
+        std::fs::write(&t, &bytes).unwrap();
+        for parallel in [true, false] {
+            let e = open_with(&t, parallel)
+                .and_then(|mut s| count_all(&mut s))
+                .expect_err("a run of 0xFF must not decode");
+            assert!(matches!(&e, LasError::Corrupt { .. }), "{e}");
+            assert!(e.to_string().contains("ff.laz"), "{e}");
+            assert!(e.to_string().contains("recursed too deep"), "{e}");
         }
     }
 
