@@ -240,11 +240,28 @@ where
 pub fn read(path: &Path) -> Result<GeoTiff, GeoTiffError> {
     let p = || path.to_path_buf();
     let file = File::open(path).map_err(|source| GeoTiffError::Io { path: p(), source })?;
+    let file_len = file
+        .metadata()
+        .map_err(|source| GeoTiffError::Io { path: p(), source })?
+        .len();
     let tiff_err = |source| GeoTiffError::Tiff { path: p(), source };
+    let budget = decode_budget(file_len);
+    let mut limits = Limits::default();
+    limits.decoding_buffer_size = budget;
+    limits.intermediate_buffer_size = budget;
+    limits.ifd_value_size = budget;
     let mut dec = Decoder::new(BufReader::new(file))
         .map_err(tiff_err)?
-        .with_limits(Limits::unlimited());
+        .with_limits(limits);
     let (width, height) = dec.dimensions().map_err(tiff_err)?;
+    // Checked before anything is allocated for the image (here and in `lzw`).
+    let cells = u64::from(width) * u64::from(height);
+    if cells > budget as u64 {
+        return Err(GeoTiffError::InvalidRaster {
+            path: p(),
+            what: format!("a {width}x{height} image cannot come out of a file of {file_len} bytes"),
+        });
+    }
     let samples: u16 = dec
         .find_tag_unsigned(Tag::SamplesPerPixel)
         .map_err(tiff_err)?
@@ -272,7 +289,7 @@ pub fn read(path: &Path) -> Result<GeoTiff, GeoTiffError> {
         .map_err(tiff_err)?
         .unwrap_or(1);
     let image = if compression == COMPRESSION_LZW {
-        lzw::read_image(&mut dec, path)?
+        lzw::read_image(&mut dec, path, budget)?
     } else {
         dec.read_image().map_err(|e| match e {
             tiff::TiffError::UnsupportedError(u) => GeoTiffError::Unsupported {
@@ -307,6 +324,16 @@ pub fn read(path: &Path) -> Result<GeoTiff, GeoTiffError> {
         },
         epsg: georef.epsg,
     })
+}
+
+/// The most bytes decoding a file of `file_len` bytes may produce or allocate for one
+/// buffer (tag values, compressed chunks, the image). No TIFF compression tetto reads
+/// expands more than about 2,700 times (LZW at its best; DEFLATE 1,032), so 4,096 times
+/// the file size (at least 16 MiB) never refuses a real file, while a corrupt size or
+/// count in a small file cannot make it allocate gigabytes: the `tiff` crate's own
+/// limits would otherwise be off, and its defaults (256 MiB) refuse large DTMs.
+fn decode_budget(file_len: u64) -> usize {
+    usize::try_from(file_len.saturating_mul(4096).max(16 << 20)).unwrap_or(usize::MAX)
 }
 
 /// GDAL writes nodata as text, "nan" and "inf" included.
@@ -441,9 +468,13 @@ mod lzw {
 
     /// Reads the current image of `dec`, whose chunks are LZW-compressed, one sample per
     /// pixel, predictor none, horizontal (2) or floating point (3).
+    ///
+    /// `budget` bounds every buffer (a chunk's compressed and decoded bytes), as in
+    /// `decode_budget`; the caller has checked the image's cell count against it.
     pub(super) fn read_image<R: Read + Seek>(
         dec: &mut Decoder<R>,
         path: &Path,
+        budget: usize,
     ) -> Result<DecodingResult, GeoTiffError> {
         let p = || path.to_path_buf();
         let tiff_err = |source| GeoTiffError::Tiff { path: p(), source };
@@ -486,7 +517,10 @@ mod lzw {
                 .map_err(tiff_err)?;
             (width, rows.clamp(1, height.max(1)), offsets, counts)
         };
-        if chunk_w == 0 || chunk_h == 0 {
+        let chunk_bytes = chunk_w
+            .checked_mul(chunk_h)
+            .and_then(|n| n.checked_mul(size));
+        if chunk_w == 0 || chunk_h == 0 || chunk_bytes.is_none_or(|n| n > budget) {
             return Err(unsupported(format!("chunk size {chunk_w}x{chunk_h}")));
         }
         let across = width.div_ceil(chunk_w);
@@ -512,6 +546,11 @@ mod lzw {
                 let expected = chunk_w * rows * size;
                 raw.clear();
                 let len = usize::try_from(counts[i]).unwrap_or(usize::MAX);
+                if len > budget {
+                    return Err(unsupported(format!(
+                        "lzw chunk {i}: {len} bytes, more than the file holds"
+                    )));
+                }
                 raw.resize(len, 0);
                 let reader = dec.inner();
                 reader
