@@ -724,6 +724,9 @@ pub fn reconstruct(input: &BuildingInput, params: &Params) -> Result<Reconstruct
                     let mut flats: Vec<RoofPlane> = Vec::new();
                     let mut members: Vec<f64> = Vec::new();
                     let mut last = f64::MIN;
+                    // The last group always needs its flat, even when its planes hold
+                    // no points (then `members` is empty and it takes the LoD1.2 height).
+                    let any_label = !hs.is_empty();
                     for (h, l) in hs {
                         if h - last > params.lod13_step_m && !members.is_empty() {
                             flats.push(RoofPlane::flat(
@@ -735,7 +738,7 @@ pub fn reconstruct(input: &BuildingInput, params: &Params) -> Result<Reconstruct
                         members.extend_from_slice(&per_label[l]);
                         last = h;
                     }
-                    if !members.is_empty() {
+                    if any_label {
                         flats.push(RoofPlane::flat(
                             points::quantile(&members, params.flat_roof_quantile).unwrap_or(z12),
                         ));
