@@ -37,7 +37,8 @@
 //! Every [`LasError`] names the file: missing file, not a LAS file (wrong signature),
 //! unreadable header or VLRs, a LAZ chunk table that cannot be read (it sits at the
 //! end of the file, so a cut-off LAZ fails here, at open), an extended VLR longer than
-//! the file (checked before the `las` crate allocates it), a scale factor that is 0 or not finite, a header point
+//! the file or a LAZ chunk table with more chunks than the file can hold (both checked
+//! before `las`/`laz` allocate them), a scale factor that is 0 or not finite, a header point
 //! count larger than the file can hold (LAS) or than the LAZ chunk table lists, and
 //! point data that cannot be decoded (truncated or corrupt LAZ). The LAZ decoder is
 //! run under `catch_unwind`: a panic inside `laz` on corrupt input (its arithmetic
@@ -222,6 +223,12 @@ pub enum LasError {
         length: u64,
         file_len: u64,
     },
+    #[error("las file '{path}': the LAZ chunk table claims {chunks} chunks, more than {file_len} bytes can hold")]
+    LazChunkCount {
+        path: PathBuf,
+        chunks: u32,
+        file_len: u64,
+    },
     #[error(
         "las file '{path}': header says {declared} points but the data holds at most {available}"
     )]
@@ -341,6 +348,20 @@ pub fn open_with(path: impl AsRef<Path>, parallel: bool) -> Result<LasSource, La
                     path,
                     start,
                     length,
+                    file_len,
+                });
+            }
+        }
+    }
+    // Likewise `laz` reserves room for the chunk table's u32 count before reading it.
+    // Every chunk takes at least 4 bytes of point data (it starts with a raw point).
+    if raw.point_data_record_format & 0xc0 != 0 {
+        let data_start = u64::from(raw.offset_to_point_data);
+        if let Some(chunks) = laz_chunk_count(&mut file, data_start).map_err(io_err)? {
+            if u64::from(chunks) > file_len.saturating_sub(data_start) / 4 {
+                return Err(LasError::LazChunkCount {
+                    path,
+                    chunks,
                     file_len,
                 });
             }
@@ -558,6 +579,34 @@ impl<R: Seek> Seek for StackGuard<R> {
     fn seek(&mut self, pos: SeekFrom) -> std::io::Result<u64> {
         self.0.seek(pos)
     }
+}
+
+/// The chunk count of a LAZ chunk table, found as `laz` finds it: the i64 at the start
+/// of the point data, else the last 8 bytes of the file, gives its offset; the count
+/// is the u32 after the table's version. `None` when there is no table to read (`laz`
+/// then reports the error).
+fn laz_chunk_count(file: &mut File, data_start: u64) -> std::io::Result<Option<u32>> {
+    let mut b = [0u8; 8];
+    let mut read_i64_at = |file: &mut File, pos: SeekFrom| -> std::io::Result<Option<i64>> {
+        file.seek(pos)?;
+        Ok((read_up_to(file, &mut b)? == 8).then(|| i64::from_le_bytes(b)))
+    };
+    let start = i64::try_from(data_start).unwrap_or(i64::MAX);
+    let mut table = read_i64_at(file, SeekFrom::Start(data_start))?;
+    if table.is_some_and(|t| t <= start) {
+        table = match file.seek(SeekFrom::End(-8)) {
+            Ok(_) => read_i64_at(file, SeekFrom::End(-8))?,
+            Err(_) => None,
+        };
+    }
+    let Some(table) = table.filter(|&t| t > start) else {
+        return Ok(None);
+    };
+    let Some(entry) = read_i64_at(file, SeekFrom::Start(table as u64))? else {
+        return Ok(None);
+    };
+    // version (u32), then number of chunks (u32)
+    Ok(Some((entry as u64 >> 32) as u32))
 }
 
 fn read_up_to(file: &mut File, buf: &mut [u8]) -> std::io::Result<usize> {
@@ -1157,6 +1206,27 @@ mod tests {
             assert!(matches!(&e, LasError::Corrupt { .. }), "{e}");
             assert!(e.to_string().contains("ff.laz"), "{e}");
             assert!(e.to_string().contains("recursed too deep"), "{e}");
+        }
+    }
+
+    /// Found by fuzzing: `laz` reserved room for the chunk table's claimed count
+    /// before reading it, so a corrupt count aborted the process.
+    #[test]
+    fn huge_laz_chunk_count_is_an_error_not_an_abort() {
+        let Some(p) = data("delft-3dfier-ahn3-bgt/ahn3/ahn3_cropped_2.laz") else {
+            return;
+        };
+        let mut bytes = std::fs::read(&p).unwrap();
+        let start = u32::from_le_bytes(bytes[96..100].try_into().unwrap()) as usize;
+        let table = i64::from_le_bytes(bytes[start..start + 8].try_into().unwrap()) as usize;
+        bytes[table + 4..table + 8].copy_from_slice(&0xffff_fff0u32.to_le_bytes());
+        let dir = tempfile::tempdir().unwrap();
+        let t = dir.path().join("chunks.laz");
+        std::fs::write(&t, &bytes).unwrap();
+        for parallel in [true, false] {
+            let e = open_with(&t, parallel).unwrap_err();
+            assert!(matches!(e, LasError::LazChunkCount { .. }), "{e}");
+            assert!(e.to_string().contains("chunks.laz"), "{e}");
         }
     }
 
