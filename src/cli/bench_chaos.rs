@@ -22,7 +22,7 @@ use clap::Args;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::bench_city::{bench_database, path_str, run_tetto, town, BENCH_DB};
+use super::bench_city::{bench_database, import_town, town, BENCH_DB};
 use super::{runtime, Global};
 use crate::db::DbTarget;
 
@@ -196,22 +196,7 @@ async fn terminate_sessions(target: &DbTarget) -> anyhow::Result<i64> {
 
 fn prepare(url: &str, dir: &Path, buildings: usize) -> anyhow::Result<()> {
     let files = town(&dir.join(format!("town-{buildings}")), buildings, 8.0)?;
-    run_tetto(&["db", "migrate", "--srid", "28992"], url)?;
-    run_tetto(
-        &[
-            "import",
-            "footprints",
-            &path_str(&files.footprints),
-            "--ref-field",
-            "ref",
-        ],
-        url,
-    )?;
-    let mut dtm: Vec<String> = vec!["import".into(), "dtm".into()];
-    dtm.extend(files.dtm.iter().map(|p| path_str(p)));
-    run_tetto(&dtm.iter().map(String::as_str).collect::<Vec<_>>(), url)?;
-    run_tetto(&["import", "points", &path_str(&files.points)], url)?;
-    Ok(())
+    import_town(&files, url).map(|_| ())
 }
 
 pub(crate) fn run(global: &Global, args: ChaosBench) -> anyhow::Result<ExitCode> {

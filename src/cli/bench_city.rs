@@ -57,7 +57,7 @@ pub(crate) struct Measured {
 }
 
 /// Runs the `tetto` binary with `args` against `target`, sampling its peak memory.
-pub(crate) fn run_tetto(args: &[&str], url: &str) -> anyhow::Result<Measured> {
+fn run_tetto(args: &[&str], url: &str) -> anyhow::Result<Measured> {
     let exe = std::env::current_exe().context("finding the tetto binary")?;
     let start = Instant::now();
     let mut child = Command::new(exe)
@@ -142,7 +142,22 @@ pub(crate) fn town(dir: &Path, buildings: usize, density: f64) -> anyhow::Result
     Ok(files)
 }
 
-pub(crate) fn path_str(p: &Path) -> String {
+/// Migrates the database at `url` and imports a town's footprints, DTM and points, as
+/// child processes; returns the points import's measurement.
+pub(crate) fn import_town(files: &synth::TownFiles, url: &str) -> anyhow::Result<Measured> {
+    run_tetto(&["db", "migrate", "--srid", "28992"], url)?;
+    let footprints = path_str(&files.footprints);
+    run_tetto(
+        &["import", "footprints", &footprints, "--ref-field", "ref"],
+        url,
+    )?;
+    let mut dtm: Vec<String> = vec!["import".into(), "dtm".into()];
+    dtm.extend(files.dtm.iter().map(|p| path_str(p)));
+    run_tetto(&dtm.iter().map(String::as_str).collect::<Vec<_>>(), url)?;
+    run_tetto(&["import", "points", &path_str(&files.points)], url)
+}
+
+fn path_str(p: &Path) -> String {
     p.display().to_string()
 }
 
@@ -177,22 +192,7 @@ pub(crate) fn run_e2e(global: &Global, args: E2eBench) -> anyhow::Result<ExitCod
         let files = town(&args.dir.join(format!("town-{n}")), n, args.density)?;
         let (target, url, _cluster) = bench_database(global, &args.dir)?;
         let t = Instant::now();
-        run_tetto(&["db", "migrate", "--srid", "28992"], &url)?;
-        run_tetto(
-            &[
-                "import",
-                "footprints",
-                &path_str(&files.footprints),
-                "--ref-field",
-                "ref",
-            ],
-            &url,
-        )?;
-        let mut dtm_args: Vec<String> = vec!["import".into(), "dtm".into()];
-        dtm_args.extend(files.dtm.iter().map(|p| path_str(p)));
-        let dtm_refs: Vec<&str> = dtm_args.iter().map(String::as_str).collect();
-        run_tetto(&dtm_refs, &url)?;
-        let points = run_tetto(&["import", "points", &path_str(&files.points)], &url)?;
+        let points = import_town(&files, &url)?;
         let import_secs = t.elapsed().as_secs_f64();
         println!(
             "  {n} buildings: import {:.1} s (points {:.1} s, peak RSS {:.0} MB)",
