@@ -115,8 +115,10 @@ fn points_for(x0: f64, y0: f64, w: f64, h: f64) -> Vec<LidarPoint> {
     out
 }
 
-/// A 20 x 20 m DTM tile at (x0, y0) with every cell nodata.
-async fn nodata_tile(c: &Client, x0: f64, y0: f64) {
+/// Stores a 20 x 20 m DTM tile with its south-west corner at (x0, y0), every cell
+/// `value`; `value = NODATA` makes a tile with no data at all.
+async fn dtm_tile(c: &Client, x0: f64, y0: f64, value: f64) {
+    const NODATA: f64 = -9999.0;
     let tile = Raster {
         origin_x: x0,
         origin_y: y0 + 20.0,
@@ -124,37 +126,16 @@ async fn nodata_tile(c: &Client, x0: f64, y0: f64) {
         cell_y: 1.0,
         width: 20,
         height: 20,
-        nodata: Some(-9999.0),
-        values: vec![-9999.0; 400],
+        nodata: Some(NODATA),
+        values: vec![value; 400],
     };
     let wkb = tetto::io::pgraster::encode(&tile, SRID).expect("encoding a tile");
     c.execute(
-        "INSERT INTO tetto.dtm (rast, filename) VALUES (ST_RastFromWKB($1), 'nodata.tif')",
+        "INSERT INTO tetto.dtm (rast, filename) VALUES (ST_RastFromWKB($1), 'bad-input.tif')",
         &[&wkb],
     )
     .await
-    .expect("storing the nodata tile");
-}
-
-/// A valid DTM tile at (x0, y0), 2 m everywhere.
-async fn level_tile(c: &Client, x0: f64, y0: f64) {
-    let tile = Raster {
-        origin_x: x0,
-        origin_y: y0 + 20.0,
-        cell_x: 1.0,
-        cell_y: 1.0,
-        width: 20,
-        height: 20,
-        nodata: None,
-        values: vec![2.0; 400],
-    };
-    let wkb = tetto::io::pgraster::encode(&tile, SRID).expect("encoding a tile");
-    c.execute(
-        "INSERT INTO tetto.dtm (rast, filename) VALUES (ST_RastFromWKB($1), 'level.tif')",
-        &[&wkb],
-    )
-    .await
-    .expect("storing the level tile");
+    .expect("storing a DTM tile");
 }
 
 struct Outcome {
@@ -282,13 +263,13 @@ async fn bad_rows_fail_their_own_job_with_the_reason_and_the_rest_is_built() {
     let (x, y) = at(7);
     let id = insert_wkt(&c, "nodata-dtm", &rect_wkt(x, y)).await;
     store_points(&c, id, &points_for(x, y, 10.0, 8.0), None).await;
-    nodata_tile(&c, x - 5.0, y - 5.0).await;
+    dtm_tile(&c, x - 5.0, y - 5.0, -9999.0).await;
     cases.push(("nodata-dtm", id));
 
     let (x, y) = at(8);
     let id = insert_wkt(&c, "outside-dtm", &rect_wkt(x, y)).await;
     store_points(&c, id, &points_for(x, y, 10.0, 8.0), None).await;
-    level_tile(&c, x + 5_000.0, y + 5_000.0).await;
+    dtm_tile(&c, x + 5_000.0, y + 5_000.0, 2.0).await;
     cases.push(("outside-dtm", id));
 
     let (x, y) = at(9);
