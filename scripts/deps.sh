@@ -12,7 +12,16 @@ need=()
 command -v cmake >/dev/null || need+=(cmake)
 command -v g++ >/dev/null || need+=(g++)
 command -v pkg-config >/dev/null || need+=(pkg-config)
-ls /usr/lib/llvm-*/lib/libclang*.so* >/dev/null 2>&1 || ls /usr/lib/x86_64-linux-gnu/libclang*.so* >/dev/null 2>&1 || need+=(libclang-dev)
+# bindgen needs libclang itself; libclang-cpp (which other packages pull in) is not it.
+have_libclang() {
+    local g
+    for g in '/usr/lib/llvm-*/lib/libclang.so*' '/usr/lib/llvm-*/lib/libclang-[0-9]*.so*' \
+        '/usr/lib/*-linux-gnu/libclang-[0-9]*.so*'; do
+        compgen -G "$g" >/dev/null && return 0
+    done
+    return 1
+}
+have_libclang || need+=(libclang-dev)
 for_tests=false
 [ "${1:-}" = "--test" ] && for_tests=true
 if $for_tests; then
