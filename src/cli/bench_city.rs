@@ -6,8 +6,11 @@
 //! DATABASE_URL, or on a private cluster under --dir when none is given. Peak memory is
 //! the child's `VmHWM` from /proc, sampled until it exits.
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context};
@@ -92,6 +95,106 @@ fn run_tetto(args: &[&str], url: &str) -> anyhow::Result<Measured> {
         elapsed: start.elapsed(),
         peak_rss_mb: peak_kb as f64 / 1024.0,
     })
+}
+
+/// CPU seconds spent so far, for the "where the time goes" profile of a phase.
+#[derive(Debug, Clone, Copy)]
+struct CpuClock {
+    /// The whole machine: busy (not idle, not waiting for I/O) over all cores.
+    machine_busy: f64,
+    machine_idle: f64,
+    /// This process's children that have been waited for (the tetto workers).
+    children: f64,
+}
+
+/// USER_HZ: /proc reports CPU time in these ticks, fixed at 100 by the Linux ABI.
+const TICKS_PER_S: f64 = 100.0;
+
+/// utime + stime of a /proc/<pid>/stat line, with its command name.
+fn proc_cpu(stat: &str) -> Option<(&str, f64, f64)> {
+    let (head, rest) = stat.rsplit_once(')')?;
+    let comm = head.split_once('(')?.1;
+    // Fields after the command name start at field 3 (state): utime is 14, stime 15,
+    // cutime 16, cstime 17.
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let field = |n: usize| -> Option<f64> { f.get(n - 3)?.parse().ok() };
+    Some((
+        comm,
+        (field(14)? + field(15)?) / TICKS_PER_S,
+        (field(16)? + field(17)?) / TICKS_PER_S,
+    ))
+}
+
+impl CpuClock {
+    /// Reads /proc; `None` where it is not Linux.
+    fn now() -> Option<CpuClock> {
+        let stat = std::fs::read_to_string("/proc/stat").ok()?;
+        let cpu: Vec<f64> = stat
+            .lines()
+            .next()?
+            .split_whitespace()
+            .skip(1)
+            .filter_map(|v| v.parse().ok())
+            .collect();
+        // user nice system idle iowait irq softirq steal ...
+        let idle = cpu.get(3)? + cpu.get(4)?;
+        let busy = cpu.iter().take(8).sum::<f64>() - idle;
+        let me = std::fs::read_to_string("/proc/self/stat").ok()?;
+        let (_, _, children) = proc_cpu(&me)?;
+        Some(CpuClock {
+            machine_busy: busy / TICKS_PER_S,
+            machine_idle: idle / TICKS_PER_S,
+            children,
+        })
+    }
+}
+
+/// CPU used by the PostgreSQL server processes (backends and background processes)
+/// while it runs: samples every process named `postgres` every 50 ms, so a backend
+/// that exits loses at most its last 50 ms.
+struct PostgresCpu {
+    stop: Arc<AtomicBool>,
+    handle: std::thread::JoinHandle<f64>,
+}
+
+impl PostgresCpu {
+    fn start() -> PostgresCpu {
+        let stop = Arc::new(AtomicBool::new(false));
+        let flag = stop.clone();
+        let handle = std::thread::spawn(move || {
+            // pid -> (CPU when first seen, CPU when last seen)
+            let mut seen: BTreeMap<u32, (f64, f64)> = BTreeMap::new();
+            let mut first_pass = true;
+            loop {
+                let done = flag.load(Ordering::Relaxed);
+                for entry in std::fs::read_dir("/proc").into_iter().flatten().flatten() {
+                    let Some(pid) = entry.file_name().to_str().and_then(|n| n.parse().ok()) else {
+                        continue;
+                    };
+                    let Ok(stat) = std::fs::read_to_string(entry.path().join("stat")) else {
+                        continue;
+                    };
+                    if let Some(("postgres", cpu, _)) = proc_cpu(&stat) {
+                        // A backend born during the phase counts from 0.
+                        let base = if first_pass { cpu } else { 0.0 };
+                        seen.entry(pid).or_insert((base, cpu)).1 = cpu;
+                    }
+                }
+                first_pass = false;
+                if done {
+                    return seen.values().map(|(a, b)| b - a).sum();
+                }
+                std::thread::sleep(Duration::from_millis(50));
+            }
+        });
+        PostgresCpu { stop, handle }
+    }
+
+    /// CPU seconds used since [`PostgresCpu::start`].
+    fn finish(self) -> f64 {
+        self.stop.store(true, Ordering::Relaxed);
+        self.handle.join().unwrap_or(0.0)
+    }
 }
 
 /// A fresh scratch database and its URL; the cluster, if one was started.
@@ -205,6 +308,8 @@ pub(crate) fn run_e2e(global: &Global, args: E2eBench) -> anyhow::Result<ExitCod
             if k != args.workers[0] {
                 requeue(&target)?;
             }
+            let cpu_before = CpuClock::now();
+            let pg_cpu = PostgresCpu::start();
             let t = Instant::now();
             let workers: Vec<_> = (0..k)
                 .map(|_| {
@@ -233,18 +338,58 @@ pub(crate) fn run_e2e(global: &Global, args: E2eBench) -> anyhow::Result<ExitCod
                 peaks.push(m.peak_rss_mb);
             }
             let secs = t.elapsed().as_secs_f64();
+            let cpu_after = CpuClock::now();
+            let postgres_s = pg_cpu.finish();
             let (done, recon_s) = done_and_recon_seconds(&target)?;
-            let busy = recon_s / (secs * cores as f64);
             println!(
-                "    {k} worker(s) x {threads} threads: {done} buildings in {secs:.1} s = {:.0} buildings/s (end to end with import: {:.0}/s); peak RSS per worker {} MB; reconstruction {:.0}% of the cores' time, the rest claim/load/store/idle",
+                "    {k} worker(s) x {threads} threads: {done} buildings in {secs:.1} s = {:.0} buildings/s (end to end with import: {:.0}/s); peak RSS per worker {} MB",
                 done as f64 / secs,
                 done as f64 / (secs + import_secs),
                 peaks.iter().map(|p| format!("{p:.0}")).collect::<Vec<_>>().join("/"),
-                100.0 * busy
             );
+            if let (Some(a), Some(b)) = (cpu_before, cpu_after) {
+                print_profile(&a, &b, postgres_s, recon_s, done, cores);
+            }
         }
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Where the cores' time went during a work phase, in core-seconds, shares of the
+/// phase's core time (wall time x cores) and milliseconds per building.
+fn print_profile(
+    before: &CpuClock,
+    after: &CpuClock,
+    postgres_s: f64,
+    recon_wall_s: f64,
+    done: i64,
+    cores: usize,
+) {
+    let busy = after.machine_busy - before.machine_busy;
+    let total = busy + (after.machine_idle - before.machine_idle);
+    let workers = after.children - before.children;
+    let rows = [
+        ("tetto worker processes", workers),
+        ("PostgreSQL (claim, load, store, WAL)", postgres_s),
+        (
+            "anything else on the machine",
+            (busy - workers - postgres_s).max(0.0),
+        ),
+        ("idle", total - busy),
+    ];
+    let per = |s: f64| 1000.0 * s / (done.max(1) as f64);
+    println!("      where the time goes ({cores} cores, {total:.1} core-s):");
+    for (what, s) in rows {
+        println!(
+            "        {what:<38} {s:>6.1} core-s {:>5.1}% {:>6.2} ms/building",
+            100.0 * s / total.max(1e-9),
+            per(s)
+        );
+    }
+    println!(
+        "        (reconstruction wall time, summed over buildings: {recon_wall_s:.1} s, {:.2} ms/building)",
+        per(recon_wall_s)
+    );
 }
 
 fn requeue(target: &DbTarget) -> anyhow::Result<()> {

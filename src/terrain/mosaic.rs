@@ -20,9 +20,15 @@
 //! A plane has no twist; on smooth terrain the twist is `z_xy * cell^2`, a few millimetres
 //! even on 15-30 % grades with 1 m cells, but on measured DTMs cell-to-cell noise (a few
 //! cm in AHN) gives twists of 5-20 cm, i.e. deviations beyond 2 cm. So `crossings` also
-//! splits each sub-segment into `n` equal pieces when the deviation bound exceeds the
-//! chord tolerance (default 2 cm; `n = ceil(sqrt(bound / tolerance))`), which keeps every
-//! base edge within the tolerance of the surface.
+//! splits each sub-segment into `n` equal pieces when the deviation bound exceeds half
+//! the chord tolerance (default 2 cm; `n = ceil(sqrt(bound / (tolerance / 2)))`).
+//!
+//! Most of those vertices carry nothing: on a slope or a gentle undulation the profile
+//! along an edge is straight to a millimetre over many cells, and each vertex costs a
+//! base triangle and a wall vertex (a 0.5 m DTM gives a 300 m2 footprint about 100 of
+//! them). So the profile is then simplified (Douglas-Peucker on the heights) with the
+//! other half of the tolerance: the vertices kept are still on the surface, and every
+//! base edge stays within the chord tolerance of it.
 
 use super::fill::{fill_nodata, FillReport};
 use super::TerrainError;
@@ -203,6 +209,10 @@ impl Ground for DtmMosaic {
         let Some(tol) = self.chord_tolerance_m else {
             return ts;
         };
+        // Half the tolerance for the chords between crossings, half for dropping the
+        // crossings the profile does not need: each step stays within `tol / 2` of the
+        // one before, so the edges stay within `tol` of the surface.
+        let tol = 0.5 * tol;
         // Subdivide each sub-segment whose chord may leave the surface by more than `tol`.
         let mut out = Vec::with_capacity(ts.len());
         let mut t0 = 0.0;
@@ -234,7 +244,43 @@ impl Ground for DtmMosaic {
             }
             t0 = t1;
         }
-        out
+        let at = |t: f64| self.height(a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]));
+        let profile: Vec<(f64, f64)> = std::iter::once(0.0)
+            .chain(out.iter().copied())
+            .chain(std::iter::once(1.0))
+            .map(|t| (t, at(t)))
+            .collect();
+        let mut keep = vec![false; profile.len()];
+        keep_needed(&profile, 0, profile.len() - 1, tol, &mut keep);
+        profile
+            .iter()
+            .zip(keep)
+            .skip(1)
+            .take(out.len())
+            .filter_map(|(&(t, _), k)| k.then_some(t))
+            .collect()
+    }
+}
+
+/// Douglas-Peucker on a height profile `(t, z)`: marks in `keep` the points between
+/// `first` and `last` that the chord between them misses by more than `tol` (heights),
+/// recursively, so that the kept points' chords pass within `tol` of every dropped one.
+fn keep_needed(profile: &[(f64, f64)], first: usize, last: usize, tol: f64, keep: &mut [bool]) {
+    if last <= first + 1 {
+        return;
+    }
+    let ((t0, z0), (t1, z1)) = (profile[first], profile[last]);
+    let off = |&(t, z): &(f64, f64)| (z - (z0 + (z1 - z0) * (t - t0) / (t1 - t0))).abs();
+    let worst = (first + 1..last)
+        .map(|i| (i, off(&profile[i])))
+        .fold(
+            (first, 0.0),
+            |best, cur| if cur.1 > best.1 { cur } else { best },
+        );
+    if worst.1 > tol {
+        keep[worst.0] = true;
+        keep_needed(profile, first, worst.0, tol, keep);
+        keep_needed(profile, worst.0, last, tol, keep);
     }
 }
 
@@ -511,6 +557,35 @@ mod tests {
             "densified edges leave {tight} m"
         );
         assert!(m.crossings(a, b).len() > exact.crossings(a, b).len());
+    }
+
+    #[test]
+    fn smooth_terrain_keeps_only_the_vertices_its_profile_needs() {
+        // A 0.5 m grid on a 30 % slope with a gentle 1.5 m wave: the profile along an
+        // edge bends slowly, so most of its 100-odd grid crossings are not needed.
+        let gentle = |x: f64, y: f64| plane(x, y) + 1.5 * (x / 15.0).sin();
+        let m = DtmMosaic::new(vec![grid_of(120, 120, gentle)]).unwrap();
+        let all = m.clone().with_chord_tolerance(None);
+        let (a, b) = ([85_003.1, 446_998.2], [85_041.7, 446_971.9]);
+        let kept = m.crossings(a, b);
+        assert!(all.crossings(a, b).len() > 100);
+        assert!(kept.len() < 15, "{} vertices kept", kept.len());
+        // Every kept vertex is on the surface by construction; the edges between them
+        // stay within the tolerance everywhere.
+        let mut ts = vec![0.0];
+        ts.extend(kept);
+        ts.push(1.0);
+        let p = |t: f64| [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])];
+        for win in ts.windows(2) {
+            let (p0, p1) = (p(win[0]), p(win[1]));
+            let (z0, z1) = (m.height(p0[0], p0[1]), m.height(p1[0], p1[1]));
+            for k in 1..200 {
+                let s = k as f64 / 200.0;
+                let q = p(win[0] + s * (win[1] - win[0]));
+                let off = (z0 + s * (z1 - z0) - m.height(q[0], q[1])).abs();
+                assert!(off <= DEFAULT_CHORD_TOLERANCE_M + 1e-9, "{off} m off");
+            }
+        }
     }
 
     #[test]

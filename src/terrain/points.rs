@@ -264,6 +264,7 @@ mod tests {
                 g.height(x, y)
             );
         }
-        assert!(!g.crossings([0.0, 0.0], [10.0, 0.0]).is_empty());
+        // On a plane the straight edge is the surface: no vertex between the corners.
+        assert!(g.crossings([0.0, 0.0], [10.0, 0.0]).is_empty());
     }
 }
