@@ -246,18 +246,27 @@ pub(crate) fn town(dir: &Path, buildings: usize, density: f64) -> anyhow::Result
 }
 
 /// Migrates the database at `url` and imports a town's footprints, DTM and points, as
-/// child processes; returns the points import's measurement.
-pub(crate) fn import_town(files: &synth::TownFiles, url: &str) -> anyhow::Result<Measured> {
-    run_tetto(&["db", "migrate", "--srid", "28992"], url)?;
+/// child processes; returns each step's measurement, in that order.
+pub(crate) fn import_town(
+    files: &synth::TownFiles,
+    url: &str,
+) -> anyhow::Result<Vec<(&'static str, Measured)>> {
+    let migrate = run_tetto(&["db", "migrate", "--srid", "28992"], url)?;
     let footprints = path_str(&files.footprints);
-    run_tetto(
+    let footprints = run_tetto(
         &["import", "footprints", &footprints, "--ref-field", "ref"],
         url,
     )?;
     let mut dtm: Vec<String> = vec!["import".into(), "dtm".into()];
     dtm.extend(files.dtm.iter().map(|p| path_str(p)));
-    run_tetto(&dtm.iter().map(String::as_str).collect::<Vec<_>>(), url)?;
-    run_tetto(&["import", "points", &path_str(&files.points)], url)
+    let dtm = run_tetto(&dtm.iter().map(String::as_str).collect::<Vec<_>>(), url)?;
+    let points = run_tetto(&["import", "points", &path_str(&files.points)], url)?;
+    Ok(vec![
+        ("migrate", migrate),
+        ("footprints", footprints),
+        ("dtm", dtm),
+        ("points", points),
+    ])
 }
 
 fn path_str(p: &Path) -> String {
@@ -295,13 +304,21 @@ pub(crate) fn run_e2e(global: &Global, args: E2eBench) -> anyhow::Result<ExitCod
         let files = town(&args.dir.join(format!("town-{n}")), n, args.density)?;
         let (target, url, _cluster) = bench_database(global, &args.dir)?;
         let t = Instant::now();
-        let points = import_town(&files, &url)?;
+        let steps = import_town(&files, &url)?;
         let import_secs = t.elapsed().as_secs_f64();
+        let detail: Vec<String> = steps
+            .iter()
+            .map(|(what, m)| {
+                format!(
+                    "{what} {:.1} s, {:.0} MB",
+                    m.elapsed.as_secs_f64(),
+                    m.peak_rss_mb
+                )
+            })
+            .collect();
         println!(
-            "  {n} buildings: import {:.1} s (points {:.1} s, peak RSS {:.0} MB)",
-            import_secs,
-            points.elapsed.as_secs_f64(),
-            points.peak_rss_mb
+            "  {n} buildings: import {import_secs:.1} s ({})",
+            detail.join("; ")
         );
         for &k in &args.workers {
             let threads = (cores / k.max(1)).max(1).to_string();

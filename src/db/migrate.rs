@@ -25,6 +25,10 @@ const MIGRATIONS: &[(&str, &str)] = &[
         "V3__building_column_comments",
         include_str!("../../migrations/V3__building_column_comments.sql"),
     ),
+    (
+        "V4__uncompressed_bulk_columns",
+        include_str!("../../migrations/V4__uncompressed_bulk_columns.sql"),
+    ),
 ];
 
 /// `pg_advisory_lock` key for migrations (any constant shared by all tetto processes).
