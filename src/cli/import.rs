@@ -439,8 +439,6 @@ pub(crate) async fn import_dtm(target: &DbTarget, args: DtmArgs) -> anyhow::Resu
     let mut client = target.connect().await?;
     let db_srid = import::database_srid(&client).await?;
     let (tw, th) = args.tile;
-    // (name the tiles are stored under, the raster, its EPSG code)
-    let mut rasters = Vec::new();
     if args.from_points {
         let name = format!(
             "points:{}",
@@ -466,43 +464,77 @@ pub(crate) async fn import_dtm(target: &DbTarget, args: DtmArgs) -> anyhow::Resu
             "{name}: {ground} ground points ({how}) -> {}x{} cells of {cell} m",
             raster.width, raster.height
         );
-        rasters.push((name, raster, epsg));
-    } else {
-        for path in &args.files {
-            let p = path.clone();
-            let tif = tokio::task::spawn_blocking(move || io::geotiff::read(&p))
-                .await
-                .context("GeoTIFF reader thread")??;
-            let epsg = match (tif.epsg, args.srid) {
-                (Some(e), _) => e as i32,
-                (None, Some(s)) => s,
-                (None, None) => bail!(
-                    "{}: the GeoTIFF has no EPSG code; pass --srid N",
-                    path.display()
-                ),
-            };
-            let name = path
-                .file_name()
-                .map(|n| n.to_string_lossy().to_string())
-                .unwrap_or_else(|| path.display().to_string());
-            rasters.push((name, tif.raster, epsg));
-        }
+        let tiles = encode_tiles(&name, &raster, epsg, db_srid, (tw, th))?;
+        store_dtm_tiles(&mut client, &name, &tiles, (tw, th)).await?;
+        return Ok(ExitCode::SUCCESS);
     }
-    for (name, raster, epsg) in rasters {
-        if epsg != db_srid {
-            bail!("{name}: the DTM is in EPSG:{epsg}, the database in EPSG:{db_srid}; reproject it first (gdalwarp -t_srs EPSG:{db_srid})");
+    // One file at a time, so memory does not grow with the number of files; the next
+    // file is read and encoded while this one is stored.
+    let (tx, mut rx) = tokio::sync::mpsc::channel::<anyhow::Result<(String, Vec<Vec<u8>>)>>(1);
+    let files = args.files.clone();
+    let srid = args.srid;
+    let reader = tokio::task::spawn_blocking(move || {
+        for path in files {
+            let encoded = (|| {
+                let tif = io::geotiff::read(&path)?;
+                let epsg = match (tif.epsg, srid) {
+                    (Some(e), _) => e as i32,
+                    (None, Some(s)) => s,
+                    (None, None) => bail!(
+                        "{}: the GeoTIFF has no EPSG code; pass --srid N",
+                        path.display()
+                    ),
+                };
+                let name = path
+                    .file_name()
+                    .map(|n| n.to_string_lossy().to_string())
+                    .unwrap_or_else(|| path.display().to_string());
+                let tiles = encode_tiles(&name, &tif.raster, epsg, db_srid, (tw, th))?;
+                Ok((name, tiles))
+            })();
+            let failed = encoded.is_err();
+            if tx.blocking_send(encoded).is_err() || failed {
+                return;
+            }
         }
-        let tiles = io::pgraster::tiles(&raster, tw, th)
-            .iter()
-            .map(|t| io::pgraster::encode(t, epsg))
-            .collect::<Result<Vec<_>, _>>()
-            .with_context(|| name.clone())?;
-        let n = import::import_dtm_tiles(&mut client, &name, &tiles)
-            .await
-            .with_context(|| name.clone())?;
-        println!("{name}: {n} tiles of {tw}x{th} cells stored in tetto.dtm");
+    });
+    while let Some(file) = rx.recv().await {
+        let (name, tiles) = file?;
+        store_dtm_tiles(&mut client, &name, &tiles, (tw, th)).await?;
     }
+    reader.await.context("GeoTIFF reader thread")?;
     Ok(ExitCode::SUCCESS)
+}
+
+/// Cuts a DTM into tiles of `tile` cells and encodes them as PostGIS raster WKB.
+fn encode_tiles(
+    name: &str,
+    raster: &crate::geom::Raster,
+    epsg: i32,
+    db_srid: i32,
+    (tw, th): (usize, usize),
+) -> anyhow::Result<Vec<Vec<u8>>> {
+    if epsg != db_srid {
+        bail!("{name}: the DTM is in EPSG:{epsg}, the database in EPSG:{db_srid}; reproject it first (gdalwarp -t_srs EPSG:{db_srid})");
+    }
+    io::pgraster::tiles(raster, tw, th)
+        .iter()
+        .map(|t| io::pgraster::encode(t, epsg))
+        .collect::<Result<Vec<_>, _>>()
+        .with_context(|| name.to_string())
+}
+
+async fn store_dtm_tiles(
+    client: &mut tokio_postgres::Client,
+    name: &str,
+    tiles: &[Vec<u8>],
+    (tw, th): (usize, usize),
+) -> anyhow::Result<()> {
+    let n = import::import_dtm_tiles(client, name, tiles)
+        .await
+        .with_context(|| name.to_string())?;
+    println!("{name}: {n} tiles of {tw}x{th} cells stored in tetto.dtm");
+    Ok(())
 }
 
 /// Reads every point of `files`, keeps the ground (classifying it first when no point
