@@ -8,6 +8,12 @@
 //! planar and the plane stage ignores them. Clouds denser than `thin_above_density`
 //! are thinned on a grid, keeping the first point per cell (input order), so the
 //! result does not depend on anything but the input.
+//!
+//! Ground evidence ([`ground_evidence`]) is kept apart: under a roof the scanner sees
+//! no ground, so ground returns inside the footprint say that a part of it is open
+//! (a yard, a passage). In a classified cloud these are the ground class (2); in an
+//! unclassified one, the last returns within `min_height_m` of the terrain. They are
+//! thinned like the roof evidence and only feed the selection's "no roof" label.
 
 use std::collections::BTreeMap;
 
@@ -49,6 +55,32 @@ pub fn select(
                 let last = p.number_of_returns <= 1 || p.return_number >= p.number_of_returns;
                 let bad = matches!(p.class, class::LOW_NOISE | class::HIGH_NOISE | class::WATER);
                 !bad && last && height_above(p) > cfg.min_height_m
+            }
+        })
+        .map(|(i, _)| i)
+        .collect()
+}
+
+/// Ground returns: class 2 in a classified cloud, else the single and last returns
+/// (not noise or water) at most `min_height_m` above the ground. The complement of
+/// [`select`]'s height test, so no return is both roof and ground evidence.
+pub fn ground_evidence(
+    points: &[LidarPoint],
+    cfg: &SelectPoints,
+    height_above: impl Fn(&LidarPoint) -> f64,
+) -> Vec<usize> {
+    let classified = is_classified(points);
+    points
+        .iter()
+        .enumerate()
+        .filter(|(_, p)| p.x.is_finite() && p.y.is_finite() && p.z.is_finite())
+        .filter(|(_, p)| {
+            if classified {
+                p.class == class::GROUND
+            } else {
+                let last = p.number_of_returns <= 1 || p.return_number >= p.number_of_returns;
+                let bad = matches!(p.class, class::LOW_NOISE | class::HIGH_NOISE | class::WATER);
+                !bad && last && height_above(p) <= cfg.min_height_m
             }
         })
         .map(|(i, _)| i)
@@ -128,5 +160,21 @@ mod tests {
             thin_above_density: 20.0,
         };
         assert_eq!(select(&pts, &cfg, |p| p.z), vec![0, 2]);
+        assert_eq!(ground_evidence(&pts, &cfg, |p| p.z), vec![3]);
+    }
+
+    #[test]
+    fn classified_ground_evidence_is_the_ground_class_only() {
+        let pts = [
+            pt(6, 5.0, 1, 1),
+            pt(2, 0.0, 1, 1),
+            pt(1, 0.5, 1, 1),
+            pt(2, 0.1, 2, 2),
+        ];
+        let cfg = SelectPoints {
+            min_height_m: 1.0,
+            thin_above_density: 20.0,
+        };
+        assert_eq!(ground_evidence(&pts, &cfg, |p| p.z), vec![1, 3]);
     }
 }
