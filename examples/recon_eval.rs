@@ -151,6 +151,8 @@ fn main() -> Result<()> {
     let mut solvers: std::collections::BTreeMap<&'static str, usize> =
         std::collections::BTreeMap::new();
     let mut reasons = Vec::new();
+    let mut open: Vec<String> = Vec::new();
+    let mut ground_inside: Vec<(usize, String, f64)> = Vec::new();
     let mut stages: Vec<[f64; 8]> = Vec::new();
     for (id, fp) in &fps {
         let Some(r) = fp.bounding_rect() else {
@@ -235,6 +237,30 @@ fn main() -> Result<()> {
                 if let Some(reason) = &rec.lod_reason {
                     reasons.push(format!("{id} -> {}: {reason}", rec.best.as_str()));
                 }
+                // Footprints with no-roof cells (left open, or roofed after all), and
+                // the ground returns inside footprints (the no-roof evidence).
+                let a = &rec.attributes;
+                let ground_in = crop
+                    .iter()
+                    .filter(|p| p.class == class::GROUND && fp.contains(&Coord { x: p.x, y: p.y }))
+                    .count();
+                if ground_in > 0 {
+                    ground_inside.push((ground_in, id.clone(), geo::Area::unsigned_area(fp)));
+                }
+                if a.open_area > 0.0 || a.open_roofed_reason.is_some() {
+                    let centre = r.center();
+                    open.push(format!(
+                        "{id} at ({:.1}, {:.1}): open {:.1} of {:.1} m2, {ground_in} ground points inside{}",
+                        centre.x,
+                        centre.y,
+                        a.open_area,
+                        geo::Area::unsigned_area(fp),
+                        a.open_roofed_reason
+                            .as_deref()
+                            .map(|r| format!("; {r}"))
+                            .unwrap_or_default()
+                    ));
+                }
                 let s = rec.best_solid();
                 if std::env::var("RECON_DUMP").ok().as_deref() == Some(id.as_str()) {
                     for (f, a) in s.faces.iter().zip(&rec.attributes.faces) {
@@ -306,6 +332,21 @@ fn main() -> Result<()> {
     }
     for r in reasons.iter().take(10) {
         println!("  fallback {r}");
+    }
+    ground_inside.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
+    println!(
+        "ground returns inside the footprint: {} buildings, most: {}",
+        ground_inside.len(),
+        ground_inside
+            .iter()
+            .take(5)
+            .map(|(n, id, a)| format!("{id} {n} in {a:.0} m2"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    println!("no-roof cells: {} buildings", open.len());
+    for o in &open {
+        println!("  open {o}");
     }
     let v: Vec<f64> = rmses.iter().map(|r| r.0).collect();
     println!(

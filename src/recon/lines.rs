@@ -12,6 +12,14 @@
 //! already regularized so their intersections inherit the directions) and moved
 //! through a footprint corner lying within `anchor_m` of them (collinearity). Each
 //! line's extent is the span of its boundary midpoints.
+//!
+//! Where a plane borders ground evidence inside the footprint (an open yard or
+//! passage), [`ground_lines`] finds the step edges between the two the same way: the
+//! links join plane inliers and ground points (nearest two each way, within
+//! `max(0.5 m, 2 spacing)`); ground points with few ground neighbours for the density
+//! (under 30% of the expected count within 1 m) are strays and link to nothing, and an
+//! edge needs support along about 1.5 m, so stray ground returns under a roof do not
+//! cut it.
 
 use super::planes::{Planes, RoofPlane, NONE};
 
@@ -280,15 +288,116 @@ pub struct LineConfig {
     pub anchor_m: f64,
 }
 
-/// Lines between neighbouring planes, most supported first.
-pub fn detect(
+/// Step edges between each plane and the ground evidence `ground` (local xyz) inside
+/// the footprint, most supported first (not truncated: [`detect`] merges them).
+pub fn ground_lines(
     pts: &[[f64; 3]],
     pl: &Planes,
+    ground: &[[f64; 3]],
     cfg: &LineConfig,
     directions: &[f64],
     anchors: &[[f64; 2]],
 ) -> Vec<RoofLine> {
+    use rstar::{primitives::GeomWithData, RTree};
+    const LINKS: usize = 2;
+    const MIN_EDGE_M: f64 = 1.5;
+    const STRAY_SHARE: f64 = 0.3;
+    if ground.is_empty() {
+        return Vec::new();
+    }
+    let reach = (2.0 * cfg.spacing_m).max(0.5);
+    let inliers: Vec<usize> = (0..pts.len()).filter(|&i| pl.label[i] != NONE).collect();
+    let xy = |p: &[f64; 3]| [p[0], p[1]];
+    let roof_tree: RTree<GeomWithData<[f64; 2], usize>> = RTree::bulk_load(
+        inliers
+            .iter()
+            .map(|&i| GeomWithData::new(xy(&pts[i]), i))
+            .collect(),
+    );
+    let all_ground: RTree<GeomWithData<[f64; 2], usize>> = RTree::bulk_load(
+        ground
+            .iter()
+            .enumerate()
+            .map(|(i, p)| GeomWithData::new(xy(p), i))
+            .collect(),
+    );
+    // Stray returns (a ground point with few ground neighbours within a metre, for
+    // the density) trace no edge.
+    let expected = std::f64::consts::PI / (cfg.spacing_m * cfg.spacing_m).max(1e-6);
+    let min_near = ((STRAY_SHARE * expected).round() as usize).max(3);
+    let ground_tree: RTree<GeomWithData<[f64; 2], usize>> = RTree::bulk_load(
+        ground
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| all_ground.locate_within_distance(xy(p), 1.0).count() > min_near)
+            .map(|(i, p)| GeomWithData::new(xy(p), i))
+            .collect(),
+    );
+    // The nearest `LINKS` items within reach, by distance then index.
+    let nearest = |tree: &RTree<GeomWithData<[f64; 2], usize>>, q: [f64; 2]| -> Vec<usize> {
+        let mut near: Vec<(f64, usize)> = tree
+            .locate_within_distance(q, reach * reach)
+            .map(|g| {
+                let p = g.geom();
+                ((p[0] - q[0]).hypot(p[1] - q[1]), g.data)
+            })
+            .collect();
+        near.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        near.into_iter().take(LINKS).map(|(_, i)| i).collect()
+    };
+    // (roof point, ground point) links per plane.
+    let mut links: std::collections::BTreeMap<usize, Vec<(usize, usize)>> =
+        std::collections::BTreeMap::new();
+    let mut kept: Vec<usize> = ground_tree.iter().map(|g| g.data).collect();
+    kept.sort_unstable();
+    for g in kept {
+        for i in nearest(&roof_tree, xy(&ground[g])) {
+            links.entry(pl.label[i]).or_default().push((i, g));
+        }
+    }
+    for &i in &inliers {
+        for g in nearest(&ground_tree, xy(&pts[i])) {
+            links.entry(pl.label[i]).or_default().push((i, g));
+        }
+    }
+    let edge_cfg = LineConfig {
+        // About four links per point spacing along an edge (two each way).
+        min_links: cfg
+            .min_links
+            .max((2.0 * MIN_EDGE_M / cfg.spacing_m.max(1e-3)).round() as usize),
+        ..*cfg
+    };
     let mut out = Vec::new();
+    for pairs in links.values_mut() {
+        pairs.sort_unstable();
+        pairs.dedup();
+        if pairs.len() < edge_cfg.min_links {
+            continue;
+        }
+        let ends: Vec<([f64; 2], [f64; 2])> = pairs
+            .iter()
+            .map(|&(i, g)| (xy(&pts[i]), xy(&ground[g])))
+            .collect();
+        let mids: Vec<[f64; 2]> = ends
+            .iter()
+            .map(|(a, b)| [(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0])
+            .collect();
+        out.extend(step_lines(&mids, &ends, directions, anchors, &edge_cfg));
+    }
+    out
+}
+
+/// Lines between neighbouring planes and between planes and the ground evidence
+/// `ground` (see [`ground_lines`]; empty for none), most supported first.
+pub fn detect(
+    pts: &[[f64; 3]],
+    pl: &Planes,
+    ground: &[[f64; 3]],
+    cfg: &LineConfig,
+    directions: &[f64],
+    anchors: &[[f64; 2]],
+) -> Vec<RoofLine> {
+    let mut out = ground_lines(pts, pl, ground, cfg, directions, anchors);
     // All links between different planes, by pair, in one pass.
     let mut links: std::collections::BTreeMap<(usize, usize), Vec<(usize, usize)>> =
         std::collections::BTreeMap::new();

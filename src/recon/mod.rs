@@ -8,8 +8,10 @@
 //! 2. [`planes`]: region growing on PCA normals, merging, regularization;
 //! 3. [`lines`]: ridges/hips/valleys (plane intersections) and step edges;
 //! 4. [`arrangement`]: the footprint cut by the lines into cells sharing edges;
-//! 5. [`select`]: one plane per cell, data fit + boundary length, HiGHS (or greedy);
-//! 6. [`solid`]: roofs lifted, walls where heights differ, base on the terrain;
+//! 5. [`select`]: one plane or "no roof" per cell, data fit + boundary length + roof
+//!    preference, HiGHS (or greedy);
+//! 6. [`solid`]: roofs lifted, walls where heights differ, base on the terrain; cells
+//!    without roof are left out (their rim becomes outer wall);
 //! 7. validation ([`crate::geom::validate`]) and the fallback chain
 //!    LoD2.2 -> LoD1.3 (one flat height per height cluster) -> LoD1.2 (one height).
 //!
@@ -89,6 +91,22 @@ pub struct Params {
     pub ilp_time_limit_s: f64,
     /// HiGHS relative MIP gap.
     pub mip_rel_gap: f64,
+    /// Roof preference: leaving a cell without roof costs this share of
+    /// `residual_cap_m` times the return density (roof and ground returns per m2 of
+    /// footprint) per m2, so a cell goes open only where its ground returns outnumber
+    /// its roof returns by about this share of the density, and a cell without
+    /// returns (a data gap) keeps its roof.
+    pub roof_preference: f64,
+    /// Open (no-roof) regions smaller than this are noise and get roofed, m2.
+    pub open_min_area_m2: f64,
+    /// Open regions narrower than this (twice area over perimeter) are noise, m:
+    /// ground returns along a footprint edge are a misaligned footprint, not a yard.
+    pub open_min_width_m: f64,
+    /// Open regions with fewer ground returns than this share of the return density
+    /// times their area are noise.
+    pub open_min_ground_share: f64,
+    /// Lower bound of the ground returns of an open region, points.
+    pub open_min_points: usize,
     /// Roof height quantile of the flat LoD1.2/1.3 roofs.
     pub flat_roof_quantile: f64,
     /// Flat LoD1.3 parts closer than this in height share one height, m.
@@ -119,6 +137,11 @@ impl Default for Params {
             ilp_max_vars: 6000,
             ilp_time_limit_s: 2.0,
             mip_rel_gap: 1e-3,
+            roof_preference: 0.4,
+            open_min_area_m2: 4.0,
+            open_min_width_m: 1.5,
+            open_min_ground_share: 0.3,
+            open_min_points: 8,
             flat_roof_quantile: 0.7,
             lod13_step_m: 0.5,
         }
@@ -206,6 +229,11 @@ pub struct Attributes {
     pub cells: usize,
     /// Share of the roof points that lie on a detected plane.
     pub inlier_fraction: f64,
+    /// Footprint area the LoD2.2 solid leaves open (no-roof cells: yards, passages
+    /// with ground returns), m2; 0 when the best solid is not LoD2.2.
+    pub open_area: f64,
+    /// Why cells the selection left open were roofed after all, if they were.
+    pub open_roofed_reason: Option<String>,
     pub elapsed: Elapsed,
     /// One per face of the best solid, in face order.
     pub faces: Vec<FaceAttributes>,
@@ -391,6 +419,199 @@ fn repair_labels(
     }
 }
 
+/// The cells a solid is built from and their planes: the whole arrangement, or the
+/// cells with a roof when the selection left some open.
+struct RoofedPart {
+    /// The kept cells only (vertices as in the arrangement).
+    graph: arrangement::PlanarGraph,
+    /// Plane per kept cell.
+    labels: Vec<usize>,
+    /// The kept cells' indices in the arrangement.
+    cells: Vec<usize>,
+    /// Area of the cells left out, m2.
+    open_area: f64,
+}
+
+impl RoofedPart {
+    /// Every cell with its plane; for a selection of roofs only (an open cell, which
+    /// that selection does not give, would take plane 0).
+    fn whole(graph: &arrangement::PlanarGraph, selection: &[Option<usize>]) -> Self {
+        RoofedPart {
+            graph: graph.clone(),
+            labels: selection.iter().map(|l| l.unwrap_or(0)).collect(),
+            cells: (0..graph.cells.len()).collect(),
+            open_area: 0.0,
+        }
+    }
+}
+
+/// The roofed cells of a selection, or why the open cells cannot be left out: none
+/// is roofed, or the roofed cells are not one edge-connected region (a solid is one
+/// shell).
+fn roofed_part(
+    graph: &arrangement::PlanarGraph,
+    selection: &[Option<usize>],
+) -> Result<RoofedPart, String> {
+    let cells: Vec<usize> = (0..graph.cells.len())
+        .filter(|&c| selection[c].is_some())
+        .collect();
+    if cells.len() == graph.cells.len() {
+        return Ok(RoofedPart::whole(graph, selection));
+    }
+    let open_area: f64 = (0..graph.cells.len())
+        .filter(|&c| selection[c].is_none())
+        .map(|c| graph.cell_area(c))
+        .sum();
+    if cells.is_empty() {
+        return Err(format!(
+            "no roof: every cell ({open_area:.1} m2) has ground returns; roofed"
+        ));
+    }
+    let sub = arrangement::PlanarGraph {
+        verts: graph.verts.clone(),
+        cells: cells.iter().map(|&c| graph.cells[c].clone()).collect(),
+    };
+    let mut reached = vec![false; cells.len()];
+    reached[0] = true;
+    let adj = select::cell_adjacency(&sub);
+    let mut grew = true;
+    while grew {
+        grew = false;
+        for &(a, b, _) in &adj {
+            if reached[a] != reached[b] {
+                reached[a] = true;
+                reached[b] = true;
+                grew = true;
+            }
+        }
+    }
+    if reached.iter().any(|r| !r) {
+        return Err(format!(
+            "no roof: without the {open_area:.1} m2 open the roofs are not one connected part; roofed"
+        ));
+    }
+    let labels = cells.iter().filter_map(|&c| selection[c]).collect();
+    Ok(RoofedPart {
+        graph: sub,
+        labels,
+        cells,
+        open_area,
+    })
+}
+
+/// Extrudes and validates `part`; on failure relabels the smallest cell at the fault
+/// to its neighbour's plane and tries again, up to [`MAX_REPAIRS`] times. The error
+/// is the first failure.
+fn extrude_with_repairs(
+    part: &mut RoofedPart,
+    planes: &[RoofPlane],
+    ground: &LocalGround,
+    origin: [f64; 2],
+) -> Result<Solid, String> {
+    let mut first_failure: Option<String> = None;
+    for attempt in 0..=MAX_REPAIRS {
+        let outcome = match solid::extrude(&part.graph, &part.labels, planes, ground) {
+            Err(e) => {
+                let spots = match &e {
+                    solid::SolidError::RoofBelowGround { x, y, .. } => {
+                        vec![[x - origin[0], y - origin[1]]]
+                    }
+                    _ => Vec::new(),
+                };
+                Err((format!("lod2.2: {e}"), spots))
+            }
+            Ok(s) => {
+                let errs = validate(&s);
+                if errs.is_empty() {
+                    Ok(s)
+                } else {
+                    let spots: Vec<[f64; 2]> = errs[0]
+                        .face
+                        .and_then(|f| s.faces.get(f))
+                        .map(|f| f.exterior.iter().map(|p| [p.x, p.y]).collect())
+                        .unwrap_or_default();
+                    let msg = errs
+                        .iter()
+                        .take(3)
+                        .map(|e| e.to_string())
+                        .collect::<Vec<_>>()
+                        .join("; ");
+                    Err((format!("lod2.2 invalid: {msg}"), spots))
+                }
+            }
+        };
+        match outcome {
+            Ok(s) => return Ok(s),
+            Err((msg, spots)) => {
+                let first = first_failure.get_or_insert(msg).clone();
+                if attempt == MAX_REPAIRS || !repair_labels(&part.graph, &mut part.labels, &spots) {
+                    return Err(first);
+                }
+            }
+        }
+    }
+    Err(first_failure.unwrap_or_default())
+}
+
+/// One labelled arrangement.
+struct Labelling {
+    graph: arrangement::PlanarGraph,
+    /// Lines that cut the footprint.
+    lines: usize,
+    /// Roof points per cell.
+    cells_pts: Vec<Vec<usize>>,
+    /// Plane per cell, `None` for no roof.
+    selection: Vec<Option<usize>>,
+    how: select::Solver,
+}
+
+/// Labels the cells of `graph`: roof points and the ground evidence `yard` counted
+/// per cell, planes under the ground at a cell corner priced out.
+fn label_cells(
+    graph: &arrangement::PlanarGraph,
+    planes: &[RoofPlane],
+    pts: &[[f64; 3]],
+    yard: &[[f64; 3]],
+    ground: &LocalGround,
+    cfg: &select::SelectConfig,
+    lines: usize,
+) -> Labelling {
+    let cells_pts = select::points_per_cell(graph, pts);
+    let ground_per_cell: Vec<usize> = if yard.is_empty() {
+        vec![0; graph.cells.len()]
+    } else {
+        select::points_per_cell(graph, yard)
+            .iter()
+            .map(Vec::len)
+            .collect()
+    };
+    // A plane under the ground at a cell corner cannot be that cell's roof (the
+    // extrusion would refuse it); the selection avoids it.
+    let ground_at: Vec<f64> = graph.verts.iter().map(|v| ground.height(*v)).collect();
+    let below_ground = |c: usize, p: &RoofPlane| {
+        graph.cells[c].rings.iter().flatten().any(|&v| {
+            let q = graph.verts[v];
+            p.z(q[0], q[1]) - ground_at[v] < solid::MIN_ROOF_ABOVE_GROUND
+        })
+    };
+    let (selection, how) = select::select(
+        graph,
+        planes,
+        pts,
+        &cells_pts,
+        &ground_per_cell,
+        &below_ground,
+        cfg,
+    );
+    Labelling {
+        graph: graph.clone(),
+        lines,
+        cells_pts,
+        selection,
+        how,
+    }
+}
+
 fn seg_point_dist(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
     let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
     let l2 = (dx * dx + dy * dy).max(1e-18);
@@ -501,6 +722,42 @@ pub fn reconstruct(input: &BuildingInput, params: &Params) -> Result<Reconstruct
         .filter(|p| fp.contains(&Coord { x: p[0], y: p[1] }))
         .collect();
     let eff_density = (inside.len() as f64 / area).max(1e-6);
+    // Ground evidence inside the footprint (yards, passages), thinned like the roof
+    // evidence; it only feeds the no-roof label.
+    let ground_ids: Vec<usize> = points::ground_evidence(input.points, &sel_cfg, |p| {
+        p.z - input.ground.height(p.x, p.y)
+    })
+    .into_iter()
+    .filter(|&i| {
+        let p = &input.points[i];
+        fp.contains(&Coord {
+            x: p.x - origin[0],
+            y: p.y - origin[1],
+        })
+    })
+    .collect();
+    let ground_density = ground_ids.len() as f64 / area;
+    let ground_pts: Vec<[f64; 3]> = points::thin(input.points, ground_ids, ground_density, thin_to)
+        .iter()
+        .map(|&i| {
+            let p = &input.points[i];
+            [p.x - origin[0], p.y - origin[1], p.z]
+        })
+        .collect();
+    let return_density = (inside.len() + ground_pts.len()) as f64 / area;
+    let open_cfg = select::OpenConfig {
+        cost_per_m2: params.roof_preference * params.residual_cap_m * return_density,
+        min_area_m2: params.open_min_area_m2,
+        min_width_m: params.open_min_width_m,
+        min_points: params.open_min_points,
+        min_points_per_m2: params.open_min_ground_share * return_density,
+    };
+    // Fewer ground returns than the smallest believable open region needs: no
+    // no-roof label, no ground lines, the selection of roof planes only.
+    let open_cfg = (ground_pts.len() as f64
+        >= (open_cfg.min_points as f64).max(open_cfg.min_points_per_m2 * open_cfg.min_area_m2))
+    .then_some(open_cfg);
+    let ground_evidence: &[[f64; 3]] = if open_cfg.is_some() { &ground_pts } else { &[] };
     let zs: Vec<f64> = inside.iter().map(|p| p[2]).collect();
     let q = |f: f64| points::quantile(&zs, f).unwrap_or(0.0);
     let (h_min, h_50p, h_70p, h_max) = (q(0.0), q(0.5), q(0.7), q(1.0));
@@ -556,6 +813,8 @@ pub fn reconstruct(input: &BuildingInput, params: &Params) -> Result<Reconstruct
     let mut roof_planes = 0;
     let mut solver = "none";
     let (mut planes_detected, mut n_lines, mut n_cells, mut inlier_fraction) = (0, 0, 0, 0.0);
+    let mut open_area = 0.0;
+    let mut open_roofed_reason: Option<String> = None;
     let t = Instant::now();
     let detected = if pts.len() >= min_points.max(3) {
         Some(planes::detect(&pts, &plane_cfg, &directions))
@@ -584,112 +843,128 @@ pub fn reconstruct(input: &BuildingInput, params: &Params) -> Result<Reconstruct
                 anchor_m: params.anchor_m,
             };
             let anchors: Vec<[f64; 2]> = fp_graph.verts.clone();
-            let roof_lines = lines::detect(&pts, &pl, &line_cfg, &directions, &anchors);
             elapsed.lines = t.elapsed();
-            let t = Instant::now();
-            n_lines = roof_lines.len();
-            let segs: Vec<lines::Line2> = roof_lines.iter().map(|l| l.line).collect();
-            // A partition that does not reconcile is rebuilt line by line, skipping the
-            // lines whose cut breaks it (halving the line set instead lost whole roofs
-            // to one bad line at a footprint sliver).
-            let cells = arrangement::partition(&fp, &segs, params.min_cell_area_m2);
-            let graph = match arrangement::reconcile(&cells) {
-                Ok(g) => Ok(g),
-                Err(e) => {
-                    tracing::debug!(error = %e, "arrangement rebuilt line by line");
-                    arrangement::partition_line_by_line(&fp, &segs, params.min_cell_area_m2)
-                        .map_err(|_| e)
-                }
+            let sel_cfg = select::SelectConfig {
+                residual_cap_m: params.residual_cap_m,
+                lambda: params.smoothness * eff_density,
+                max_vars: params.ilp_max_vars,
+                time_limit_s: params.ilp_time_limit_s,
+                mip_rel_gap: params.mip_rel_gap,
+                open: None,
             };
-            elapsed.arrangement = t.elapsed();
-            match graph {
-                Err(e) => reasons.push(e.to_string()),
-                Ok(graph) => {
-                    n_cells = graph.cells.len();
-                    let t = Instant::now();
-                    let cells_pts = select::points_per_cell(&graph, &pts);
-                    let sel_cfg = select::SelectConfig {
-                        residual_cap_m: params.residual_cap_m,
-                        lambda: params.smoothness * eff_density,
-                        max_vars: params.ilp_max_vars,
-                        time_limit_s: params.ilp_time_limit_s,
-                        mip_rel_gap: params.mip_rel_gap,
-                    };
-                    // A plane under the ground at a cell corner cannot be that cell's
-                    // roof (the extrusion would refuse it); the selection avoids it.
-                    let ground_at: Vec<f64> =
-                        graph.verts.iter().map(|v| ground.height(*v)).collect();
-                    let below_ground = |c: usize, p: &RoofPlane| {
-                        graph.cells[c].rings.iter().flatten().any(|&v| {
-                            let q = graph.verts[v];
-                            p.z(q[0], q[1]) - ground_at[v] < solid::MIN_ROOF_ABOVE_GROUND
-                        })
-                    };
-                    let (mut labels, how) = select::select(
+            // Lines (with the yard edges when `yard` holds ground evidence), the
+            // arrangement and the labelling, with the time of each stage.
+            let arrange_and_select = |yard: &[[f64; 3]], open: Option<select::OpenConfig>| {
+                let t = Instant::now();
+                let roof_lines = lines::detect(&pts, &pl, yard, &line_cfg, &directions, &anchors);
+                let t_lines = t.elapsed();
+                let t = Instant::now();
+                let segs: Vec<lines::Line2> = roof_lines.iter().map(|l| l.line).collect();
+                // A partition that does not reconcile is rebuilt line by line, skipping
+                // the lines whose cut breaks it (halving the line set instead lost whole
+                // roofs to one bad line at a footprint sliver).
+                let cells = arrangement::partition(&fp, &segs, params.min_cell_area_m2);
+                let graph = match arrangement::reconcile(&cells) {
+                    Ok(g) => Ok(g),
+                    Err(e) => {
+                        tracing::debug!(error = %e, "arrangement rebuilt line by line");
+                        arrangement::partition_line_by_line(&fp, &segs, params.min_cell_area_m2)
+                            .map_err(|_| e)
+                    }
+                };
+                let t_arrangement = t.elapsed();
+                let t = Instant::now();
+                let labelling = graph.map(|graph| {
+                    let cfg = select::SelectConfig { open, ..sel_cfg };
+                    label_cells(
                         &graph,
                         &pl.planes,
                         &pts,
-                        &cells_pts,
-                        &below_ground,
-                        &sel_cfg,
-                    );
-                    solver = match how {
+                        yard,
+                        &ground,
+                        &cfg,
+                        roof_lines.len(),
+                    )
+                });
+                (labelling, [t_lines, t_arrangement, t.elapsed()])
+            };
+            let add_times = |elapsed: &mut Elapsed, times: [Duration; 3]| {
+                elapsed.lines += times[0];
+                elapsed.arrangement += times[1];
+                elapsed.selection += times[2];
+            };
+            // With ground evidence, the yard edges cut the footprint too and the cells
+            // may go without roof. When none does, or the open cells cannot be left
+            // out, the building is done as without ground evidence: the same lines,
+            // cells and roofs, so ground returns change nothing but open yards.
+            let (mut labelling, times) = arrange_and_select(ground_evidence, open_cfg);
+            add_times(&mut elapsed, times);
+            let mut part: Option<RoofedPart> = None;
+            if let Ok(l) = &labelling {
+                if l.selection.iter().any(Option::is_none) {
+                    match roofed_part(&l.graph, &l.selection) {
+                        Ok(p) => part = Some(p),
+                        Err(why) => open_roofed_reason = Some(why),
+                    }
+                }
+            }
+            if part.is_none() && open_cfg.is_some() {
+                let (l, times) = arrange_and_select(&[], None);
+                add_times(&mut elapsed, times);
+                labelling = l;
+            }
+            match labelling {
+                Err(e) => reasons.push(e.to_string()),
+                Ok(mut labelling) => {
+                    let mut part = part.unwrap_or_else(|| {
+                        RoofedPart::whole(&labelling.graph, &labelling.selection)
+                    });
+                    let t = Instant::now();
+                    let mut outcome = extrude_with_repairs(&mut part, &pl.planes, &ground, origin);
+                    if let (Err(why), true) = (&outcome, part.open_area > 0.0) {
+                        open_roofed_reason = Some(format!(
+                            "no roof: the solid without the {:.1} m2 open failed ({why}); roofed",
+                            part.open_area
+                        ));
+                        let (l, times) = arrange_and_select(&[], None);
+                        add_times(&mut elapsed, times);
+                        match l {
+                            Ok(l) => {
+                                labelling = l;
+                                part = RoofedPart::whole(&labelling.graph, &labelling.selection);
+                                outcome =
+                                    extrude_with_repairs(&mut part, &pl.planes, &ground, origin);
+                            }
+                            Err(e) => outcome = Err(e.to_string()),
+                        }
+                    }
+                    n_lines = labelling.lines;
+                    n_cells = labelling.graph.cells.len();
+                    solver = match labelling.how {
                         select::Solver::Trivial => "trivial",
                         select::Solver::Highs => "highs",
                         select::Solver::Greedy => "greedy",
                     };
-                    elapsed.selection = t.elapsed();
-                    let t = Instant::now();
-                    // Extrude and validate; on failure relabel the smallest cell at the
-                    // fault to its neighbour's plane and try again.
-                    let mut first_failure: Option<String> = None;
-                    for attempt in 0..=MAX_REPAIRS {
-                        let outcome = match solid::extrude(&graph, &labels, &pl.planes, &ground) {
-                            Err(e) => {
-                                let spots = match &e {
-                                    solid::SolidError::RoofBelowGround { x, y, .. } => {
-                                        vec![[x - origin[0], y - origin[1]]]
-                                    }
-                                    _ => Vec::new(),
-                                };
-                                Err((format!("lod2.2: {e}"), spots))
-                            }
-                            Ok(s) => {
-                                let errs = validate(&s);
-                                if errs.is_empty() {
-                                    Ok(s)
-                                } else {
-                                    let spots: Vec<[f64; 2]> = errs[0]
-                                        .face
-                                        .and_then(|f| s.faces.get(f))
-                                        .map(|f| f.exterior.iter().map(|p| [p.x, p.y]).collect())
-                                        .unwrap_or_default();
-                                    let msg = errs
-                                        .iter()
-                                        .take(3)
-                                        .map(|e| e.to_string())
-                                        .collect::<Vec<_>>()
-                                        .join("; ");
-                                    Err((format!("lod2.2 invalid: {msg}"), spots))
-                                }
-                            }
-                        };
-                        match outcome {
-                            Ok(s) => {
-                                lod22 = Some(s);
-                                break;
-                            }
-                            Err((msg, spots)) => {
-                                let first = first_failure.get_or_insert(msg).clone();
-                                if attempt == MAX_REPAIRS
-                                    || !repair_labels(&graph, &mut labels, &spots)
-                                {
-                                    reasons.push(first);
-                                    break;
-                                }
-                            }
-                        }
+                    if let Some(why) = &open_roofed_reason {
+                        reasons.push(why.clone());
                     }
+                    match outcome {
+                        Ok(s) => {
+                            lod22 = Some(s);
+                            open_area = part.open_area;
+                        }
+                        Err(first) => reasons.push(first),
+                    }
+                    let RoofedPart {
+                        graph,
+                        labels,
+                        cells: kept,
+                        ..
+                    } = part;
+                    let cells_pts: Vec<Vec<usize>> = kept
+                        .iter()
+                        .map(|&c| labelling.cells_pts[c].clone())
+                        .collect();
                     // Roof type from the planes in use, superstructures (dormers,
                     // chimneys: planes inside one other plane) left out.
                     let mut shapes: Vec<attributes::PlaneShape> = Vec::new();
@@ -832,6 +1107,8 @@ pub fn reconstruct(input: &BuildingInput, params: &Params) -> Result<Reconstruct
         roof_lines: n_lines,
         cells: n_cells,
         inlier_fraction,
+        open_area: if best == Lod::Lod22 { open_area } else { 0.0 },
+        open_roofed_reason,
         elapsed,
         faces,
     };

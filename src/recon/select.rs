@@ -1,13 +1,31 @@
-//! Cell labelling (stage 5): one roof plane per arrangement cell.
+//! Cell labelling (stage 5): one label per arrangement cell, a roof plane or "no
+//! roof" (an open yard or passage the footprint does not have as a hole).
 //!
-//! Cost of a labelling = data fit + complexity: the data term of cell `c` with plane
-//! `p` sums `min(|z - p(x, y)|, cap)` over the points inside `c` (metres); the
-//! complexity term charges `lambda * length` for every edge whose two cells take
-//! different planes. The binary program (Potts model as an ILP: `x[c][p]` binary, one
-//! plane per cell, `y[e][p] >= |x[a][p] - x[b][p]|`) goes to HiGHS with a time limit
-//! and a relative gap. Above `max_vars` variables, or when HiGHS fails, the fallback
-//! is iterated conditional modes from the best data label (deterministic sweeps in cell
-//! order), which also supplies the answer for single-candidate problems.
+//! Cost of a labelling = data fit + complexity + roof preference, in metres of
+//! residual (point counts times metres):
+//! - roof plane `p` on cell `c`: `sum min(|z - p(x, y)|, cap)` over the roof points
+//!   in `c`, plus `cap` per ground point in `c` (under a roof the scanner sees no
+//!   ground, so a ground return is as wrong as the worst roof residual);
+//! - "no roof" on `c`: `cap` per roof point in `c`, plus the roof preference
+//!   `open_cost_per_m2 * area(c)` (City3D's roof preference). A cell without any
+//!   return (a data gap: glass, water, dark roofing) therefore stays roofed, and a
+//!   cell goes open only where its ground returns outnumber its roof returns by the
+//!   preference's share of the density;
+//! - complexity: `lambda * length` for every edge whose two cells take different
+//!   labels, roof/no-roof boundaries included (PolyFit's term).
+//!
+//! The binary program (Potts model as an ILP: `x[c][l]` binary, one label per cell,
+//! `y[e][l] >= |x[a][l] - x[b][l]|`) goes to HiGHS with a time limit and a relative
+//! gap. Above `max_vars` variables, or when HiGHS fails, the fallback is iterated
+//! conditional modes from the best data label (deterministic sweeps in cell order),
+//! which also supplies the answer for single-candidate problems. The no-roof label
+//! is one more label in both.
+//!
+//! Noise guard: the open cells form regions (edge-connected); a region smaller than
+//! `min_area_m2`, narrower than `min_width_m` (twice its area over its perimeter, the
+//! width of a long strip) or with fewer ground points than `min_points` and
+//! `min_points_per_m2` times its area is not believed: its cells lose the no-roof
+//! label and the labelling is solved again.
 
 use std::collections::BTreeMap;
 
@@ -22,11 +40,27 @@ use super::solid::point_in_ring;
 #[derive(Debug, Clone, Copy)]
 pub struct SelectConfig {
     pub residual_cap_m: f64,
-    /// Cost per metre of boundary between different planes.
+    /// Cost per metre of boundary between different labels.
     pub lambda: f64,
     pub max_vars: usize,
     pub time_limit_s: f64,
     pub mip_rel_gap: f64,
+    /// The no-roof label and its guard; `None` offers roof planes only.
+    pub open: Option<OpenConfig>,
+}
+
+/// Cost and noise guard of the no-roof label.
+#[derive(Debug, Clone, Copy)]
+pub struct OpenConfig {
+    /// Roof preference: cost of a cell without roof per m2 of cell.
+    pub cost_per_m2: f64,
+    /// Smallest believable open region, m2.
+    pub min_area_m2: f64,
+    /// Narrowest believable open region (twice area over perimeter), m.
+    pub min_width_m: f64,
+    /// Fewest ground points in an open region, and per m2 of it.
+    pub min_points: usize,
+    pub min_points_per_m2: f64,
 }
 
 /// How the labels were found.
@@ -96,49 +130,209 @@ pub fn cell_adjacency(graph: &PlanarGraph) -> Vec<(usize, usize, f64)> {
 /// extrusion reports the fault).
 const BELOW_GROUND_COST: f64 = 1e6;
 
-/// Labels every cell with a plane index. `below_ground(c, p)` says whether plane `p`
-/// passes under the ground somewhere on cell `c`; such labels cost
-/// [`BELOW_GROUND_COST`].
+/// Labels every cell: `Some(plane index)` or `None` for no roof (only offered when
+/// `cfg.open` is set). `ground_per_cell[c]` counts the ground points in cell `c`.
+/// `below_ground(c, p)` says whether plane `p` passes under the ground somewhere on
+/// cell `c`; such labels cost [`BELOW_GROUND_COST`].
 pub fn select(
     graph: &PlanarGraph,
     planes: &[RoofPlane],
     pts: &[[f64; 3]],
     cells_pts: &[Vec<usize>],
+    ground_per_cell: &[usize],
+    below_ground: &dyn Fn(usize, &RoofPlane) -> bool,
+    cfg: &SelectConfig,
+) -> (Vec<Option<usize>>, Solver) {
+    let nc = graph.cells.len();
+    let mut open_allowed = vec![cfg.open.is_some(); nc];
+    let adj = cell_adjacency(graph);
+    // Each pass either keeps every open region or takes the label from at least one
+    // region's cells, so this ends; the bound only caps the work.
+    for _ in 0..8 {
+        let (labels, how) = label_cells(
+            graph,
+            planes,
+            pts,
+            cells_pts,
+            ground_per_cell,
+            &open_allowed,
+            &adj,
+            below_ground,
+            cfg,
+        );
+        let np = planes.len();
+        let rejected = match &cfg.open {
+            Some(open) => unbelievable_open_cells(graph, &adj, &labels, np, ground_per_cell, open),
+            None => Vec::new(),
+        };
+        if rejected.is_empty() {
+            let out = labels.iter().map(|&l| (l < np).then_some(l)).collect();
+            return (out, how);
+        }
+        for c in rejected {
+            open_allowed[c] = false;
+        }
+    }
+    let (labels, how) = label_cells(
+        graph,
+        planes,
+        pts,
+        cells_pts,
+        ground_per_cell,
+        &vec![false; nc],
+        &adj,
+        below_ground,
+        cfg,
+    );
+    (labels.into_iter().map(Some).collect(), how)
+}
+
+/// The cells of open regions (label `open_label`) that fail the noise guard.
+fn unbelievable_open_cells(
+    graph: &PlanarGraph,
+    adj: &[(usize, usize, f64)],
+    labels: &[usize],
+    open_label: usize,
+    ground_per_cell: &[usize],
+    cfg: &OpenConfig,
+) -> Vec<usize> {
+    let nc = graph.cells.len();
+    let is_open = |c: usize| labels[c] == open_label;
+    let mut region = vec![usize::MAX; nc];
+    let mut nbrs: Vec<Vec<usize>> = vec![Vec::new(); nc];
+    for &(a, b, _) in adj {
+        if is_open(a) && is_open(b) {
+            nbrs[a].push(b);
+            nbrs[b].push(a);
+        }
+    }
+    let mut regions: Vec<Vec<usize>> = Vec::new();
+    for c in 0..nc {
+        if !is_open(c) || region[c] != usize::MAX {
+            continue;
+        }
+        let id = regions.len();
+        let mut members = vec![c];
+        region[c] = id;
+        let mut i = 0;
+        while i < members.len() {
+            for &d in &nbrs[members[i]] {
+                if region[d] == usize::MAX {
+                    region[d] = id;
+                    members.push(d);
+                }
+            }
+            i += 1;
+        }
+        regions.push(members);
+    }
+    let mut out = Vec::new();
+    for (id, members) in regions.iter().enumerate() {
+        let area: f64 = members.iter().map(|&c| graph.cell_area(c)).sum();
+        let rim: f64 = members
+            .iter()
+            .map(|&c| cell_perimeter(graph, c))
+            .sum::<f64>()
+            - 2.0
+                * adj
+                    .iter()
+                    .filter(|(a, b, _)| region[*a] == id && region[*b] == id)
+                    .map(|(_, _, l)| l)
+                    .sum::<f64>();
+        let ground: usize = members.iter().map(|&c| ground_per_cell[c]).sum();
+        let needed = (cfg.min_points as f64).max(cfg.min_points_per_m2 * area);
+        let believable = area >= cfg.min_area_m2
+            && 2.0 * area >= cfg.min_width_m * rim
+            && ground as f64 >= needed;
+        if !believable {
+            out.extend_from_slice(members);
+        }
+    }
+    out.sort_unstable();
+    out
+}
+
+fn cell_perimeter(graph: &PlanarGraph, c: usize) -> f64 {
+    graph
+        .ring_coords(c)
+        .iter()
+        .map(|r| {
+            (0..r.len())
+                .map(|i| {
+                    let (a, b) = (r[i], r[(i + 1) % r.len()]);
+                    (b[0] - a[0]).hypot(b[1] - a[1])
+                })
+                .sum::<f64>()
+        })
+        .sum()
+}
+
+/// One labelling: labels `0..planes.len()` are the planes, `planes.len()` is no roof
+/// (allowed on the cells where `open_allowed` holds).
+#[allow(clippy::too_many_arguments)]
+fn label_cells(
+    graph: &PlanarGraph,
+    planes: &[RoofPlane],
+    pts: &[[f64; 3]],
+    cells_pts: &[Vec<usize>],
+    ground_per_cell: &[usize],
+    open_allowed: &[bool],
+    adj: &[(usize, usize, f64)],
     below_ground: &dyn Fn(usize, &RoofPlane) -> bool,
     cfg: &SelectConfig,
 ) -> (Vec<usize>, Solver) {
     let nc = graph.cells.len();
     let np = planes.len();
-    if np <= 1 {
+    let open_cost_per_m2 = match cfg.open {
+        Some(o) if open_allowed.iter().any(|&a| a) => Some(o.cost_per_m2),
+        _ => None,
+    };
+    let nl = np + usize::from(open_cost_per_m2.is_some());
+    if nl <= 1 {
         return (vec![0; nc], Solver::Trivial);
     }
+    let cap = cfg.residual_cap_m;
+    // Ground evidence counts only where no roof is a choice: elsewhere it would add
+    // the same to every label (and make a cell without roof points look observed).
+    let ground_in = |c: usize| {
+        if open_cost_per_m2.is_some() && open_allowed[c] {
+            ground_per_cell[c]
+        } else {
+            0
+        }
+    };
     let data: Vec<Vec<f64>> = cells_pts
         .iter()
         .enumerate()
         .map(|(c, ids)| {
-            planes
+            let ground = cap * ground_in(c) as f64;
+            let mut row: Vec<f64> = planes
                 .iter()
                 .map(|p| {
                     let fit: f64 = ids
                         .iter()
-                        .map(|&i| {
-                            (pts[i][2] - p.z(pts[i][0], pts[i][1]))
-                                .abs()
-                                .min(cfg.residual_cap_m)
-                        })
+                        .map(|&i| (pts[i][2] - p.z(pts[i][0], pts[i][1])).abs().min(cap))
                         .sum();
                     if below_ground(c, p) {
-                        fit + BELOW_GROUND_COST
+                        fit + ground + BELOW_GROUND_COST
                     } else {
-                        fit
+                        fit + ground
                     }
                 })
-                .collect()
+                .collect();
+            if let Some(per_m2) = open_cost_per_m2 {
+                row.push(if open_allowed[c] {
+                    cap * ids.len() as f64 + per_m2 * graph.cell_area(c)
+                } else {
+                    BELOW_GROUND_COST
+                });
+            }
+            row
         })
         .collect();
-    let adj = cell_adjacency(graph);
+    let evidence = |c: usize| cells_pts[c].len() + ground_in(c);
     let mut nbrs: Vec<Vec<(usize, f64)>> = vec![Vec::new(); nc];
-    for &(a, b, l) in &adj {
+    for &(a, b, l) in adj {
         nbrs[a].push((b, l * cfg.lambda));
         nbrs[b].push((a, l * cfg.lambda));
     }
@@ -146,10 +340,10 @@ pub fn select(
     // Greedy: best data label, empty cells from their neighbours, then ICM sweeps.
     let mut label: Vec<usize> = (0..nc)
         .map(|c| {
-            if cells_pts[c].is_empty() {
+            if evidence(c) == 0 {
                 usize::MAX
             } else {
-                (0..np)
+                (0..nl)
                     .min_by(|&x, &y| data[c][x].total_cmp(&data[c][y]).then(x.cmp(&y)))
                     .unwrap_or(0)
             }
@@ -163,7 +357,7 @@ pub fn select(
             }
             let mut votes: BTreeMap<usize, f64> = BTreeMap::new();
             for &(b, w) in &nbrs[c] {
-                if label[b] != usize::MAX {
+                if label[b] != usize::MAX && (label[b] < np || open_allowed[c]) {
                     *votes.entry(label[b]).or_default() += w;
                 }
             }
@@ -197,7 +391,7 @@ pub fn select(
             };
             let cur = cost(label[c]);
             let mut best = (cur, label[c]);
-            for l in 0..np {
+            for l in 0..nl {
                 let v = cost(l);
                 if v < best.0 - 1e-9 {
                     best = (v, l);
@@ -213,16 +407,16 @@ pub fn select(
         }
     }
 
-    // Candidates: planes within reach of each cell's points or the greedy label.
+    // Candidates: labels within reach of each cell's evidence or the greedy label.
     let cands: Vec<Vec<usize>> = (0..nc)
         .map(|c| {
-            let mut v: Vec<usize> = (0..np)
+            let mut v: Vec<usize> = (0..nl)
                 .filter(|&l| {
                     l == label[c]
-                        || (!cells_pts[c].is_empty()
+                        || (evidence(c) > 0
                             && data[c][l]
                                 <= data[c][label[c]]
-                                    + cfg.residual_cap_m * cells_pts[c].len() as f64 * 0.5)
+                                    + cfg.residual_cap_m * evidence(c) as f64 * 0.5)
                 })
                 .collect();
             for &(b, _) in &nbrs[c] {
@@ -230,8 +424,9 @@ pub fn select(
             }
             v.sort_unstable();
             v.dedup();
-            // Labels under the ground stay out of the program (their huge cost would
-            // only hurt its numerics), unless the cell has nothing else.
+            // Labels under the ground (or a forbidden no-roof) stay out of the
+            // program (their huge cost would only hurt its numerics), unless the cell
+            // has nothing else.
             if v.iter().any(|&l| data[c][l] < BELOW_GROUND_COST) {
                 v.retain(|&l| data[c][l] < BELOW_GROUND_COST);
             }
@@ -242,11 +437,11 @@ pub fn select(
     if cands.iter().all(|v| v.len() == 1) || nvars > cfg.max_vars {
         return (label, Solver::Greedy);
     }
-    // The LP relaxation is usually integral (always for two planes); only when it is
+    // The LP relaxation is usually integral (always for two labels); only when it is
     // not does the branch-and-bound run.
-    match solve_ilp(&data, &cands, &adj, cfg, false) {
+    match solve_ilp(&data, &cands, adj, cfg, false) {
         Some((l, true)) => (l, Solver::Highs),
-        _ => match solve_ilp(&data, &cands, &adj, cfg, true) {
+        _ => match solve_ilp(&data, &cands, adj, cfg, true) {
             Some((l, _)) => (l, Solver::Highs),
             None => (label, Solver::Greedy),
         },
@@ -372,12 +567,173 @@ mod tests {
             max_vars: 6000,
             time_limit_s: 2.0,
             mip_rel_gap: 1e-3,
+            open: None,
         };
         let anywhere = |_: usize, _: &RoofPlane| false;
-        let (labels, _) = select(&graph, &planes, &pts, &cells_pts, &anywhere, &cfg);
-        assert_eq!(labels, vec![0, 0]);
+        let no_ground = [0, 0];
+        let (labels, _) = select(
+            &graph, &planes, &pts, &cells_pts, &no_ground, &anywhere, &cfg,
+        );
+        assert_eq!(labels, vec![Some(0), Some(0)]);
         let right_cell_low = |c: usize, p: &RoofPlane| c == 1 && p.c[2] < 5.05;
-        let (labels, _) = select(&graph, &planes, &pts, &cells_pts, &right_cell_low, &cfg);
-        assert_eq!(labels, vec![0, 1]);
+        let (labels, _) = select(
+            &graph,
+            &planes,
+            &pts,
+            &cells_pts,
+            &no_ground,
+            &right_cell_low,
+            &cfg,
+        );
+        assert_eq!(labels, vec![Some(0), Some(1)]);
+    }
+
+    /// A 3 x 1 strip of 4 m x 4 m cells.
+    fn strip() -> PlanarGraph {
+        let xs = [0.0, 4.0, 8.0, 12.0];
+        let mut verts: Vec<[f64; 2]> = xs.iter().map(|&x| [x, 0.0]).collect();
+        verts.extend(xs.iter().rev().map(|&x| [x, 4.0]));
+        // bottom 0..3 left to right, top 4..7 right to left
+        PlanarGraph {
+            verts,
+            cells: (0..3)
+                .map(|i| Cell {
+                    rings: vec![vec![i, i + 1, 6 - i, 7 - i]],
+                })
+                .collect(),
+        }
+    }
+
+    fn open_cfg() -> SelectConfig {
+        SelectConfig {
+            residual_cap_m: 0.6,
+            lambda: 0.06 * 8.0,
+            max_vars: 6000,
+            time_limit_s: 2.0,
+            mip_rel_gap: 1e-3,
+            open: Some(OpenConfig {
+                cost_per_m2: 0.4 * 0.6 * 8.0,
+                min_area_m2: 4.0,
+                min_width_m: 1.0,
+                min_points: 5,
+                min_points_per_m2: 0.4 * 8.0,
+            }),
+        }
+    }
+
+    /// Roof points at 8 per m2 and 6 m in the cells `roofed`, none elsewhere.
+    fn roof_points(graph: &PlanarGraph, roofed: &[usize]) -> (Vec<[f64; 3]>, Vec<Vec<usize>>) {
+        let mut pts = Vec::new();
+        for &c in roofed {
+            let x0 = graph.verts[c][0];
+            for i in 0..11 {
+                for j in 0..11 {
+                    pts.push([x0 + 0.2 + 0.36 * i as f64, 0.2 + 0.36 * j as f64, 6.0]);
+                }
+            }
+        }
+        let cells = points_per_cell(graph, &pts);
+        (pts, cells)
+    }
+
+    #[test]
+    fn a_cell_full_of_ground_points_has_no_roof_and_an_empty_cell_keeps_its_roof() {
+        let graph = strip();
+        let planes = [RoofPlane::flat(6.0)];
+        let anywhere = |_: usize, _: &RoofPlane| false;
+        let (pts, cells) = roof_points(&graph, &[0, 2]);
+        let (labels, _) = select(
+            &graph,
+            &planes,
+            &pts,
+            &cells,
+            &[0, 128, 0],
+            &anywhere,
+            &open_cfg(),
+        );
+        assert_eq!(labels, vec![Some(0), None, Some(0)]);
+        // No returns at all in the middle: a data gap, roofed.
+        let (labels, _) = select(
+            &graph,
+            &planes,
+            &pts,
+            &cells,
+            &[0, 0, 0],
+            &anywhere,
+            &open_cfg(),
+        );
+        assert_eq!(labels, vec![Some(0); 3]);
+        // A few stray ground returns among the roof points: roofed.
+        let (pts, cells) = roof_points(&graph, &[0, 1, 2]);
+        let (labels, _) = select(
+            &graph,
+            &planes,
+            &pts,
+            &cells,
+            &[0, 6, 0],
+            &anywhere,
+            &open_cfg(),
+        );
+        assert_eq!(labels, vec![Some(0); 3]);
+    }
+
+    #[test]
+    fn an_empty_cell_between_open_cells_keeps_its_roof_by_the_roof_preference() {
+        let graph = strip();
+        let planes = [RoofPlane::flat(6.0)];
+        let anywhere = |_: usize, _: &RoofPlane| false;
+        let (pts, cells) = roof_points(&graph, &[]);
+        let ground = [128, 0, 128];
+        let (labels, _) = select(
+            &graph,
+            &planes,
+            &pts,
+            &cells,
+            &ground,
+            &anywhere,
+            &open_cfg(),
+        );
+        assert_eq!(labels, vec![None, Some(0), None]);
+        // Without the preference the walls decide, and the gap goes open too.
+        let mut free = open_cfg();
+        if let Some(o) = free.open.as_mut() {
+            o.cost_per_m2 = 0.0;
+        }
+        let (labels, _) = select(&graph, &planes, &pts, &cells, &ground, &anywhere, &free);
+        assert_eq!(labels, vec![None; 3]);
+    }
+
+    #[test]
+    fn an_open_region_failing_the_guard_is_roofed() {
+        let graph = strip();
+        let planes = [RoofPlane::flat(6.0)];
+        let anywhere = |_: usize, _: &RoofPlane| false;
+        let (pts, cells) = roof_points(&graph, &[0, 2]);
+        // 80 ground points on 16 m2 win the cost (48 against 30.7 + 3.8 of walls).
+        let ground = [0, 80, 0];
+        let (labels, _) = select(
+            &graph,
+            &planes,
+            &pts,
+            &cells,
+            &ground,
+            &anywhere,
+            &open_cfg(),
+        );
+        assert_eq!(labels, vec![Some(0), None, Some(0)]);
+        let guarded = |f: &dyn Fn(&mut OpenConfig)| {
+            let mut cfg = open_cfg();
+            if let Some(o) = cfg.open.as_mut() {
+                f(o);
+            }
+            select(&graph, &planes, &pts, &cells, &ground, &anywhere, &cfg).0
+        };
+        assert_eq!(guarded(&|o| o.min_points_per_m2 = 6.0), vec![Some(0); 3]);
+        assert_eq!(guarded(&|o| o.min_area_m2 = 20.0), vec![Some(0); 3]);
+        assert_eq!(guarded(&|o| o.min_width_m = 2.5), vec![Some(0); 3]);
+        assert_eq!(
+            guarded(&|o| o.min_width_m = 1.9),
+            vec![Some(0), None, Some(0)]
+        );
     }
 }

@@ -537,3 +537,211 @@ fn synthetic_town_is_all_valid_lod22_on_its_dtm() {
     // 4 cm noise plus chimneys, trees and wall points, which no roof face explains.
     assert!(median < 0.08, "median point-to-model rmse {median:.3}");
 }
+
+/// Points as [`sample`] takes them, but inside the footprint: no return where `gap`
+/// holds, a ground return (class 2) where `open` holds, a roof return elsewhere.
+fn sample_open(
+    case: &Case,
+    open: &dyn Fn(f64, f64) -> bool,
+    gap: &dyn Fn(f64, f64) -> bool,
+    seed: u64,
+) -> Vec<LidarPoint> {
+    sample(case, 8.0, 0.04, seed)
+        .into_iter()
+        .filter(|p| !(gap(p.x, p.y) && case.fp.contains(&Coord { x: p.x, y: p.y })))
+        .map(|p| {
+            if open(p.x, p.y) && case.fp.contains(&Coord { x: p.x, y: p.y }) {
+                LidarPoint {
+                    z: case.ground.height(p.x, p.y) + (p.z - (case.roof)(p.x, p.y)),
+                    class: class::GROUND,
+                    ..p
+                }
+            } else {
+                p
+            }
+        })
+        .collect()
+}
+
+fn reconstruct_points(case: &Case, pts: &[LidarPoint]) -> Reconstruction {
+    let input = BuildingInput {
+        footprint: &case.fp,
+        points: pts,
+        ground: case.ground.as_ref(),
+    };
+    match reconstruct(&input, &Params::default()) {
+        Ok(r) => r,
+        Err(e) => panic!("reconstruct failed: {e}"),
+    }
+}
+
+/// Plan area of the solid's ground faces.
+fn base_area(s: &Solid) -> f64 {
+    s.faces
+        .iter()
+        .filter(|f| f.kind == SurfaceKind::Ground)
+        .map(|f| crate::geom::validate::area_vector(f).z.abs())
+        .sum()
+}
+
+/// RMSE of the model's roof against `roof` on a 0.25 m grid over the points where
+/// `built` holds, and how many points where `open` holds the model roofs.
+fn built_rmse(
+    case: &Case,
+    s: &Solid,
+    built: &dyn Fn(f64, f64) -> bool,
+    open: &dyn Fn(f64, f64) -> bool,
+    roof: f64,
+) -> (f64, usize) {
+    use geo::BoundingRect;
+    let r = case.fp.bounding_rect().expect("bbox");
+    let (mut sum, mut n, mut roofed_open) = (0.0, 0usize, 0usize);
+    let mut y = r.min().y + 0.125;
+    while y < r.max().y {
+        let mut x = r.min().x + 0.125;
+        while x < r.max().x {
+            let m = model_height(s, x, y);
+            if built(x, y) {
+                let d = m.map_or(100.0, |m| m - roof);
+                sum += d * d;
+                n += 1;
+            } else if open(x, y) && m.is_some() {
+                roofed_open += 1;
+            }
+            x += 0.25;
+        }
+        y += 0.25;
+    }
+    ((sum / n.max(1) as f64).sqrt(), roofed_open)
+}
+
+fn yard_block() -> Case {
+    Case {
+        fp: poly(rect(X0, Y0, X0 + 24.0, Y0 + 20.0), vec![]),
+        roof: Box::new(|_, _| 9.0),
+        ground: Box::new(FlatGround(0.0)),
+        roof_type: RoofType::Flat,
+    }
+}
+
+#[test]
+fn an_open_yard_inside_the_footprint_is_left_out_of_the_solid() {
+    let case = yard_block();
+    // A closed yard (x 7..17, y 6..14) and a passage yard open to the north edge.
+    let closed =
+        |x: f64, y: f64| (7.0..17.0).contains(&(x - X0)) && (6.0..14.0).contains(&(y - Y0));
+    let passage = |x: f64, y: f64| (7.0..17.0).contains(&(x - X0)) && (y - Y0) >= 6.0;
+    for (name, open, yard_area) in [
+        ("closed yard", &closed as &dyn Fn(f64, f64) -> bool, 80.0),
+        ("passage", &passage as &dyn Fn(f64, f64) -> bool, 140.0),
+    ] {
+        let pts = sample_open(&case, open, &|_, _| false, 7);
+        let r = reconstruct_points(&case, &pts);
+        let s = r.best_solid();
+        let errs = validate(s);
+        assert!(errs.is_empty(), "{name}: invalid: {errs:?}");
+        assert_eq!(r.best, Lod::Lod22, "{name}: {:?}", r.lod_reason);
+        assert_eq!(r.attributes.open_roofed_reason, None, "{name}");
+        let built = 24.0 * 20.0 - yard_area;
+        let base = base_area(s);
+        assert!(
+            (base - built).abs() < 0.03 * built,
+            "{name}: base {base:.1} m2, built {built:.1} m2"
+        );
+        assert!(
+            (r.attributes.open_area - yard_area).abs() < 0.05 * yard_area,
+            "{name}: open area {:.1} m2, yard {yard_area} m2",
+            r.attributes.open_area
+        );
+        // Stay 0.5 m off the yard edges, which the step edge places within a spacing.
+        let inner = |x: f64, y: f64| {
+            case.fp.contains(&Coord { x, y })
+                && [(0.5, 0.0), (-0.5, 0.0), (0.0, 0.5), (0.0, -0.5), (0.0, 0.0)]
+                    .iter()
+                    .all(|(dx, dy)| !open(x + dx, y + dy))
+        };
+        let (rmse, roofed_open) = built_rmse(&case, s, &inner, open, 9.0);
+        assert!(
+            rmse < 0.03,
+            "{name}: roof rmse {rmse:.4} m over the built part"
+        );
+        let yard_cells = (yard_area * 16.0) as usize;
+        assert!(
+            roofed_open * 20 < yard_cells,
+            "{name}: {roofed_open} of {yard_cells} yard samples roofed"
+        );
+        // Walls round the yard: the solid's volume is the built part's.
+        let v = r.attributes.volume;
+        assert!(
+            (v - 9.0 * built).abs() < 0.03 * 9.0 * built,
+            "{name}: volume {v:.1}"
+        );
+        let again = reconstruct_points(&case, &pts);
+        assert_eq!(again.best_solid(), s, "{name}: second run differs");
+    }
+}
+
+#[test]
+fn a_data_gap_or_stray_ground_points_under_a_roof_keep_the_roof() {
+    let case = yard_block();
+    let full = 24.0 * 20.0;
+    // A 3 m disc without any return (glass, water on the roof).
+    let gap = |x: f64, y: f64| (x - X0 - 12.0).hypot(y - Y0 - 10.0) < 3.0;
+    let pts = sample_open(&case, &|_, _| false, &gap, 7);
+    // Stray ground returns scattered under the roof (misclassified, or through a
+    // roof window): one every few metres.
+    let stray = |x: f64, y: f64| {
+        let (u, v) = ((x - X0) / 3.0, (y - Y0) / 3.0);
+        (u - u.round()).hypot(v - v.round()) < 0.06
+    };
+    let with_strays = sample_open(&case, &stray, &|_, _| false, 8);
+    let n_stray = with_strays
+        .iter()
+        .filter(|p| p.class == class::GROUND && case.fp.contains(&Coord { x: p.x, y: p.y }))
+        .count();
+    assert!(n_stray >= 5, "only {n_stray} stray ground points");
+    for (name, pts) in [("data gap", &pts), ("stray ground", &with_strays)] {
+        let r = reconstruct_points(&case, pts);
+        let s = r.best_solid();
+        assert!(validate(s).is_empty(), "{name}: invalid");
+        assert_eq!(r.best, Lod::Lod22, "{name}: {:?}", r.lod_reason);
+        assert_eq!(r.attributes.open_area, 0.0, "{name}");
+        let base = base_area(s);
+        assert!(
+            (base - full).abs() < 1e-6 * full,
+            "{name}: base {base:.2} m2"
+        );
+        let holes: usize = s
+            .faces
+            .iter()
+            .filter(|f| f.kind == SurfaceKind::Roof)
+            .map(|f| f.interiors.len())
+            .sum();
+        assert_eq!(holes, 0, "{name}: roof with a hole");
+        let (rmse, _) = built_rmse(
+            &case,
+            s,
+            &|x, y| case.fp.contains(&Coord { x, y }),
+            &|_, _| false,
+            9.0,
+        );
+        assert!(rmse < 0.02, "{name}: roof rmse {rmse:.4}");
+    }
+}
+
+#[test]
+fn an_open_band_that_would_split_the_building_in_two_is_roofed_with_the_reason() {
+    let case = yard_block();
+    // A passage right through the block: without it, two solids.
+    let band = |x: f64, _: f64| (10.0..14.0).contains(&(x - X0));
+    let pts = sample_open(&case, &band, &|_, _| false, 7);
+    let r = reconstruct_points(&case, &pts);
+    let s = r.best_solid();
+    assert!(validate(s).is_empty(), "invalid");
+    assert_eq!(r.best, Lod::Lod22, "{:?}", r.lod_reason);
+    assert_eq!(r.attributes.open_area, 0.0);
+    let why = r.attributes.open_roofed_reason.clone().unwrap_or_default();
+    assert!(why.contains("not one connected part"), "reason: {why:?}");
+    let base = base_area(s);
+    assert!((base - 480.0).abs() < 1e-6 * 480.0, "base {base:.2} m2");
+}
