@@ -10,7 +10,10 @@
 //! counts, validity, the roof-height RMSE against the truth roof (0.25 m grid inside
 //! the footprint; chimneys and dormers are not part of the truth), the share of
 //! buildings under 0.30 m, roof type accuracy for single-wing buildings and the time
-//! per building.
+//! per building. Open yards (a footprint that includes open ground) count their yard
+//! in the RMSE with the terrain as the truth (a roof over it is an error, no roof is
+//! none) and take their built part as the footprint IoU's truth; their open area is
+//! printed against the reconstruction's.
 
 use std::time::Instant;
 
@@ -228,7 +231,21 @@ fn main() -> Result<()> {
         if !validate(s).is_empty() {
             invalid += 1;
         }
-        ious.push(footprint_iou(s, &b.footprint));
+        ious.push(footprint_iou(s, &b.built_footprint()));
+        if let Some(open) = &b.open {
+            println!(
+                "  open yard {}: open {:.1} m2, reconstructed open {:.1} m2, lod {}{}",
+                b.reference,
+                open.length_m * open.width_m,
+                rec.attributes.open_area,
+                rec.best.as_str(),
+                rec.attributes
+                    .open_roofed_reason
+                    .as_deref()
+                    .map(|r| format!(" ({r})"))
+                    .unwrap_or_default()
+            );
+        }
         let (mut sum, mut k, mut sum_s) = (0.0, 0usize, 0.0);
         let mut y = r.min().y + 0.125;
         while y < r.max().y {
@@ -249,6 +266,12 @@ fn main() -> Result<()> {
                     }
                     let ds = m.map_or(10.0, |m| m - b.surface_height(x, y).unwrap_or(truth));
                     sum_s += ds * ds;
+                    k += 1;
+                } else if b.is_open(x, y) {
+                    // Open ground: no roof is right, a roof is off by its height.
+                    let d = model_height(s, x, y).map_or(0.0, |m| m - town.terrain_height(x, y));
+                    sum += d * d;
+                    sum_s += d * d;
                     k += 1;
                 }
                 x += 0.25;

@@ -14,7 +14,7 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use tetto::geom::{LidarPoint, Solid};
 use tetto::recon::{reconstruct, BuildingInput, Params, Reconstruction};
-use tetto::synth::{generate_town, Town, TownParams};
+use tetto::synth::{generate_town, BuildingKind, Town, TownParams};
 use tetto::terrain::DtmMosaic;
 
 /// The points within 0.5 m of each footprint, as a worker gets them.
@@ -116,9 +116,11 @@ fn serialize(res: &Result<Reconstruction, tetto::recon::ReconError>) -> Vec<u8> 
         a.rmse,
         a.density,
         a.inlier_fraction,
+        a.open_area,
     ] {
         put_f64(&mut out, v);
     }
+    put_str(&mut out, a.open_roofed_reason.as_deref().unwrap_or("-"));
     out.push(u8::from(a.valid));
     put_usize(&mut out, a.error_codes.len());
     for c in &a.error_codes {
@@ -137,14 +139,20 @@ fn serialize(res: &Result<Reconstruction, tetto::recon::ReconError>) -> Vec<u8> 
 #[test]
 fn same_input_same_bytes_whatever_the_threads_and_order() {
     let town = generate_town(&TownParams {
-        buildings: 40,
+        buildings: 150,
         seed: 11,
         ..TownParams::default()
     });
+    // The first 40 buildings and the open yards (cells without roof).
+    let picked: Vec<usize> = (0..town.buildings.len())
+        .filter(|&i| i < 40 || town.buildings[i].kind == BuildingKind::OpenYard)
+        .collect();
+    assert!(picked.len() > 40, "no open yard in the town");
     let ground = DtmMosaic::new(vec![town.dtm.clone()]).expect("town DTM");
     let crops = crops(&town);
     let params = Params::default();
-    let run = |i: usize| -> Vec<u8> {
+    let run = |k: usize| -> Vec<u8> {
+        let i = picked[k];
         let input = BuildingInput {
             footprint: &town.buildings[i].footprint,
             points: &crops[i],
@@ -152,7 +160,7 @@ fn same_input_same_bytes_whatever_the_threads_and_order() {
         };
         serialize(&reconstruct(&input, &params))
     };
-    let n = town.buildings.len();
+    let n = picked.len();
     let sequential: Vec<Vec<u8>> = (0..n).map(run).collect();
     assert!(
         sequential.iter().all(|b| b.len() > 1000),
@@ -198,7 +206,7 @@ fn same_input_same_bytes_whatever_the_threads_and_order() {
             assert!(
                 got[i] == sequential[i],
                 "{name}: building {} differs ({} vs {} bytes)",
-                town.buildings[i].reference,
+                town.buildings[picked[i]].reference,
                 got[i].len(),
                 sequential[i].len()
             );

@@ -3,14 +3,16 @@
 //! A town is drawn from a seed ([`TownParams`]): buildings made of rectangular wings
 //! (flat, shed, gable, hip and pyramid roofs; L, T and U shapes with cross gables;
 //! multi-level flat blocks; terraces of 3 to 5 units sharing party walls; courtyard
-//! blocks whose footprint has a hole), with chimneys and dormers, laid out on a
+//! blocks whose footprint has a hole, and a few whose yard or passage the footprint
+//! includes as open ground), with chimneys and dormers, laid out on a
 //! street grid, axis-aligned or rotated, on flat, sloping or undulating terrain.
 //! The same seed gives the same town, bit for bit, whatever the thread count.
 //!
 //! The truth is exact: [`SynthBuilding::roof_height`] is the roof the points were
 //! sampled from (chimneys and dormers excluded; [`SynthBuilding::surface_height`]
 //! includes them), and [`Town::terrain_height`] is the terrain the ground points and
-//! the DTM cells sample.
+//! the DTM cells sample; in the open part of a footprint ([`SynthBuilding::open`]) the
+//! truth is the terrain.
 //!
 //! Two ways to use it:
 //! - [`generate_town`] builds a [`Town`] in memory (for tests and the demo), and

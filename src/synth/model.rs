@@ -186,6 +186,10 @@ pub enum BuildingKind {
     Terrace,
     /// Four flat wings around a courtyard: a footprint with a hole.
     Courtyard,
+    /// Flat wings around a yard (closed, or open on one side: a passage) that the
+    /// footprint does not cut out: the footprint is the whole rectangle, the yard is
+    /// ground ([`SynthBuilding::open`]).
+    OpenYard,
 }
 
 impl BuildingKind {
@@ -199,6 +203,7 @@ impl BuildingKind {
             BuildingKind::Block => "block",
             BuildingKind::Terrace => "terrace",
             BuildingKind::Courtyard => "courtyard",
+            BuildingKind::OpenYard => "open_yard",
         }
     }
 }
@@ -222,6 +227,9 @@ pub struct SynthBuilding {
     pub details: Vec<Detail>,
     /// A hole in the sampling on this roof, if any.
     pub gap: Option<Gap>,
+    /// The part of the footprint without a roof (a yard or passage the footprint
+    /// includes): ground returns, and the truth there is the terrain.
+    pub open: Option<OrientedRect>,
     /// The height the wing heights were set from: the highest terrain under the
     /// wing corners (so no roof is below the ground on a slope).
     pub ground_z: f64,
@@ -250,9 +258,32 @@ impl SynthBuilding {
         )
     }
 
-    /// Whether `(x, y)` lies in the footprint (the union of the closed wings).
+    /// Whether `(x, y)` lies under a roof (the union of the closed wings; the
+    /// footprint less the open part).
     pub fn contains(&self, x: f64, y: f64) -> bool {
         self.wings.iter().any(|w| w.rect.contains(x, y))
+    }
+
+    /// Whether `(x, y)` lies in the open part of the footprint.
+    pub fn is_open(&self, x: f64, y: f64) -> bool {
+        self.open.is_some_and(|r| r.contains(x, y)) && !self.contains(x, y)
+    }
+
+    /// The area under a roof: the footprint less the open part.
+    pub fn built_footprint(&self) -> MultiPolygon<f64> {
+        use geo::BooleanOps;
+        match &self.open {
+            None => self.footprint.clone(),
+            Some(r) => {
+                let ring: Vec<geo::Coord<f64>> = r
+                    .corners()
+                    .iter()
+                    .map(|&[x, y]| geo::Coord { x, y })
+                    .collect();
+                let open = geo::Polygon::new(geo::LineString::new(ring), vec![]);
+                self.footprint.difference(&MultiPolygon(vec![open]))
+            }
+        }
     }
 
     /// `[xmin, ymin, xmax, ymax]` of the footprint.
@@ -401,6 +432,7 @@ mod tests {
             wings: vec![main, cross],
             details: vec![chimney],
             gap: None,
+            open: None,
             ground_z: 0.0,
         };
         // on the cross wing's ridge, inside the main wing near its eave

@@ -28,6 +28,12 @@ const STREET_M: f64 = 8.0;
 const BLOCK_LENGTH_M: f64 = 100.0;
 /// No group is deeper than this once rotated (it is laid axis-aligned instead).
 const MAX_GROUP_DEPTH_M: f64 = 36.0;
+/// Share of the drawn courtyard blocks whose yard the footprint does not cut out
+/// ([`BuildingKind::OpenYard`]): about 2.5% of the groups after the schedule.
+const OPEN_YARD_SHARE: f64 = 0.5;
+/// Random stream (of the town seed) that decides which courtyards are open yards,
+/// apart from the plan's stream so the rest of the town does not change with it.
+const OPEN_YARD_STREAM: u64 = 1 << 48;
 
 /// What stands on one lot, with its sampling region.
 #[derive(Debug, Clone, PartialEq)]
@@ -63,7 +69,8 @@ pub(crate) fn plan_town(p: &TownParams) -> TownPlan {
     let mut groups = Vec::new();
     let mut count = 0;
     while count < p.buildings {
-        let g = draw_group(&mut rng, groups.len(), p.buildings - count, p.gaps);
+        let yard = open_yard_form(p.seed, groups.len());
+        let g = draw_group(&mut rng, groups.len(), p.buildings - count, p.gaps, yard);
         count += g.buildings.len();
         groups.push(g);
     }
@@ -231,6 +238,8 @@ struct LBuilding {
     wings: Vec<LWing>,
     details: Vec<LDetail>,
     gap: Option<([f64; 2], f64)>,
+    /// The open part of the footprint (the footprint is then the wings' bounding box).
+    open: Option<LRect>,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -313,7 +322,40 @@ const SCHEDULE: [GroupKind; 12] = [
     GroupKind::Terrace,
 ];
 
-fn draw_group(rng: &mut ChaCha8Rng, index: usize, remaining: usize, gaps: bool) -> Group {
+/// How a courtyard block drawn as group `index` leaves its yard open, if it does.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum YardForm {
+    /// A yard enclosed by four wings.
+    Closed,
+    /// Three wings: the yard opens to one side, a passage to the street.
+    Passage,
+}
+
+/// Whether group `index` (were it a courtyard block) is an open yard, from its own
+/// stream; the scheduled courtyard keeps its hole.
+fn open_yard_form(seed: u64, index: usize) -> Option<YardForm> {
+    if index < SCHEDULE.len() {
+        return None;
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(OPEN_YARD_STREAM + index as u64);
+    if !rng.random_bool(OPEN_YARD_SHARE) {
+        return None;
+    }
+    Some(if rng.random_bool(0.5) {
+        YardForm::Closed
+    } else {
+        YardForm::Passage
+    })
+}
+
+fn draw_group(
+    rng: &mut ChaCha8Rng,
+    index: usize,
+    remaining: usize,
+    gaps: bool,
+    yard: Option<YardForm>,
+) -> Group {
     let kind = match SCHEDULE.get(index) {
         Some(k) => *k,
         None => {
@@ -341,7 +383,7 @@ fn draw_group(rng: &mut ChaCha8Rng, index: usize, remaining: usize, gaps: bool) 
         GroupKind::Detached(roof) => vec![detached(rng, roof)],
         GroupKind::Cross(k) => vec![cross_gabled(rng, k)],
         GroupKind::Block => vec![block(rng)],
-        GroupKind::Courtyard => vec![courtyard(rng)],
+        GroupKind::Courtyard => vec![courtyard(rng, yard)],
         GroupKind::Terrace => {
             let n = rng.random_range(3..=5).min(remaining);
             terrace(rng, n)
@@ -426,6 +468,7 @@ fn detached(rng: &mut ChaCha8Rng, roof: WingRoof) -> LBuilding {
         wings: vec![wing],
         details,
         gap: None,
+        open: None,
     }
 }
 
@@ -501,6 +544,7 @@ fn cross_gabled(rng: &mut ChaCha8Rng, kind: BuildingKind) -> LBuilding {
         wings,
         details,
         gap: None,
+        open: None,
     }
 }
 
@@ -552,11 +596,14 @@ fn block(rng: &mut ChaCha8Rng) -> LBuilding {
         wings,
         details,
         gap: None,
+        open: None,
     }
 }
 
-/// Four flat wings around a courtyard, at one height or at several.
-fn courtyard(rng: &mut ChaCha8Rng) -> LBuilding {
+/// Four flat wings around a courtyard, at one height or at several; with a `yard`
+/// form, the footprint is the whole rectangle and the yard (with the passage, three
+/// wings only) is open ground.
+fn courtyard(rng: &mut ChaCha8Rng, yard: Option<YardForm>) -> LBuilding {
     let (sx, sy) = (dim(rng, 22.0, 32.0), dim(rng, 22.0, 30.0));
     let d = dim(rng, 7.0, 9.5);
     let h = dim(rng, 9.0, 15.0);
@@ -588,7 +635,8 @@ fn courtyard(rng: &mut ChaCha8Rng) -> LBuilding {
             y1: hy - d,
         },
     ];
-    let wings = rects
+    // Every wing height is drawn whatever the form, so the stream stays the same.
+    let mut wings: Vec<LWing> = rects
         .iter()
         .enumerate()
         .map(|(i, r)| {
@@ -596,12 +644,39 @@ fn courtyard(rng: &mut ChaCha8Rng) -> LBuilding {
             LWing::new(*r, i < 2, WingRoof::Flat, wh, wh)
         })
         .collect();
+    let open = match yard {
+        None => None,
+        Some(YardForm::Closed) => Some(LRect {
+            x0: -hx + d,
+            y0: -hy + d,
+            x1: hx - d,
+            y1: hy - d,
+        }),
+        Some(YardForm::Passage) => {
+            // The north wing goes; the side wings reach the north edge instead.
+            wings.remove(1);
+            for w in wings.iter_mut().skip(1) {
+                w.r.y1 = hy;
+            }
+            Some(LRect {
+                x0: -hx + d,
+                y0: -hy + d,
+                x1: hx - d,
+                y1: hy,
+            })
+        }
+    };
     LBuilding {
-        kind: BuildingKind::Courtyard,
+        kind: if open.is_some() {
+            BuildingKind::OpenYard
+        } else {
+            BuildingKind::Courtyard
+        },
         roof_type: RoofType::Flat,
         wings,
         details: Vec::new(),
         gap: None,
+        open,
     }
 }
 
@@ -640,6 +715,7 @@ fn terrace(rng: &mut ChaCha8Rng, n: usize) -> Vec<LBuilding> {
             wings: vec![wing],
             details,
             gap: None,
+            open: None,
         });
     }
     units
@@ -762,14 +838,36 @@ fn realize(
         center: to_world(c),
         radius_m: r,
     });
+    // An open yard's footprint is the whole block: one wing-sized rectangle.
+    let outline: Vec<LWing> = match lb.open {
+        None => lb.wings.clone(),
+        Some(_) => {
+            let b = lb.wings.iter().fold(
+                LRect {
+                    x0: f64::INFINITY,
+                    y0: f64::INFINITY,
+                    x1: f64::NEG_INFINITY,
+                    y1: f64::NEG_INFINITY,
+                },
+                |a, w| LRect {
+                    x0: a.x0.min(w.r.x0),
+                    y0: a.y0.min(w.r.y0),
+                    x1: a.x1.max(w.r.x1),
+                    y1: a.y1.max(w.r.y1),
+                },
+            );
+            vec![LWing::new(b, true, WingRoof::Flat, 0.0, 0.0)]
+        }
+    };
     SynthBuilding {
         reference,
-        footprint: footprint(&lb.wings, &to_world),
+        footprint: footprint(&outline, &to_world),
         kind: lb.kind,
         roof_type: lb.roof_type,
         wings,
         details,
         gap,
+        open: lb.open.map(|r| rect(&r, true)),
         ground_z,
     }
 }

@@ -5,7 +5,8 @@
 //! at a random place in the cell) anchored at the town origin, so the density is
 //! exact on average and lots tile without seams. Each pulse returns from the
 //! surface below it: the building's [`SynthBuilding::surface_height`] (class 6) or
-//! the terrain (class 2), plus gaussian noise in z. Pulses under a tree crown get one
+//! the terrain (class 2; also in the open yard of an [`super::BuildingKind::OpenYard`]),
+//! plus gaussian noise in z. Pulses under a tree crown get one
 //! or two canopy returns (class 5) before the last return from the surface, or only
 //! a canopy return. Pulses in a roof gap return nothing. Wall points (class 6 or 1,
 //! chosen per building) lie 2 cm outside outer walls, below the roof edge.
@@ -182,7 +183,9 @@ fn walls(
     } else {
         class::UNCLASSIFIED
     };
-    for poly in &b.footprint.0 {
+    // The walls of the built part: an open yard has walls inside the footprint.
+    let built = b.built_footprint();
+    for poly in &built.0 {
         for ring in std::iter::once(poly.exterior()).chain(poly.interiors()) {
             for e in ring.0.windows(2) {
                 let (a, c) = (e[0], e[1]);

@@ -34,7 +34,18 @@ fn town_has_the_requested_buildings_with_every_kind_and_roof_type() {
     assert_eq!(refs.len(), 40);
     assert!(refs.contains("synth-000000") && refs.contains("synth-000039"));
     let kinds: BTreeSet<BuildingKind> = t.buildings.iter().map(|b| b.kind).collect();
-    assert_eq!(kinds.len(), 7, "{kinds:?}");
+    // Every kind but the (rare) open yard, which the schedule does not force.
+    for k in [
+        BuildingKind::Detached,
+        BuildingKind::LShape,
+        BuildingKind::TShape,
+        BuildingKind::UShape,
+        BuildingKind::Block,
+        BuildingKind::Terrace,
+        BuildingKind::Courtyard,
+    ] {
+        assert!(kinds.contains(&k), "{k:?} missing: {kinds:?}");
+    }
     let roofs: BTreeSet<RoofType> = t.buildings.iter().map(|b| b.roof_type).collect();
     assert_eq!(roofs.len(), 6, "{roofs:?}");
     let courtyard = t
@@ -395,4 +406,64 @@ fn city_scale_streaming_timing() {
         size / 1_000_000,
         plan.extent
     );
+}
+
+#[test]
+fn open_yards_are_a_small_share_with_ground_in_the_yard_and_a_full_footprint() {
+    let p = TownParams {
+        noise_m: 0.0,
+        buildings: 300,
+        ..small(5)
+    }
+    .sanitized();
+    let plan = plan_town(&p);
+    let yards: Vec<usize> = (0..plan.buildings.len())
+        .filter(|&i| plan.buildings[i].kind == BuildingKind::OpenYard)
+        .collect();
+    assert!(!yards.is_empty(), "no open yard in 300 buildings");
+    assert!(
+        yards.len() * 100 <= 5 * plan.buildings.len(),
+        "{} open yards",
+        yards.len()
+    );
+    let (mut yard_ground, mut passages) = (0, 0);
+    for &i in &yards {
+        let b = &plan.buildings[i];
+        let open = b.open.expect("an open yard has an open part");
+        // The footprint is one rectangle without a hole, the yard inside it.
+        assert_eq!(b.footprint.0.len(), 1);
+        assert!(b.footprint.0[0].interiors().is_empty());
+        assert_eq!(b.footprint.0[0].exterior().0.len(), 5);
+        let [cx, cy] = open.center;
+        assert!(b.footprint.contains(&geo::Point::new(cx, cy)));
+        assert!(b.is_open(cx, cy) && b.roof_height(cx, cy).is_none());
+        let built = b.built_footprint().unsigned_area();
+        let yard = open.length_m * open.width_m;
+        assert!(
+            (built + yard - b.footprint.unsigned_area()).abs() < 1e-3,
+            "{}: built {built} + yard {yard} vs footprint",
+            b.reference
+        );
+        passages += usize::from(b.wings.len() == 3);
+        let lot = plan
+            .lots
+            .iter()
+            .find(|l| l.buildings.contains(&i))
+            .expect("lot");
+        for s in sample_lot(&plan, lot) {
+            if b.is_open(s.point.x, s.point.y) && s.source == Source::Ground {
+                assert_eq!(s.point.class, class::GROUND);
+                assert_eq!(s.point.z, plan.terrain.height(s.point.x, s.point.y));
+                yard_ground += 1;
+            }
+            assert!(
+                !matches!(s.source, Source::Roof(j) if j == i && b.is_open(s.point.x, s.point.y))
+            );
+        }
+    }
+    assert!(
+        yard_ground > 100,
+        "{yard_ground} ground points in the yards"
+    );
+    eprintln!("{} open yards ({passages} with a passage)", yards.len());
 }

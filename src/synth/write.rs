@@ -290,6 +290,7 @@ pub(crate) fn write_truth(path: &Path, t: &TruthInput<'_>) -> Result<(), SynthEr
                 "kind": d.kind.as_str(), "rect": rect(&d.rect), "top_z": d.top_z,
             })).collect::<Value>(),
             "gap": b.gap.map(|g| json!({"center": g.center, "radius_m": g.radius_m})),
+            "open": b.open.as_ref().map(rect),
             "points": {"roof": counts.roof, "detail": counts.detail, "wall": counts.wall},
         });
         let sep = if i == 0 { "\n" } else { ",\n" };
