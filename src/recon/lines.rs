@@ -289,7 +289,7 @@ pub struct LineConfig {
 }
 
 /// Step edges between each plane and the ground evidence `ground` (local xyz) inside
-/// the footprint, most supported first (not truncated: [`detect`] merges them).
+/// the footprint, unranked (see [`ranked`]).
 pub fn ground_lines(
     pts: &[[f64; 3]],
     pl: &Planes,
@@ -387,17 +387,15 @@ pub fn ground_lines(
     out
 }
 
-/// Lines between neighbouring planes and between planes and the ground evidence
-/// `ground` (see [`ground_lines`]; empty for none), most supported first.
+/// Lines between neighbouring planes, most supported first.
 pub fn detect(
     pts: &[[f64; 3]],
     pl: &Planes,
-    ground: &[[f64; 3]],
     cfg: &LineConfig,
     directions: &[f64],
     anchors: &[[f64; 2]],
 ) -> Vec<RoofLine> {
-    let mut out = ground_lines(pts, pl, ground, cfg, directions, anchors);
+    let mut out = Vec::new();
     // All links between different planes, by pair, in one pass.
     let mut links: std::collections::BTreeMap<(usize, usize), Vec<(usize, usize)>> =
         std::collections::BTreeMap::new();
@@ -462,13 +460,18 @@ pub fn detect(
             }
         }
     }
-    out.sort_by(|x, y| {
+    ranked(out, cfg.max_lines)
+}
+
+/// The `max` best supported lines, most supported (then longest) first.
+pub fn ranked(mut lines: Vec<RoofLine>, max: usize) -> Vec<RoofLine> {
+    lines.sort_by(|x, y| {
         y.support
             .cmp(&x.support)
             .then(y.line.len().total_cmp(&x.line.len()))
     });
-    out.truncate(cfg.max_lines);
-    out
+    lines.truncate(max);
+    lines
 }
 
 #[cfg(test)]

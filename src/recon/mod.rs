@@ -612,6 +612,15 @@ fn label_cells(
     }
 }
 
+/// Distance from `p` to the nearest edge of the footprint's rings.
+fn boundary_distance(fp: &MultiPolygon<f64>, p: [f64; 2]) -> f64 {
+    fp.0.iter()
+        .flat_map(|poly| std::iter::once(poly.exterior()).chain(poly.interiors()))
+        .flat_map(|ring| ring.lines())
+        .map(|l| seg_point_dist(p, [l.start.x, l.start.y], [l.end.x, l.end.y]))
+        .fold(f64::INFINITY, f64::min)
+}
+
 fn seg_point_dist(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
     let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
     let l2 = (dx * dx + dy * dy).max(1e-18);
@@ -832,7 +841,6 @@ pub fn reconstruct(input: &BuildingInput, params: &Params) -> Result<Reconstruct
             planes_detected = pl.planes.len();
             inlier_fraction = pl.label.iter().filter(|&&l| l != planes::NONE).count() as f64
                 / pl.label.len().max(1) as f64;
-            let t = Instant::now();
             let line_cfg = lines::LineConfig {
                 min_links: 3,
                 min_length_m: params.line_min_length_m,
@@ -843,7 +851,23 @@ pub fn reconstruct(input: &BuildingInput, params: &Params) -> Result<Reconstruct
                 anchor_m: params.anchor_m,
             };
             let anchors: Vec<[f64; 2]> = fp_graph.verts.clone();
-            elapsed.lines = t.elapsed();
+            let t = Instant::now();
+            let plane_lines = lines::detect(&pts, &pl, &line_cfg, &directions, &anchors);
+            // Yard edges; one that runs along the footprint boundary closer than the
+            // narrowest believable open region only bounds a strip the guard refuses
+            // (ground returns along a misaligned footprint edge), so it cuts nothing.
+            let hugs_boundary = |l: &lines::Line2| {
+                let mid = [(l.a[0] + l.b[0]) / 2.0, (l.a[1] + l.b[1]) / 2.0];
+                [l.a, mid, l.b]
+                    .iter()
+                    .all(|&p| boundary_distance(&fp, p) < params.open_min_width_m)
+            };
+            let yard_lines: Vec<lines::RoofLine> =
+                lines::ground_lines(&pts, &pl, ground_evidence, &line_cfg, &directions, &anchors)
+                    .into_iter()
+                    .filter(|l| !hugs_boundary(&l.line))
+                    .collect();
+            elapsed.lines += t.elapsed();
             let sel_cfg = select::SelectConfig {
                 residual_cap_m: params.residual_cap_m,
                 lambda: params.smoothness * eff_density,
@@ -852,12 +876,16 @@ pub fn reconstruct(input: &BuildingInput, params: &Params) -> Result<Reconstruct
                 mip_rel_gap: params.mip_rel_gap,
                 open: None,
             };
-            // Lines (with the yard edges when `yard` holds ground evidence), the
-            // arrangement and the labelling, with the time of each stage.
+            // The arrangement (with the yard edges when `yard` holds ground evidence)
+            // and the labelling, with the time of each stage.
             let arrange_and_select = |yard: &[[f64; 3]], open: Option<select::OpenConfig>| {
-                let t = Instant::now();
-                let roof_lines = lines::detect(&pts, &pl, yard, &line_cfg, &directions, &anchors);
-                let t_lines = t.elapsed();
+                let roof_lines = if yard.is_empty() {
+                    plane_lines.clone()
+                } else {
+                    let mut all = plane_lines.clone();
+                    all.extend_from_slice(&yard_lines);
+                    lines::ranked(all, params.max_lines)
+                };
                 let t = Instant::now();
                 let segs: Vec<lines::Line2> = roof_lines.iter().map(|l| l.line).collect();
                 // A partition that does not reconcile is rebuilt line by line, skipping
@@ -886,18 +914,24 @@ pub fn reconstruct(input: &BuildingInput, params: &Params) -> Result<Reconstruct
                         roof_lines.len(),
                     )
                 });
-                (labelling, [t_lines, t_arrangement, t.elapsed()])
+                (labelling, [t_arrangement, t.elapsed()])
             };
-            let add_times = |elapsed: &mut Elapsed, times: [Duration; 3]| {
-                elapsed.lines += times[0];
-                elapsed.arrangement += times[1];
-                elapsed.selection += times[2];
+            let add_times = |elapsed: &mut Elapsed, times: [Duration; 2]| {
+                elapsed.arrangement += times[0];
+                elapsed.selection += times[1];
             };
-            // With ground evidence, the yard edges cut the footprint too and the cells
-            // may go without roof. When none does, or the open cells cannot be left
-            // out, the building is done as without ground evidence: the same lines,
-            // cells and roofs, so ground returns change nothing but open yards.
-            let (mut labelling, times) = arrange_and_select(ground_evidence, open_cfg);
+            // With ground evidence and yard edges, the yard edges cut the footprint too
+            // and the cells may go without roof. When none does, or the open cells
+            // cannot be left out, the building is done as without ground evidence:
+            // the same lines, cells and roofs, so ground returns change nothing but
+            // open yards.
+            let open_cfg = open_cfg.filter(|_| !yard_lines.is_empty());
+            let yard: &[[f64; 3]] = if open_cfg.is_some() {
+                ground_evidence
+            } else {
+                &[]
+            };
+            let (mut labelling, times) = arrange_and_select(yard, open_cfg);
             add_times(&mut elapsed, times);
             let mut part: Option<RoofedPart> = None;
             if let Ok(l) = &labelling {
