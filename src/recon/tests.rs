@@ -745,3 +745,43 @@ fn an_open_band_that_would_split_the_building_in_two_is_roofed_with_the_reason()
     let base = base_area(s);
     assert!((base - 480.0).abs() < 1e-6 * 480.0, "base {base:.2} m2");
 }
+
+#[test]
+fn an_open_yard_on_twisted_terrain_has_its_rim_walls_down_to_the_terrain() {
+    let mut case = yard_block();
+    case.ground = Box::new(Sloped {
+        a: 1.0,
+        b: 0.03,
+        c: -0.02,
+        d: 0.004,
+    });
+    let closed =
+        |x: f64, y: f64| (7.0..17.0).contains(&(x - X0)) && (6.0..14.0).contains(&(y - Y0));
+    let pts = sample_open(&case, &closed, &|_, _| false, 9);
+    let r = reconstruct_points(&case, &pts);
+    let s = r.best_solid();
+    let errs = validate(s);
+    assert!(errs.is_empty(), "invalid: {errs:?}");
+    assert_eq!(r.best, Lod::Lod22, "{:?}", r.lod_reason);
+    assert!(
+        (r.attributes.open_area - 80.0).abs() < 4.0,
+        "open {:.1}",
+        r.attributes.open_area
+    );
+    let base = base_area(s);
+    assert!((base - 400.0).abs() < 12.0, "base {base:.1} m2");
+    // The base, yard rim included, lies on the terrain; the walls stand vertical.
+    for f in s.faces.iter().filter(|f| f.kind == SurfaceKind::Ground) {
+        for p in f.exterior.iter().chain(f.interiors.iter().flatten()) {
+            let g = case.ground.height(p.x, p.y);
+            assert!(
+                (p.z - g).abs() < 1e-3,
+                "base vertex {p:?} off the ground {g}"
+            );
+        }
+    }
+    for f in s.faces.iter().filter(|f| f.kind == SurfaceKind::Wall) {
+        let a = crate::geom::validate::area_vector(f);
+        assert!(a.z.abs() < 1e-6 * a.norm().max(1.0), "wall not vertical");
+    }
+}
