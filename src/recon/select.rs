@@ -7,7 +7,7 @@
 //!   in `c`, plus `cap` per ground point in `c` (under a roof the scanner sees no
 //!   ground, so a ground return is as wrong as the worst roof residual);
 //! - "no roof" on `c`: `cap` per roof point in `c`, plus the roof preference
-//!   `open_cost_per_m2 * area(c)` (City3D's roof preference). A cell without any
+//!   `cost_per_m2 * area(c)` (City3D's roof preference). A cell without any
 //!   return (a data gap: glass, water, dark roofing) therefore stays roofed, and a
 //!   cell goes open only where its ground returns outnumber its roof returns by the
 //!   preference's share of the density;
@@ -25,7 +25,9 @@
 //! `min_area_m2`, narrower than `min_width_m` (twice its area over its perimeter, the
 //! width of a long strip) or with fewer ground points than `min_points` and
 //! `min_points_per_m2` times its area is not believed: its cells lose the no-roof
-//! label and the labelling is solved again.
+//! label and the labelling is solved again. Where no roof is not offered, ground
+//! points are not counted at all (they would cost every plane the same), so such a
+//! labelling is the labelling of roof planes alone.
 
 use std::collections::BTreeMap;
 
@@ -127,7 +129,8 @@ pub fn cell_adjacency(graph: &PlanarGraph) -> Vec<(usize, usize, f64)> {
 
 /// Data cost of a plane that would put the cell's roof under the ground: more than any
 /// fit (at most the residual cap times the points), finite so that a cell with no other choice still gets a label (and the
-/// extrusion reports the fault).
+/// extrusion reports the fault). No roof costs as much on a cell the guard took it
+/// from.
 const BELOW_GROUND_COST: f64 = 1e6;
 
 /// Labels every cell: `Some(plane index)` or `None` for no roof (only offered when
