@@ -785,3 +785,25 @@ fn an_open_yard_on_twisted_terrain_has_its_rim_walls_down_to_the_terrain() {
         assert!(a.z.abs() < 1e-6 * a.norm().max(1.0), "wall not vertical");
     }
 }
+
+#[test]
+fn an_unclassified_cloud_finds_the_yard_by_height_above_the_terrain() {
+    let case = yard_block();
+    let closed =
+        |x: f64, y: f64| (7.0..17.0).contains(&(x - X0)) && (6.0..14.0).contains(&(y - Y0));
+    let pts: Vec<LidarPoint> = sample_open(&case, &closed, &|_, _| false, 7)
+        .into_iter()
+        .map(|p| LidarPoint {
+            class: class::UNCLASSIFIED,
+            ..p
+        })
+        .collect();
+    let r = reconstruct_points(&case, &pts);
+    assert!(validate(r.best_solid()).is_empty(), "invalid");
+    assert_eq!(r.best, Lod::Lod22, "{:?}", r.lod_reason);
+    assert!(
+        (r.attributes.open_area - 80.0).abs() < 4.0,
+        "open {:.1} m2",
+        r.attributes.open_area
+    );
+}
