@@ -368,9 +368,17 @@ async fn claim_loop<R: Reconstruct>(
                     Err(e) => return Err(e.into()),
                 }
             }
+            // An until-empty worker whose own work is done waits for the others' last
+            // jobs: nothing tells it when they finish, so it looks again soon (at the
+            // poll interval it would idle up to 5 s after the queue has emptied).
+            let wait = if cfg.until_empty {
+                cfg.poll_interval.min(UNTIL_EMPTY_RECHECK)
+            } else {
+                cfg.poll_interval
+            };
             tokio::select! {
                 _ = shared.wake.notified() => {}
-                _ = tokio::time::sleep(cfg.poll_interval) => {}
+                _ = tokio::time::sleep(wait) => {}
                 // An until-empty worker rechecks when its own work is done.
                 _ = shared.room.notified(), if cfg.until_empty => {}
                 _ = shutdown.wait() => return Ok(()),
@@ -398,6 +406,10 @@ async fn claim_loop<R: Reconstruct>(
         ));
     }
 }
+
+/// How often an until-empty worker with nothing to do checks whether the jobs still
+/// running elsewhere have finished.
+const UNTIL_EMPTY_RECHECK: Duration = Duration::from_millis(200);
 
 /// Points a worker holds loaded at once, over all buildings in hand (about 32 bytes
 /// each decoded): the budget that keeps its memory independent of how big the city or
