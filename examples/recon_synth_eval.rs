@@ -18,52 +18,12 @@
 use std::time::Instant;
 
 use anyhow::Result;
-use geo::{BoundingRect, Contains, Distance, Euclidean, Point};
-use rstar::{primitives::GeomWithData, RTree, AABB};
-use tetto::geom::{validate::validate, LidarPoint, Solid, SurfaceKind};
+use geo::BoundingRect;
+use tetto::geom::{validate::validate, SurfaceKind};
 use tetto::recon::{reconstruct, BuildingInput, Lod, Params};
+use tetto::synth::score::{footprint_iou, model_roof_height, score_roof, TownPoints};
 use tetto::synth::{generate_town, TownParams};
 use tetto::terrain::DtmMosaic;
-
-fn inside(p: [f64; 2], ring: &[[f64; 2]]) -> bool {
-    let mut c = false;
-    for i in 0..ring.len() {
-        let (a, b) = (ring[i], ring[(i + 1) % ring.len()]);
-        if (a[1] > p[1]) != (b[1] > p[1])
-            && a[0] + (p[1] - a[1]) / (b[1] - a[1]) * (b[0] - a[0]) > p[0]
-        {
-            c = !c;
-        }
-    }
-    c
-}
-
-/// The model's roof height at (x, y): the highest roof face above it.
-fn model_height(s: &Solid, x: f64, y: f64) -> Option<f64> {
-    let mut best: Option<f64> = None;
-    for f in s.faces.iter().filter(|f| f.kind == SurfaceKind::Roof) {
-        let ring2 = |r: &Vec<nalgebra::Point3<f64>>| -> Vec<[f64; 2]> {
-            r.iter().map(|p| [p.x, p.y]).collect()
-        };
-        let mut ins = inside([x, y], &ring2(&f.exterior));
-        for h in &f.interiors {
-            if inside([x, y], &ring2(h)) {
-                ins = !ins;
-            }
-        }
-        if !ins {
-            continue;
-        }
-        let n = tetto::geom::validate::area_vector(f);
-        if n.z.abs() < 1e-9 {
-            continue;
-        }
-        let p = f.exterior[0];
-        let z = p.z - (n.x * (x - p.x) + n.y * (y - p.y)) / n.z;
-        best = Some(best.map_or(z, |b: f64| b.max(z)));
-    }
-    best
-}
 
 fn quantile(v: &[f64], q: f64) -> f64 {
     if v.is_empty() {
@@ -72,33 +32,6 @@ fn quantile(v: &[f64], q: f64) -> f64 {
     let mut s = v.to_vec();
     s.sort_by(f64::total_cmp);
     s[((q * (s.len() - 1) as f64).round() as usize).min(s.len() - 1)]
-}
-
-/// Intersection over union of the solid's ground faces (projected) and the footprint.
-fn footprint_iou(s: &Solid, footprint: &geo::MultiPolygon<f64>) -> f64 {
-    use geo::{Area, BooleanOps, LineString, MultiPolygon, Polygon};
-    let ring = |r: &[nalgebra::Point3<f64>]| {
-        LineString::from(r.iter().map(|p| (p.x, p.y)).collect::<Vec<_>>())
-    };
-    let grounds: Vec<Polygon<f64>> = s
-        .faces
-        .iter()
-        .filter(|f| f.kind == SurfaceKind::Ground)
-        .map(|f| {
-            Polygon::new(
-                ring(&f.exterior),
-                f.interiors.iter().map(|r| ring(r)).collect(),
-            )
-        })
-        .collect();
-    let base = grounds.iter().fold(MultiPolygon::new(vec![]), |acc, g| {
-        acc.union(&MultiPolygon::new(vec![g.clone()]))
-    });
-    let union = base.union(footprint).unsigned_area();
-    if union <= 0.0 {
-        return 0.0;
-    }
-    base.intersection(footprint).unsigned_area() / union
 }
 
 fn main() -> Result<()> {
@@ -128,13 +61,7 @@ fn main() -> Result<()> {
         ..defaults
     });
     let ground = DtmMosaic::new(vec![town.dtm.clone()])?;
-    let tree: RTree<GeomWithData<[f64; 2], usize>> = RTree::bulk_load(
-        town.points
-            .iter()
-            .enumerate()
-            .map(|(i, p)| GeomWithData::new([p.x, p.y], i))
-            .collect(),
-    );
+    let town_points = TownPoints::new(&town);
     let params = Params::default();
     let mut counts = [0usize; 3];
     let mut invalid = 0;
@@ -148,18 +75,7 @@ fn main() -> Result<()> {
         let Some(r) = b.footprint.bounding_rect() else {
             continue;
         };
-        let env = AABB::from_corners(
-            [r.min().x - 0.5, r.min().y - 0.5],
-            [r.max().x + 0.5, r.max().y + 0.5],
-        );
-        let crop: Vec<LidarPoint> = tree
-            .locate_in_envelope(&env)
-            .map(|g| town.points[g.data])
-            .filter(|p| {
-                let q = Point::new(p.x, p.y);
-                b.footprint.contains(&q) || Euclidean.distance(&q, &b.footprint) <= 0.5
-            })
-            .collect();
+        let crop = town_points.crop(b, 0.5);
         let input = BuildingInput {
             footprint: &b.footprint,
             points: &crop,
@@ -246,40 +162,29 @@ fn main() -> Result<()> {
                     .unwrap_or_default()
             );
         }
-        let (mut sum, mut k, mut sum_s) = (0.0, 0usize, 0.0);
-        let mut y = r.min().y + 0.125;
-        while y < r.max().y {
-            let mut x = r.min().x + 0.125;
-            while x < r.max().x {
-                if let Some(truth) = b.roof_height(x, y) {
-                    let m = model_height(s, x, y);
-                    let d = m.map_or(10.0, |m| m - truth);
-                    sum += d * d;
-                    if d.abs() > 1.0
-                        && std::env::var("RECON_DUMP").ok().as_deref() == Some(b.reference.as_str())
-                    {
-                        println!(
-                            "miss ({:.2},{:.2}) truth {truth:.2} model {m:?}",
-                            x - r.min().x,
-                            y - r.min().y
-                        );
+        if std::env::var("RECON_DUMP").ok().as_deref() == Some(b.reference.as_str()) {
+            let mut y = r.min().y + 0.125;
+            while y < r.max().y {
+                let mut x = r.min().x + 0.125;
+                while x < r.max().x {
+                    let m = model_roof_height(s, x, y);
+                    if let Some(truth) = b.roof_height(x, y) {
+                        if m.is_none_or(|m| (m - truth).abs() > 1.0) {
+                            println!(
+                                "miss ({:.2},{:.2}) truth {truth:.2} model {m:?}",
+                                x - r.min().x,
+                                y - r.min().y
+                            );
+                        }
                     }
-                    let ds = m.map_or(10.0, |m| m - b.surface_height(x, y).unwrap_or(truth));
-                    sum_s += ds * ds;
-                    k += 1;
-                } else if b.is_open(x, y) {
-                    // Open ground: no roof is right, a roof is off by its height.
-                    let d = model_height(s, x, y).map_or(0.0, |m| m - town.terrain_height(x, y));
-                    sum += d * d;
-                    sum_s += d * d;
-                    k += 1;
+                    x += 0.25;
                 }
-                x += 0.25;
+                y += 0.25;
             }
-            y += 0.25;
         }
-        let rmse = (sum / k.max(1) as f64).sqrt();
-        surface_rmses.push((sum_s / k.max(1) as f64).sqrt());
+        let score = score_roof(b, s, &|x, y| town.terrain_height(x, y));
+        let rmse = score.rmse;
+        surface_rmses.push(score.surface_rmse);
         let got = rec.attributes.roof_type.as_str();
         let want = b.roof_type.as_str();
         if got == want {

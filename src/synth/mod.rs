@@ -30,6 +30,7 @@
 mod model;
 mod plan;
 mod sample;
+pub mod score;
 mod terrain;
 mod write;
 

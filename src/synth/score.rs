@@ -1,0 +1,182 @@
+//! Scores a reconstructed solid against a synthetic building's exact truth: the roof
+//! height field on a 0.25 m grid, and the footprint the solid stands on.
+//!
+//! Used by the acceptance test (`tests/recon_synth_acceptance.rs`) and by
+//! `examples/recon_synth_eval.rs`, so both report the same numbers.
+
+use geo::{Area, BooleanOps, BoundingRect, Contains, LineString, MultiPolygon, Point, Polygon};
+use rstar::{primitives::GeomWithData, RTree, AABB};
+
+use super::{SynthBuilding, Town};
+use crate::geom::validate::area_vector;
+use crate::geom::{LidarPoint, Solid, SurfaceKind};
+
+/// Sample spacing of the roof comparison, m.
+const GRID_M: f64 = 0.25;
+
+/// A model this far off its truth at a sample has the wrong roof there, m.
+pub const WRONG_ROOF_M: f64 = 0.5;
+
+/// How far a solid's roof is from the truth.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RoofScore {
+    /// RMS of model minus truth roof height (chimneys and dormers are not truth); a
+    /// sample without a model roof counts 10 m; in the open part of the footprint
+    /// the truth is the terrain and no roof is right.
+    pub rmse: f64,
+    /// The same against the surface with chimneys and dormers.
+    pub surface_rmse: f64,
+    /// Share of the samples where the model is off the truth roof by more than
+    /// [`WRONG_ROOF_M`].
+    pub wrong_share: f64,
+    /// Samples compared.
+    pub samples: usize,
+}
+
+/// The model's roof height at `(x, y)`: the highest roof face above it.
+pub fn model_roof_height(s: &Solid, x: f64, y: f64) -> Option<f64> {
+    let ring2 =
+        |r: &[nalgebra::Point3<f64>]| -> Vec<[f64; 2]> { r.iter().map(|p| [p.x, p.y]).collect() };
+    let mut best: Option<f64> = None;
+    for f in s.faces.iter().filter(|f| f.kind == SurfaceKind::Roof) {
+        let mut inside = point_in_ring([x, y], &ring2(&f.exterior));
+        for h in &f.interiors {
+            if point_in_ring([x, y], &ring2(h)) {
+                inside = !inside;
+            }
+        }
+        let n = area_vector(f);
+        if !inside || n.z.abs() < 1e-9 {
+            continue;
+        }
+        let p = f.exterior[0];
+        let z = p.z - (n.x * (x - p.x) + n.y * (y - p.y)) / n.z;
+        best = Some(best.map_or(z, |b: f64| b.max(z)));
+    }
+    best
+}
+
+fn point_in_ring(p: [f64; 2], ring: &[[f64; 2]]) -> bool {
+    let mut c = false;
+    for i in 0..ring.len() {
+        let (a, b) = (ring[i], ring[(i + 1) % ring.len()]);
+        if (a[1] > p[1]) != (b[1] > p[1])
+            && a[0] + (p[1] - a[1]) / (b[1] - a[1]) * (b[0] - a[0]) > p[0]
+        {
+            c = !c;
+        }
+    }
+    c
+}
+
+/// Compares the solid's roof with the building's truth on a 0.25 m grid over its
+/// bounding box; `terrain` is the truth in the open part of the footprint.
+pub fn score_roof(b: &SynthBuilding, s: &Solid, terrain: &dyn Fn(f64, f64) -> f64) -> RoofScore {
+    let Some(r) = b.footprint.bounding_rect() else {
+        return RoofScore {
+            rmse: f64::NAN,
+            surface_rmse: f64::NAN,
+            wrong_share: f64::NAN,
+            samples: 0,
+        };
+    };
+    let (mut sum, mut sum_s, mut wrong, mut k) = (0.0, 0.0, 0usize, 0usize);
+    let mut y = r.min().y + GRID_M / 2.0;
+    while y < r.max().y {
+        let mut x = r.min().x + GRID_M / 2.0;
+        while x < r.max().x {
+            let model = model_roof_height(s, x, y);
+            if let Some(truth) = b.roof_height(x, y) {
+                let d = model.map_or(10.0, |m| m - truth);
+                let ds = model.map_or(10.0, |m| m - b.surface_height(x, y).unwrap_or(truth));
+                sum += d * d;
+                sum_s += ds * ds;
+                wrong += usize::from(d.abs() > WRONG_ROOF_M);
+                k += 1;
+            } else if b.is_open(x, y) {
+                let d = model.map_or(0.0, |m| m - terrain(x, y));
+                sum += d * d;
+                sum_s += d * d;
+                wrong += usize::from(d.abs() > WRONG_ROOF_M);
+                k += 1;
+            }
+            x += GRID_M;
+        }
+        y += GRID_M;
+    }
+    let n = k.max(1) as f64;
+    RoofScore {
+        rmse: (sum / n).sqrt(),
+        surface_rmse: (sum_s / n).sqrt(),
+        wrong_share: wrong as f64 / n,
+        samples: k,
+    }
+}
+
+/// Intersection over union of the solid's ground faces (projected) and `footprint`.
+pub fn footprint_iou(s: &Solid, footprint: &MultiPolygon<f64>) -> f64 {
+    let ring = |r: &[nalgebra::Point3<f64>]| {
+        LineString::from(r.iter().map(|p| (p.x, p.y)).collect::<Vec<_>>())
+    };
+    let base = s
+        .faces
+        .iter()
+        .filter(|f| f.kind == SurfaceKind::Ground)
+        .map(|f| {
+            Polygon::new(
+                ring(&f.exterior),
+                f.interiors.iter().map(|r| ring(r)).collect(),
+            )
+        })
+        .fold(MultiPolygon::new(vec![]), |acc, g| {
+            acc.union(&MultiPolygon::new(vec![g]))
+        });
+    let union = base.union(footprint).unsigned_area();
+    if union <= 0.0 {
+        return 0.0;
+    }
+    base.intersection(footprint).unsigned_area() / union
+}
+
+/// A town's points, indexed to crop them per footprint as the importer does.
+pub struct TownPoints<'a> {
+    town: &'a Town,
+    tree: RTree<GeomWithData<[f64; 2], usize>>,
+}
+
+impl<'a> TownPoints<'a> {
+    pub fn new(town: &'a Town) -> TownPoints<'a> {
+        let tree = RTree::bulk_load(
+            town.points
+                .iter()
+                .enumerate()
+                .map(|(i, p)| GeomWithData::new([p.x, p.y], i))
+                .collect(),
+        );
+        TownPoints { town, tree }
+    }
+
+    /// The points inside `b`'s footprint or within `buffer_m` of it, in town order.
+    pub fn crop(&self, b: &SynthBuilding, buffer_m: f64) -> Vec<LidarPoint> {
+        use geo::{Distance, Euclidean};
+        let Some(r) = b.footprint.bounding_rect() else {
+            return Vec::new();
+        };
+        let env = AABB::from_corners(
+            [r.min().x - buffer_m, r.min().y - buffer_m],
+            [r.max().x + buffer_m, r.max().y + buffer_m],
+        );
+        let mut ids: Vec<usize> = self
+            .tree
+            .locate_in_envelope(&env)
+            .map(|g| g.data)
+            .filter(|&i| {
+                let p = &self.town.points[i];
+                let q = Point::new(p.x, p.y);
+                b.footprint.contains(&q) || Euclidean.distance(&q, &b.footprint) <= buffer_m
+            })
+            .collect();
+        ids.sort_unstable();
+        ids.into_iter().map(|i| self.town.points[i]).collect()
+    }
+}

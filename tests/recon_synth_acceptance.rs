@@ -1,0 +1,144 @@
+//! Issue 4's acceptance on the test generator: a 150-building town of every kind
+//! (8 pts/m2, 4 cm noise) reconstructed against its exact truth, and the same town at
+//! 2 pts/m2 and 6 cm noise. Pure: no database. `examples/recon_synth_eval.rs` prints
+//! the same figures in full.
+
+use tetto::geom::validate::validate;
+use tetto::recon::{reconstruct, BuildingInput, Lod, Params};
+use tetto::synth::score::{footprint_iou, score_roof, RoofScore, TownPoints, WRONG_ROOF_M};
+use tetto::synth::{generate_town, BuildingKind, Town, TownParams};
+use tetto::terrain::DtmMosaic;
+
+/// One building's outcome.
+struct Scored {
+    reference: String,
+    kind: BuildingKind,
+    single_wing: bool,
+    type_right: bool,
+    lod: Lod,
+    valid: bool,
+    roof: RoofScore,
+    iou: f64,
+}
+
+fn town(density: f64, noise: f64) -> Town {
+    generate_town(&TownParams {
+        buildings: 150,
+        seed: 1,
+        density_pts_m2: density,
+        noise_m: noise,
+        ..TownParams::default()
+    })
+}
+
+fn reconstruct_town(town: &Town) -> Vec<Scored> {
+    let ground = DtmMosaic::new(vec![town.dtm.clone()]).expect("the town's DTM");
+    let points = TownPoints::new(town);
+    let params = Params::default();
+    town.buildings
+        .iter()
+        .map(|b| {
+            let crop = points.crop(b, 0.5);
+            let input = BuildingInput {
+                footprint: &b.footprint,
+                points: &crop,
+                ground: &ground,
+            };
+            let r = reconstruct(&input, &params)
+                .unwrap_or_else(|e| panic!("{}: no model: {e}", b.reference));
+            let s = r.best_solid();
+            Scored {
+                reference: b.reference.clone(),
+                kind: b.kind,
+                single_wing: b.wings.len() == 1,
+                type_right: r.attributes.roof_type.as_str() == b.roof_type.as_str(),
+                lod: r.best,
+                valid: validate(s).is_empty(),
+                roof: score_roof(b, s, &|x, y| town.terrain_height(x, y)),
+                iou: footprint_iou(s, &b.built_footprint()),
+            }
+        })
+        .collect()
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+#[test]
+fn at_8_pts_per_m2_the_town_meets_the_roof_accuracy_goals() {
+    let scored = reconstruct_town(&town(8.0, 0.04));
+    assert!(scored.len() >= 150);
+    for s in &scored {
+        assert!(s.valid, "{}: invalid solid", s.reference);
+        assert_eq!(s.lod, Lod::Lod22, "{}: fell back", s.reference);
+    }
+    let rmse: Vec<f64> = scored.iter().map(|s| s.roof.rmse).collect();
+    let mean = rmse.iter().sum::<f64>() / rmse.len() as f64;
+    let under = rmse.iter().filter(|&&r| r < 0.30).count() as f64 / rmse.len() as f64;
+    let med = median(rmse.clone());
+    eprintln!(
+        "roof rmse median {med:.4} m, mean {mean:.4} m, {:.1}% under 0.30 m",
+        100.0 * under
+    );
+    assert!(med <= 0.01, "median roof rmse {med:.4} m");
+    assert!(mean <= 0.04, "mean roof rmse {mean:.4} m");
+    assert!(under >= 0.97, "{:.1}% under 0.30 m", 100.0 * under);
+
+    let iou = median(scored.iter().map(|s| s.iou).collect());
+    assert!(iou >= 0.99, "footprint IoU median {iou:.4}");
+
+    let single: Vec<&Scored> = scored.iter().filter(|s| s.single_wing).collect();
+    let right = single.iter().filter(|s| s.type_right).count() as f64 / single.len() as f64;
+    assert!(single.len() >= 50, "{} single-wing buildings", single.len());
+    assert!(right >= 0.95, "roof type right for {:.1}%", 100.0 * right);
+}
+
+/// A unit that took its neighbour's roof is off its own truth by the height
+/// difference over the part it took; dormers (not in the truth) are a few m2 at most.
+#[test]
+fn terrace_units_never_take_a_neighbours_roof() {
+    let scored = reconstruct_town(&town(8.0, 0.04));
+    let units: Vec<&Scored> = scored
+        .iter()
+        .filter(|s| s.kind == BuildingKind::Terrace)
+        .collect();
+    assert!(units.len() >= 30, "{} terrace units", units.len());
+    let worst = units
+        .iter()
+        .max_by(|a, b| a.roof.wrong_share.total_cmp(&b.roof.wrong_share))
+        .expect("terrace units");
+    eprintln!(
+        "{} terrace units; most roof off by > {WRONG_ROOF_M} m: {} {:.1}%",
+        units.len(),
+        worst.reference,
+        100.0 * worst.roof.wrong_share
+    );
+    for u in &units {
+        assert!(
+            u.roof.wrong_share <= 0.10,
+            "{}: {:.1}% of its roof is more than {WRONG_ROOF_M} m off its own truth",
+            u.reference,
+            100.0 * u.roof.wrong_share
+        );
+    }
+}
+
+#[test]
+fn at_2_pts_per_m2_and_6_cm_noise_every_solid_is_still_valid() {
+    let scored = reconstruct_town(&town(2.0, 0.06));
+    for s in &scored {
+        assert!(s.valid, "{}: invalid solid", s.reference);
+    }
+    let rmse: Vec<f64> = scored.iter().map(|s| s.roof.rmse).collect();
+    let under = rmse.iter().filter(|&&r| r < 0.30).count() as f64 / rmse.len() as f64;
+    let med = median(rmse);
+    eprintln!(
+        "2 pts/m2: roof rmse median {med:.4} m, {:.1}% under 0.30 m",
+        100.0 * under
+    );
+    // The accuracy stated in the README at this density, with a margin.
+    assert!(med <= 0.02, "median roof rmse {med:.4} m");
+    assert!(under >= 0.90, "{:.1}% under 0.30 m", 100.0 * under);
+}
