@@ -21,10 +21,11 @@
 -- $24 text[] val3dity_codes, each an array literal such as '{203,302}'
 -- $25 text[] params_hash     $26 text[] tetto_version $27 float8[] elapsed_ms
 -- $28 bigint[] lease_token (the lease the result was computed under)
+-- $29 float8[] open_area (m2 of footprint the solid leaves open)
 -- Faces of the best solid, one element each:
--- $29 bigint[] footprint_id  $30 bigint[] lease_token $31 integer[] face (index)
--- $32 text[] kind            $33 bytea[] geom (PolygonZ EWKB)
--- $34 float8[] area (m2)     $35 float8[] slope (deg) $36 float8[] azimuth (deg)
+-- $30 bigint[] footprint_id  $31 bigint[] lease_token $32 integer[] face (index)
+-- $33 text[] kind            $34 bytea[] geom (PolygonZ EWKB)
+-- $35 float8[] area (m2)     $36 float8[] slope (deg) $37 float8[] azimuth (deg)
 --
 -- Returns: footprint_id bigint, token bigint (the buildings stored, their jobs done)
 WITH input AS (
@@ -34,11 +35,11 @@ WITH input AS (
                 $13::integer[], $14::float8[], $15::float8[], $16::float8[], $17::float8[],
                 $18::float8[], $19::float8[], $20::float8[], $21::integer[], $22::float8[],
                 $23::boolean[], $24::text[], $25::text[], $26::text[], $27::float8[],
-                $28::bigint[])
+                $28::bigint[], $29::float8[])
          AS u(id, lod, geom, g12, g13, g22, lod_reason, roof_type, roof_planes,
               ground_height, ground_source, base_mode, dtm_filled, h_min, h_50p, h_70p,
               h_max, volume, roof_area, rmse, point_count, point_density, valid, codes,
-              params_hash, tetto_version, elapsed_ms, token)
+              params_hash, tetto_version, elapsed_ms, token, open_area)
 ),
 done AS (
     UPDATE tetto.job j
@@ -61,13 +62,14 @@ stored AS (
         footprint_id, ref, lod, geom, geom_lod12, geom_lod13, geom_lod22, lod_reason,
         roof_type, roof_planes, ground_height, ground_source, base_mode, dtm_filled,
         h_min, h_50p, h_70p, h_max, volume, roof_area, rmse, point_count, point_density,
-        valid, val3dity_codes, params_hash, tetto_version, elapsed_ms, lease_token, updated_at)
+        valid, val3dity_codes, params_hash, tetto_version, elapsed_ms, lease_token, updated_at,
+        open_area)
     SELECT u.id, f.ref, u.lod, ST_GeomFromEWKB(u.geom), ST_GeomFromEWKB(u.g12),
            ST_GeomFromEWKB(u.g13), ST_GeomFromEWKB(u.g22), u.lod_reason, u.roof_type,
            u.roof_planes, u.ground_height, u.ground_source, u.base_mode, u.dtm_filled,
            u.h_min, u.h_50p, u.h_70p, u.h_max, u.volume, u.roof_area, u.rmse,
            u.point_count, u.point_density, u.valid, u.codes::integer[], u.params_hash,
-           u.tetto_version, u.elapsed_ms, u.token, now()
+           u.tetto_version, u.elapsed_ms, u.token, now(), u.open_area
     FROM input u
     JOIN done d ON d.footprint_id = u.id AND d.token = u.token
     JOIN tetto.footprint f ON f.id = u.id
@@ -84,13 +86,14 @@ stored AS (
         point_density = EXCLUDED.point_density, valid = EXCLUDED.valid,
         val3dity_codes = EXCLUDED.val3dity_codes, params_hash = EXCLUDED.params_hash,
         tetto_version = EXCLUDED.tetto_version, elapsed_ms = EXCLUDED.elapsed_ms,
-        lease_token = EXCLUDED.lease_token, updated_at = EXCLUDED.updated_at
+        lease_token = EXCLUDED.lease_token, updated_at = EXCLUDED.updated_at,
+        open_area = EXCLUDED.open_area
     RETURNING b.footprint_id
 ),
 faces AS (
     SELECT n.*, u.lod
-    FROM unnest($29::bigint[], $30::bigint[], $31::integer[], $32::text[], $33::bytea[],
-                $34::float8[], $35::float8[], $36::float8[])
+    FROM unnest($30::bigint[], $31::bigint[], $32::integer[], $33::text[], $34::bytea[],
+                $35::float8[], $36::float8[], $37::float8[])
          AS n(id, token, face, kind, geom, area, slope, azimuth)
     JOIN done d ON d.footprint_id = n.id AND d.token = n.token
     JOIN input u ON u.id = n.id AND u.token = n.token

@@ -29,6 +29,10 @@ const MIGRATIONS: &[(&str, &str)] = &[
         "V4__uncompressed_bulk_columns",
         include_str!("../../migrations/V4__uncompressed_bulk_columns.sql"),
     ),
+    (
+        "V5__building_open_area",
+        include_str!("../../migrations/V5__building_open_area.sql"),
+    ),
 ];
 
 /// `pg_advisory_lock` key for migrations (any constant shared by all tetto processes).

@@ -110,6 +110,8 @@ pub struct BuildingAttrs {
     pub point_count: Option<i32>,
     /// Roof points per m2.
     pub point_density: Option<f64>,
+    /// Footprint area the solid leaves open (yards, passages), m2.
+    pub open_area: Option<f64>,
     /// The solid passed validation.
     pub valid: bool,
     /// val3dity error numbers of the LoD2.2 attempt.
@@ -301,6 +303,7 @@ struct BuildingColumns {
     version: Vec<&'static str>,
     elapsed_ms: Vec<f64>,
     token: Vec<i64>,
+    open_area: Vec<Option<f64>>,
 }
 
 impl BuildingColumns {
@@ -356,10 +359,11 @@ impl BuildingColumns {
             version: items.iter().map(|_| TETTO_VERSION).collect(),
             elapsed_ms: items.iter().map(|d| d.elapsed_ms).collect(),
             token: items.iter().map(|d| d.lease.token).collect(),
+            open_area: a(&|x| x.open_area),
         }
     }
 
-    fn typed(&self) -> [(&(dyn ToSql + Sync), Type); 28] {
+    fn typed(&self) -> [(&(dyn ToSql + Sync), Type); 29] {
         use Type as T;
         [
             (&self.id, T::INT8_ARRAY),
@@ -390,11 +394,12 @@ impl BuildingColumns {
             (&self.version, T::TEXT_ARRAY),
             (&self.elapsed_ms, T::FLOAT8_ARRAY),
             (&self.token, T::INT8_ARRAY),
+            (&self.open_area, T::FLOAT8_ARRAY),
         ]
     }
 }
 
-/// Face column arrays for `building_store.sql` ($29..$36): one per face of each best solid.
+/// Face column arrays for `building_store.sql` ($30..$37): one per face of each best solid.
 struct SurfaceColumns {
     id: Vec<i64>,
     token: Vec<i64>,

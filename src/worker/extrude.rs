@@ -85,6 +85,7 @@ impl Reconstruct for Lod12Extrusion {
             rmse: None,
             point_count: Some(roof.len().min(i32::MAX as usize) as i32),
             point_density: (area > 0.0).then(|| roof.len() as f64 / area),
+            open_area: Some(0.0),
             valid: true,
             val3dity_codes: Vec::new(),
         };
