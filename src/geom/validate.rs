@@ -34,6 +34,8 @@ pub struct ValidationError {
     pub face: Option<usize>,
     /// What is wrong, naming vertices or edges.
     pub message: String,
+    /// Where in plan (x, y) the error is, when it is at one edge: its midpoint.
+    pub at: Option<[f64; 2]>,
 }
 
 impl fmt::Display for ValidationError {
@@ -211,6 +213,7 @@ fn strictly_inside(p: [f64; 2], rings: &[Vec<[f64; 2]>], tol: f64) -> bool {
 fn check_ring(ring: &[Point3<f64>], fi: usize, errors: &mut Vec<ValidationError>) -> bool {
     if ring.len() < 3 {
         errors.push(ValidationError {
+            at: None,
             code: 101,
             face: Some(fi),
             message: format!("ring has {} points, needs 3", ring.len()),
@@ -223,6 +226,7 @@ fn check_ring(ring: &[Point3<f64>], fi: usize, errors: &mut Vec<ValidationError>
         let b = &ring[(i + 1) % ring.len()];
         if (a - b).norm() < DUPLICATE_TOL {
             errors.push(ValidationError {
+                at: None,
                 code: 102,
                 face: Some(fi),
                 message: format!(
@@ -268,6 +272,7 @@ fn check_self_intersection(prep: &Prepared, face: &Face, fi: usize) -> Option<Va
                 let p = rings3d[ri][ii];
                 let q = rings3d[rj][jj];
                 return Some(ValidationError {
+                    at: None,
                     code: 104,
                     face: Some(fi),
                     message: format!(
@@ -336,6 +341,7 @@ pub fn validate(solid: &Solid) -> Vec<ValidationError> {
         let prep = if rings_ok { prepare(face) } else { None };
         match &prep {
             None if rings_ok => errors.push(ValidationError {
+                at: None,
                 code: 203,
                 face: Some(fi),
                 message: "polygon is degenerate (zero area)".to_string(),
@@ -360,6 +366,7 @@ pub fn validate(solid: &Solid) -> Vec<ValidationError> {
                 };
                 if spread.min(worst) > PLANARITY_TOL {
                     errors.push(ValidationError {
+                        at: None,
                         code: 203,
                         face: Some(fi),
                         message: format!(
@@ -379,6 +386,7 @@ pub fn validate(solid: &Solid) -> Vec<ValidationError> {
 
     if solid.faces.len() < 4 {
         errors.push(ValidationError {
+            at: None,
             code: 301,
             face: None,
             message: format!("shell has {} faces, needs 4", solid.faces.len()),
@@ -409,6 +417,10 @@ pub fn validate(solid: &Solid) -> Vec<ValidationError> {
     }
     for ((a, b), uses) in &edges {
         let (pa, pb) = (coords.get(a), coords.get(b));
+        let mid = match (pa, pb) {
+            (Some(pa), Some(pb)) => Some([(pa.x + pb.x) / 2.0, (pa.y + pb.y) / 2.0]),
+            _ => None,
+        };
         let name = match (pa, pb) {
             (Some(pa), Some(pb)) => format!("{}-{}", fmt_pt(pa), fmt_pt(pb)),
             _ => "?".to_string(),
@@ -418,6 +430,7 @@ pub fn validate(solid: &Solid) -> Vec<ValidationError> {
                 code: 302,
                 face: Some(uses[0].0),
                 message: format!("shell not closed: edge {name} used once"),
+                at: mid,
             }),
             2 => {
                 if uses[0].1 == uses[1].1 {
@@ -428,6 +441,7 @@ pub fn validate(solid: &Solid) -> Vec<ValidationError> {
                             "wrong orientation: edge {name} runs the same way in faces {} and {}",
                             uses[0].0, uses[1].0
                         ),
+                        at: mid,
                     });
                 }
             }
@@ -438,6 +452,7 @@ pub fn validate(solid: &Solid) -> Vec<ValidationError> {
                         code: 302,
                         face: Some(uses[0].0),
                         message: format!("shell not closed: edge {name} used {n} times"),
+                        at: mid,
                     });
                 } else if fwd * 2 != n {
                     errors.push(ValidationError {
@@ -446,12 +461,14 @@ pub fn validate(solid: &Solid) -> Vec<ValidationError> {
                         message: format!(
                             "wrong orientation: edge {name} used {n} times, {fwd} forward"
                         ),
+                        at: mid,
                     });
                 } else {
                     errors.push(ValidationError {
                         code: 303,
                         face: Some(uses[0].0),
                         message: format!("non-manifold: edge {name} used {n} times"),
+                        at: mid,
                     });
                 }
             }
@@ -474,6 +491,7 @@ pub fn validate(solid: &Solid) -> Vec<ValidationError> {
             }
             if let Some(x) = edge_pierces(&solid.faces[i], pj) {
                 errors.push(ValidationError {
+                    at: None,
                     code: 306,
                     face: Some(j),
                     message: format!(
@@ -490,6 +508,7 @@ pub fn validate(solid: &Solid) -> Vec<ValidationError> {
         let v = signed_volume(solid);
         if v <= 0.0 {
             errors.push(ValidationError {
+                at: None,
                 code: 307,
                 face: None,
                 message: format!(

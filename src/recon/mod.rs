@@ -29,6 +29,7 @@ pub mod points;
 pub mod select;
 pub mod solid;
 
+use std::collections::BTreeSet;
 use std::time::{Duration, Instant};
 
 use geo::{Area, Contains, Coord, MapCoords, MultiPolygon};
@@ -365,12 +366,14 @@ fn superstructures(
 /// Relabelling attempts after a failed LoD2.2 extrusion or validation.
 const MAX_REPAIRS: usize = 6;
 
-/// Gives the smallest cell touching one of `spots` (local xy) the plane of the
-/// neighbour it shares the longest boundary with; false when no cell can change.
+/// Gives the smallest cell touching one of `spots` (local xy) and not in `repaired`
+/// the plane of the neighbour it shares the longest boundary with, and adds it to
+/// `repaired`; false when no cell can change.
 fn repair_labels(
     graph: &arrangement::PlanarGraph,
     labels: &mut [usize],
     spots: &[[f64; 2]],
+    repaired: &mut BTreeSet<usize>,
 ) -> bool {
     let adj = select::cell_adjacency(graph);
     let touches = |c: usize| {
@@ -383,7 +386,9 @@ fn repair_labels(
     };
     let mut best: Option<(f64, usize, usize)> = None;
     for c in 0..graph.cells.len() {
-        if !touches(c) {
+        // A cell relabelled once is not relabelled again: the smallest cell at a
+        // fault would otherwise flip between its two neighbours' planes.
+        if repaired.contains(&c) || !touches(c) {
             continue;
         }
         let mut shared: std::collections::BTreeMap<usize, f64> = std::collections::BTreeMap::new();
@@ -413,6 +418,7 @@ fn repair_labels(
     match best {
         Some((_, c, l)) => {
             labels[c] = l;
+            repaired.insert(c);
             true
         }
         None => false,
@@ -509,6 +515,7 @@ fn extrude_with_repairs(
     origin: [f64; 2],
 ) -> Result<Solid, String> {
     let mut first_failure: Option<String> = None;
+    let mut repaired = BTreeSet::new();
     for attempt in 0..=MAX_REPAIRS {
         let outcome = match solid::extrude(&part.graph, &part.labels, planes, ground) {
             Err(e) => {
@@ -525,11 +532,17 @@ fn extrude_with_repairs(
                 if errs.is_empty() {
                     Ok(s)
                 } else {
-                    let spots: Vec<[f64; 2]> = errs[0]
-                        .face
-                        .and_then(|f| s.faces.get(f))
-                        .map(|f| f.exterior.iter().map(|p| [p.x, p.y]).collect())
-                        .unwrap_or_default();
+                    // An edge error names its place (a vertex where four cells meet in
+                    // a checkerboard of heights, say); elsewhere the whole face is the
+                    // place to repair.
+                    let spots: Vec<[f64; 2]> = match errs[0].at {
+                        Some(at) => vec![at],
+                        None => errs[0]
+                            .face
+                            .and_then(|f| s.faces.get(f))
+                            .map(|f| f.exterior.iter().map(|p| [p.x, p.y]).collect())
+                            .unwrap_or_default(),
+                    };
                     let msg = errs
                         .iter()
                         .take(3)
@@ -544,7 +557,9 @@ fn extrude_with_repairs(
             Ok(s) => return Ok(s),
             Err((msg, spots)) => {
                 let first = first_failure.get_or_insert(msg).clone();
-                if attempt == MAX_REPAIRS || !repair_labels(&part.graph, &mut part.labels, &spots) {
+                if attempt == MAX_REPAIRS
+                    || !repair_labels(&part.graph, &mut part.labels, &spots, &mut repaired)
+                {
                     return Err(first);
                 }
             }
