@@ -318,8 +318,10 @@ async fn claim_loop<R: Reconstruct>(
     mut shutdown: Shutdown,
 ) -> Result<(), WorkerError> {
     let cfg = &shared.cfg;
-    // Room for a batch in reconstruction and the next one loading.
-    let capacity = cfg.batch.max(cfg.threads) * 2;
+    // Room for a batch in reconstruction, the next one loading and the results of the
+    // one before waiting for the finisher: with only two, a batch's last buildings
+    // waiting to be stored kept the next claim back and the threads idle.
+    let capacity = cfg.batch.max(cfg.threads) * 3;
     let mut retry = conn::Backoff::new();
     loop {
         if shutdown.is_fired() {
