@@ -84,9 +84,11 @@ pub trait Ground: Sync {
     /// Terrain height at `(x, y)`.
     fn height(&self, x: f64, y: f64) -> f64;
 
-    /// Where the segment `a -> b` crosses a line of the DTM grid, as parameters
-    /// `t` in `(0, 1)`, ascending. Base rings are densified there so that every base
-    /// vertex sits on the bilinear surface and edges between them follow it.
+    /// Where the segment `a -> b` needs a base vertex to follow the terrain, as
+    /// parameters `t` in `(0, 1)`, ascending: for a DTM grid, the crossings of its
+    /// lines that the height profile needs (and chord splits), so that every base
+    /// vertex sits on the bilinear surface and the edges between them stay within the
+    /// chord tolerance of it.
     fn crossings(&self, a: [f64; 2], b: [f64; 2]) -> Vec<f64>;
 }
 

@@ -213,10 +213,10 @@ fn strictly_inside(p: [f64; 2], rings: &[Vec<[f64; 2]>], tol: f64) -> bool {
 fn check_ring(ring: &[Point3<f64>], fi: usize, errors: &mut Vec<ValidationError>) -> bool {
     if ring.len() < 3 {
         errors.push(ValidationError {
-            at: None,
             code: 101,
             face: Some(fi),
             message: format!("ring has {} points, needs 3", ring.len()),
+            at: None,
         });
         return false;
     }
@@ -226,7 +226,6 @@ fn check_ring(ring: &[Point3<f64>], fi: usize, errors: &mut Vec<ValidationError>
         let b = &ring[(i + 1) % ring.len()];
         if (a - b).norm() < DUPLICATE_TOL {
             errors.push(ValidationError {
-                at: None,
                 code: 102,
                 face: Some(fi),
                 message: format!(
@@ -234,6 +233,7 @@ fn check_ring(ring: &[Point3<f64>], fi: usize, errors: &mut Vec<ValidationError>
                     fmt_pt(a),
                     fmt_pt(b)
                 ),
+                at: None,
             });
             ok = false;
         }
@@ -272,7 +272,6 @@ fn check_self_intersection(prep: &Prepared, face: &Face, fi: usize) -> Option<Va
                 let p = rings3d[ri][ii];
                 let q = rings3d[rj][jj];
                 return Some(ValidationError {
-                    at: None,
                     code: 104,
                     face: Some(fi),
                     message: format!(
@@ -280,6 +279,7 @@ fn check_self_intersection(prep: &Prepared, face: &Face, fi: usize) -> Option<Va
                         fmt_pt(&p),
                         fmt_pt(&q)
                     ),
+                    at: None,
                 });
             }
         }
@@ -341,10 +341,10 @@ pub fn validate(solid: &Solid) -> Vec<ValidationError> {
         let prep = if rings_ok { prepare(face) } else { None };
         match &prep {
             None if rings_ok => errors.push(ValidationError {
-                at: None,
                 code: 203,
                 face: Some(fi),
                 message: "polygon is degenerate (zero area)".to_string(),
+                at: None,
             }),
             Some(pr) => {
                 let worst = std::iter::once(&face.exterior)
@@ -366,13 +366,13 @@ pub fn validate(solid: &Solid) -> Vec<ValidationError> {
                 };
                 if spread.min(worst) > PLANARITY_TOL {
                     errors.push(ValidationError {
-                        at: None,
                         code: 203,
                         face: Some(fi),
                         message: format!(
                             "polygon is not planar: a vertex lies {:.4} m off its plane",
                             spread
                         ),
+                        at: None,
                     });
                 }
                 if let Some(e) = check_self_intersection(pr, face, fi) {
@@ -386,10 +386,10 @@ pub fn validate(solid: &Solid) -> Vec<ValidationError> {
 
     if solid.faces.len() < 4 {
         errors.push(ValidationError {
-            at: None,
             code: 301,
             face: None,
             message: format!("shell has {} faces, needs 4", solid.faces.len()),
+            at: None,
         });
         return errors;
     }
@@ -491,13 +491,13 @@ pub fn validate(solid: &Solid) -> Vec<ValidationError> {
             }
             if let Some(x) = edge_pierces(&solid.faces[i], pj) {
                 errors.push(ValidationError {
-                    at: None,
                     code: 306,
                     face: Some(j),
                     message: format!(
                         "shell self-intersects: an edge of face {i} crosses it at {}",
                         fmt_pt(&x)
                     ),
+                    at: None,
                 });
                 break;
             }
@@ -508,12 +508,12 @@ pub fn validate(solid: &Solid) -> Vec<ValidationError> {
         let v = signed_volume(solid);
         if v <= 0.0 {
             errors.push(ValidationError {
-                at: None,
                 code: 307,
                 face: None,
                 message: format!(
                     "wrong orientation: faces point inwards (signed volume {v:.3} m3)"
                 ),
+                at: None,
             });
         }
     }

@@ -1,10 +1,11 @@
-//! [`drape_ring`]: a footprint ring densified where it crosses the ground's grid and
-//! lifted onto the ground, the outline of a base on the terrain (DESIGN.md, section 5).
+//! [`drape_ring`]: a footprint ring densified where the ground needs it and lifted onto
+//! the ground, the outline of a base on the terrain (DESIGN.md, section 5).
 
 use crate::geom::Ground;
 
 /// The open ring `ring` (first vertex not repeated) with a vertex added wherever an edge
-/// crosses the ground's grid ([`Ground::crossings`]), every vertex at the ground height.
+/// needs one to follow the ground ([`Ground::crossings`]), every vertex at the ground
+/// height.
 ///
 /// Vertices come in ring order: each original vertex followed by its edge's crossings.
 /// On [`FlatGround`](crate::geom::FlatGround) this is the ring at one height.
