@@ -110,7 +110,8 @@ struct CpuClock {
 /// USER_HZ: /proc reports CPU time in these ticks, fixed at 100 by the Linux ABI.
 const TICKS_PER_S: f64 = 100.0;
 
-/// utime + stime of a /proc/<pid>/stat line, with its command name.
+/// A /proc/<pid>/stat line's command name, its own CPU seconds (utime + stime) and
+/// those of its waited-for children (cutime + cstime).
 fn proc_cpu(stat: &str) -> Option<(&str, f64, f64)> {
     let (head, rest) = stat.rsplit_once(')')?;
     let comm = head.split_once('(')?.1;
@@ -149,9 +150,9 @@ impl CpuClock {
     }
 }
 
-/// CPU used by the PostgreSQL server processes (backends and background processes)
-/// while it runs: samples every process named `postgres` every 50 ms, so a backend
-/// that exits loses at most its last 50 ms.
+/// CPU used by PostgreSQL (backends and background processes) while it runs: samples
+/// every process named `postgres` on the machine every 50 ms, so a backend that exits
+/// loses at most its last 50 ms (and a second server on the machine would count too).
 struct PostgresCpu {
     stop: Arc<AtomicBool>,
     handle: std::thread::JoinHandle<f64>,
