@@ -708,20 +708,20 @@ pub fn reconstruct(input: &BuildingInput, params: &Params) -> Result<Reconstruct
         min_height_m: params.min_height_m,
         thin_above_density: params.thin_above_density,
     };
-    let ids = points::select(input.points, &sel_cfg, |p| {
-        p.z - input.ground.height(p.x, p.y)
-    });
-    let inside_flag: Vec<bool> = ids
-        .iter()
-        .map(|&i| {
-            let p = &input.points[i];
-            fp.contains(&Coord {
-                x: p.x - origin[0],
-                y: p.y - origin[1],
-            })
+    let above_ground = |p: &LidarPoint| p.z - input.ground.height(p.x, p.y);
+    let in_footprint = |i: usize| {
+        let p = &input.points[i];
+        fp.contains(&Coord {
+            x: p.x - origin[0],
+            y: p.y - origin[1],
         })
-        .collect();
-    let n_inside = inside_flag.iter().filter(|b| **b).count();
+    };
+    let local = |&i: &usize| {
+        let p = &input.points[i];
+        [p.x - origin[0], p.y - origin[1], p.z]
+    };
+    let ids = points::select(input.points, &sel_cfg, above_ground);
+    let n_inside = ids.iter().filter(|&&i| in_footprint(i)).count();
     if n_inside == 0 {
         return Err(ReconError::NoPoints {
             given: input.points.len(),
@@ -733,13 +733,7 @@ pub fn reconstruct(input: &BuildingInput, params: &Params) -> Result<Reconstruct
         .thin_above_density
         .min(params.max_points as f64 / area);
     let ids = points::thin(input.points, ids, density, thin_to);
-    let pts: Vec<[f64; 3]> = ids
-        .iter()
-        .map(|&i| {
-            let p = &input.points[i];
-            [p.x - origin[0], p.y - origin[1], p.z]
-        })
-        .collect();
+    let pts: Vec<[f64; 3]> = ids.iter().map(local).collect();
     let inside: Vec<[f64; 3]> = pts
         .iter()
         .copied()
@@ -748,25 +742,14 @@ pub fn reconstruct(input: &BuildingInput, params: &Params) -> Result<Reconstruct
     let eff_density = (inside.len() as f64 / area).max(1e-6);
     // Ground evidence inside the footprint (yards, passages), thinned like the roof
     // evidence; it only feeds the no-roof label.
-    let ground_ids: Vec<usize> = points::ground_evidence(input.points, &sel_cfg, |p| {
-        p.z - input.ground.height(p.x, p.y)
-    })
-    .into_iter()
-    .filter(|&i| {
-        let p = &input.points[i];
-        fp.contains(&Coord {
-            x: p.x - origin[0],
-            y: p.y - origin[1],
-        })
-    })
-    .collect();
+    let ground_ids: Vec<usize> = points::ground_evidence(input.points, &sel_cfg, above_ground)
+        .into_iter()
+        .filter(|&i| in_footprint(i))
+        .collect();
     let ground_density = ground_ids.len() as f64 / area;
     let ground_pts: Vec<[f64; 3]> = points::thin(input.points, ground_ids, ground_density, thin_to)
         .iter()
-        .map(|&i| {
-            let p = &input.points[i];
-            [p.x - origin[0], p.y - origin[1], p.z]
-        })
+        .map(local)
         .collect();
     let return_density = (inside.len() + ground_pts.len()) as f64 / area;
     let open_cfg = select::OpenConfig {
