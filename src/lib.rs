@@ -10,17 +10,20 @@
 //!   ground from points.
 //! - [`io`]: file formats (LAS/LAZ, GeoJSON/GeoPackage footprints, GeoTIFF,
 //!   CityJSON and OBJ writers).
+//! - [`params`]: the job parameters ([`params::JobParams`]), their keys and the one-line
+//!   refusals of bad ones.
 //! - [`db`]: tokio-postgres: connection, migrations, the job queue, loading inputs and
 //!   storing models. The only module that knows SQL.
 //! - [`worker`]: the claim -> reconstruct -> store loop, leases, heartbeats, shutdown.
 //! - [`cli`]: one file per subcommand, turning flags into configuration.
 //!
-//! Dependencies point one way: `cli -> worker/db/io -> recon/terrain -> geom`.
+//! Dependencies point one way: `cli -> worker/db/io -> params -> recon/terrain -> geom`.
 
 pub mod cli;
 pub mod db;
 pub mod geom;
 pub mod io;
+pub mod params;
 pub mod recon;
 pub mod synth;
 pub mod terrain;

@@ -221,7 +221,8 @@ async fn a_permanent_failure_ends_failed_at_once() {
     assert_eq!((s.failed, s.pending, s.running), (1, 0, 0));
     assert_eq!(
         s.top_errors,
-        vec![("footprint 1: no points".to_string(), 1)]
+        vec![("no points".to_string(), 1)],
+        "the footprint id is taken out"
     );
 }
 

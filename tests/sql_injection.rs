@@ -119,7 +119,7 @@ async fn injection_through_every_sql_option_changes_nothing() {
         (vec!["reprocess", "--bbox", "0,0,1,1); DROP TABLE tetto.job; --"], false),
         (
             vec!["reprocess", "--failed", "--params", "{\"recon\": {\"knn\": \"10'); DROP TABLE tetto.job; --\"}}"],
-            true,
+            false,
         ),
         (vec!["reprocess", "--failed", "--params", "'); DROP TABLE tetto.job; --"], false),
         (vec!["status", "--errors", "5; DROP TABLE tetto.job"], false),

@@ -316,10 +316,7 @@ async fn a_footprint_without_points_fails_at_once_and_status_reports_it() {
         ),
         (Some(3), Some(1), Some(0))
     );
-    assert_eq!(
-        v["top_errors"][0][0],
-        format!("footprint {none}: no points")
-    );
+    assert_eq!(v["top_errors"][0][0], "no points");
     assert_eq!(v["top_errors"][0][1], 1);
     let text = db.tetto(&["status"]);
     let text = String::from_utf8_lossy(&text.stdout);
@@ -497,7 +494,7 @@ async fn editing_a_footprint_or_reprocessing_rebuilds_its_building() {
         "--bbox",
         "85039,447000,85041,447008",
         "--params",
-        r#"{"k": 1}"#,
+        r#"{"recon": {"smoothness": 0.07}}"#,
     ]);
     assert_eq!(
         String::from_utf8_lossy(&out.stdout).trim(),

@@ -18,7 +18,9 @@ use crate::db::inputs::BuildingInputs;
 use crate::db::queue;
 use crate::db::store::{BuildingAttrs, BuildingModel, Lod};
 use crate::db::DbTarget;
-use crate::worker::{self, extrude, JobError, Reconstruct, WorkConfig};
+use crate::geom::prism::prism;
+use crate::params::JobParams;
+use crate::worker::{self, JobError, Reconstruct, WorkConfig};
 
 #[derive(Debug, Subcommand)]
 pub(crate) enum BenchCommand {
@@ -57,9 +59,9 @@ impl Reconstruct for NoopPrism {
     fn reconstruct(
         &self,
         input: &BuildingInputs,
-        _params: &serde_json::Value,
+        _params: &JobParams,
     ) -> Result<BuildingModel, JobError> {
-        let solid = extrude::extrude(&input.footprint, 0.0, 10.0).map_err(JobError::Permanent)?;
+        let solid = prism(&input.footprint, 0.0, 10.0).map_err(JobError::Permanent)?;
         Ok(BuildingModel::new(
             Lod::Lod12,
             solid,

@@ -1,4 +1,5 @@
-//! `tetto reprocess`: queue footprints again, optionally with new parameters.
+//! `tetto reprocess`: queue footprints again, optionally with new parameters. Bad
+//! parameters are refused before anything is queued (here, and again by the database).
 
 use std::process::ExitCode;
 
@@ -6,12 +7,13 @@ use anyhow::Context;
 use clap::Args;
 
 use super::{runtime, Global};
-use crate::db::queue::Selection;
+use crate::db::queue::{ReprocessError, Selection};
 
 #[derive(Debug, Args)]
 #[command(group(clap::ArgGroup::new("which").required(true).args(["ids", "bbox", "failed", "all"])))]
 pub(crate) struct ReprocessArgs {
-    /// Footprint ids, comma separated.
+    /// Footprint ids, comma separated. If any of them has no footprint, nothing is
+    /// queued and the missing ids are named.
     #[arg(long, value_delimiter = ',', value_name = "ID,...")]
     ids: Vec<i64>,
     /// Every footprint intersecting this box, in the database's SRID.
@@ -23,7 +25,12 @@ pub(crate) struct ReprocessArgs {
     /// Every footprint.
     #[arg(long)]
     all: bool,
-    /// New reconstruction parameters (a JSON object) for the queued jobs.
+    /// New job parameters for the queued jobs: a JSON object overriding defaults, e.g.
+    /// '{"base_mode":"flat-min","recon":{"plane_epsilon_m":0.15}}'. `base_mode` is
+    /// terrain, flat-min or flat-percentile; `recon` takes the fields of the
+    /// reconstruction parameters (docs/DESIGN.md section 4). An unknown key or a bad
+    /// value is refused, naming the key, and nothing is queued. Without it each job keeps
+    /// its own parameters.
     #[arg(long, value_name = "JSON")]
     params: Option<String>,
 }
@@ -47,14 +54,19 @@ pub(crate) fn run(global: &Global, args: ReprocessArgs) -> anyhow::Result<ExitCo
         .transpose()
         .context("--params is not valid JSON")?;
     if let Some(p) = &params {
-        anyhow::ensure!(p.is_object(), "--params must be a JSON object");
+        crate::params::check(p)?;
     }
     let target = global.target()?;
     runtime()?.block_on(async {
         let client = target.connect().await?;
-        let n = crate::db::queue::reprocess(&client, &what, params.as_ref())
-            .await
-            .with_context(|| format!("reprocessing on {target}"))?;
+        let n = match crate::db::queue::reprocess(&client, &what, params.as_ref()).await {
+            Ok(n) => n,
+            // The database's reason is the whole story (ids that do not exist).
+            Err(ReprocessError::Refused(why)) => anyhow::bail!(why),
+            Err(ReprocessError::Db(e)) => {
+                return Err(e).with_context(|| format!("reprocessing on {target}"))
+            }
+        };
         tracing::info!(queued = n, "footprints queued");
         println!("{n}");
         Ok(ExitCode::SUCCESS)

@@ -13,7 +13,8 @@ pub(crate) struct StatusArgs {
     /// Print one JSON object instead of text.
     #[arg(long)]
     json: bool,
-    /// How many distinct failure reasons to show.
+    /// How many distinct failure reasons to show (footprint ids taken out, so one cause
+    /// is one line with its count).
     #[arg(long, value_name = "N", default_value_t = 5)]
     errors: usize,
 }

@@ -33,6 +33,10 @@ const MIGRATIONS: &[(&str, &str)] = &[
         "V5__building_open_area",
         include_str!("../../migrations/V5__building_open_area.sql"),
     ),
+    (
+        "V6__job_params",
+        include_str!("../../migrations/V6__job_params.sql"),
+    ),
 ];
 
 /// `pg_advisory_lock` key for migrations (any constant shared by all tetto processes).

@@ -10,11 +10,12 @@
 //! was rescued or requeued can never overwrite newer work (fencing). Completion lives in
 //! [`super::store::finish`], where it shares a transaction with the model write.
 //!
-//! Callers: `worker` (the claim loop, the heartbeat/rescue tick, shutdown) and the
-//! `status` command.
+//! Callers: `worker` (the claim loop, the heartbeat/rescue tick, the listener, shutdown)
+//! and the `status` and `reprocess` commands.
 
 use std::time::Duration;
 
+use tokio_postgres::error::SqlState;
 use tokio_postgres::types::{ToSql, Type};
 use tokio_postgres::Client;
 
@@ -32,6 +33,8 @@ const JOB_REPROCESS_IDS: &str = include_str!("../../sql/job_reprocess_ids.sql");
 const JOB_REPROCESS_BBOX: &str = include_str!("../../sql/job_reprocess_bbox.sql");
 const JOB_REPROCESS_FAILED: &str = include_str!("../../sql/job_reprocess_failed.sql");
 const JOB_REPROCESS_ALL: &str = include_str!("../../sql/job_reprocess_all.sql");
+const JOB_LISTEN: &str = include_str!("../../sql/job_listen.sql");
+const BUILDING_NOTIFY_STORED: &str = include_str!("../../sql/building_notify_stored.sql");
 
 /// The channel `tetto.queue_footprints` notifies when jobs become pending.
 pub const CHANNEL: &str = "tetto_jobs";
@@ -96,7 +99,8 @@ pub struct QueueStatus {
     pub failed: i64,
     /// Jobs completed in the last minute.
     pub done_last_minute: i64,
-    /// The commonest reasons of failed jobs, with how many jobs have each.
+    /// The commonest reasons of failed jobs (footprint ids taken out), with how many
+    /// jobs have each.
     pub top_errors: Vec<(String, i64)>,
 }
 
@@ -341,13 +345,25 @@ pub enum Selection {
     All,
 }
 
-/// Queues footprints again through `tetto.reprocess*`, optionally with new parameters;
-/// returns how many jobs were made pending.
+/// Why `tetto.reprocess*` queued nothing.
+#[derive(Debug, thiserror::Error)]
+pub enum ReprocessError {
+    /// The database refused the request (bad parameters, footprints that do not
+    /// exist): its one-line reason.
+    #[error("{0}")]
+    Refused(String),
+    #[error(transparent)]
+    Db(#[from] DbError),
+}
+
+/// Queues footprints again through `tetto.reprocess*`, optionally with new parameters
+/// (overrides, checked by the database against `tetto.job_param_key`); returns how many
+/// jobs were made pending. Ids that do not exist refuse the whole request.
 pub async fn reprocess(
     client: &Client,
     what: &Selection,
     params: Option<&serde_json::Value>,
-) -> Result<i32, DbError> {
+) -> Result<i32, ReprocessError> {
     let p = (&params as &(dyn ToSql + Sync), Type::JSONB);
     let row = match what {
         Selection::Ids(ids) => {
@@ -373,8 +389,30 @@ pub async fn reprocess(
         Selection::Failed => client.query_typed_one(JOB_REPROCESS_FAILED, &[p]).await,
         Selection::All => client.query_typed_one(JOB_REPROCESS_ALL, &[p]).await,
     }
-    .map_err(DbError::query("queueing footprints again"))?;
+    .map_err(|e| match e.as_db_error() {
+        Some(d) if *d.code() == SqlState::INVALID_PARAMETER_VALUE => {
+            ReprocessError::Refused(d.message().to_string())
+        }
+        _ => DbError::query("queueing footprints again")(e).into(),
+    })?;
     Ok(row.get(0))
+}
+
+/// Subscribes this session to [`CHANNEL`]; notifications arrive through the
+/// connection's `poll_message`.
+pub async fn listen(client: &Client) -> Result<(), DbError> {
+    client
+        .batch_execute(JOB_LISTEN)
+        .await
+        .map_err(DbError::query(format!("listening on {CHANNEL}")))
+}
+
+/// Tells QGIS layers that refresh on notification that buildings were stored.
+pub async fn notify_stored(client: &Client) -> Result<(), DbError> {
+    client
+        .batch_execute(BUILDING_NOTIFY_STORED)
+        .await
+        .map_err(DbError::query("notifying qgis"))
 }
 
 /// The backoff before retry number `attempt + 1`: `base * 2^(attempt-1)`, capped, then
@@ -406,6 +444,13 @@ mod tests {
         assert_ne!(a, b);
         let pid = std::process::id().to_string();
         assert_eq!(a.split(':').nth(1), Some(pid.as_str()));
+    }
+
+    #[test]
+    fn the_listen_statement_names_the_channel() {
+        assert!(JOB_LISTEN
+            .trim_end()
+            .ends_with(&format!("LISTEN {CHANNEL}")));
     }
 
     #[test]

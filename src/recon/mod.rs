@@ -44,7 +44,7 @@ use solid::LocalGround;
 
 /// Reconstruction parameters. Defaults suit AHN-like clouds (8-20 pts/m2);
 /// the point-count thresholds scale with the measured density.
-#[derive(Debug, Clone, PartialEq, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Params {
     /// Unclassified returns count as roof only this far above the ground, m.

@@ -8,12 +8,15 @@
 //! - [`dtm_from_points`]: ground points -> Delaunay TIN -> grid.
 //! - [`drape_ring`]: a footprint ring densified at the grid crossings and lifted onto
 //!   the ground, the outline of a base.
+//! - [`building_ground`]: the ground one building stands on (DTM, else ground points,
+//!   else its lowest point), and [`flatten`] for the flat [`BaseMode`]s.
 //! - [`classify_ground`]: a progressive morphological filter for clouds without a ground
 //!   class.
 //!
 //! Everything here is pure and deterministic; `db` and `io` supply the rasters and points.
 
 mod base;
+mod building_ground;
 mod fill;
 mod ground_filter;
 mod mosaic;
@@ -21,6 +24,7 @@ mod points;
 mod tin;
 
 pub use base::drape_ring;
+pub use building_ground::{building_ground, flatten, BaseMode, BuildingGround, GroundSource};
 pub use fill::{fill_nodata, FillReport};
 pub use ground_filter::{classify_ground, GroundFilterConfig};
 pub use mosaic::{DtmMosaic, DEFAULT_CHORD_TOLERANCE_M};

@@ -14,7 +14,7 @@ use tokio_postgres::{AsyncMessage, NoTls};
 use super::conn::Backoff;
 use super::shutdown::Shutdown;
 use super::Shared;
-use crate::db::queue::CHANNEL;
+use crate::db::queue::{self, CHANNEL};
 use crate::db::DbTarget;
 
 pub(crate) async fn listen(target: DbTarget, shared: Arc<Shared>, mut stop: Shutdown) {
@@ -44,7 +44,7 @@ pub(crate) async fn listen(target: DbTarget, shared: Arc<Shared>, mut stop: Shut
                         }
                     }
                 });
-                match client.batch_execute(&format!("LISTEN {CHANNEL}")).await {
+                match queue::listen(&client).await {
                     Ok(()) => {
                         backoff.reset();
                         tracing::debug!("listening on {CHANNEL}");

@@ -22,7 +22,6 @@
 //! Reconstruction runs outside any transaction.
 
 mod conn;
-pub mod extrude;
 mod listen;
 pub mod lod22;
 pub mod metrics;
@@ -35,7 +34,6 @@ use std::sync::atomic::Ordering;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use sha2::{Digest, Sha256};
 use tokio::sync::{mpsc, Notify, OwnedSemaphorePermit, Semaphore};
 use tracing::Instrument;
 
@@ -43,8 +41,8 @@ use crate::db::inputs::{self, BuildingInputs};
 use crate::db::queue::{self, Claim, FailOutcome, Failure, Lease};
 use crate::db::store::{self, BuildingModel, Finished};
 use crate::db::{DbError, DbTarget};
+use crate::params::JobParams;
 
-pub use extrude::Lod12Extrusion;
 pub use lod22::Lod22;
 pub use shutdown::Shutdown;
 
@@ -54,7 +52,7 @@ pub trait Reconstruct: Send + Sync + 'static {
     fn reconstruct(
         &self,
         input: &BuildingInputs,
-        params: &serde_json::Value,
+        params: &JobParams,
     ) -> Result<BuildingModel, JobError>;
 }
 
@@ -557,11 +555,16 @@ async fn building<R: Reconstruct>(
         },
         _ = shutdown.wait() => return Outcome::Release(claim.lease),
     };
-    let params = claim
-        .params
-        .clone()
-        .unwrap_or_else(|| serde_json::Value::Object(Default::default()));
-    let params_hash = params_hash(&params);
+    // Parameters were checked when queued; rows written around `tetto.reprocess*`
+    // (an UPDATE of tetto.job) are checked here.
+    let params = match JobParams::from_overrides(claim.params.as_ref()) {
+        Ok(p) => p,
+        Err(e) => {
+            let err = JobError::Permanent(format!("footprint {}: {e}", claim.lease.footprint_id));
+            return Outcome::Failed(failure(&shared, &claim, &err));
+        }
+    };
+    let params_hash = params.hash();
     let points = input.points.len();
     let limit = shared.cfg.building_timeout;
     let inner_span = span.clone();
@@ -633,12 +636,6 @@ fn panic_message(p: &Box<dyn std::any::Any + Send>) -> String {
     } else {
         "non-string panic payload".to_string()
     }
-}
-
-/// Short, stable hash of the reconstruction parameters (keys are sorted by serde_json).
-pub fn params_hash(params: &serde_json::Value) -> String {
-    let digest = Sha256::digest(params.to_string().as_bytes());
-    hex::encode(&digest[..8])
 }
 
 /// Most outcomes written in one finish transaction.
@@ -743,7 +740,7 @@ async fn write_group(
     let report = store::finish(client, shared.srid, &done, &failures).await?;
     if !report.stored.is_empty() {
         // QGIS layers with "refresh on notification" redraw as buildings arrive.
-        if let Err(e) = client.batch_execute("NOTIFY qgis").await {
+        if let Err(e) = queue::notify_stored(client).await {
             tracing::debug!(error = %e, "NOTIFY qgis failed");
         }
     }

@@ -13,6 +13,7 @@ use std::time::Duration;
 use super::{JobError, Reconstruct};
 use crate::db::inputs::BuildingInputs;
 use crate::db::store::BuildingModel;
+use crate::params::JobParams;
 
 /// The environment variable that enables the hooks.
 pub const ENV: &str = "TETTO_TEST_HOOKS";
@@ -53,7 +54,7 @@ impl<R: Reconstruct> Reconstruct for TestHooks<R> {
     fn reconstruct(
         &self,
         input: &BuildingInputs,
-        params: &serde_json::Value,
+        params: &JobParams,
     ) -> Result<BuildingModel, JobError> {
         std::thread::sleep(self.sleep);
         if self.attrs {

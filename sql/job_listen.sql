@@ -1,0 +1,3 @@
+-- job_listen: wake this session when jobs become pending (tetto.queue_footprints
+-- notifies the channel; the name is db::queue::CHANNEL).
+LISTEN tetto_jobs
