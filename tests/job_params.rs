@@ -246,12 +246,17 @@ async fn valid_params_queue_and_missing_ids_are_named_and_queue_nothing() {
     );
     assert_eq!(jobs(&c).await, before, "no job changed state");
 
-    let out = db.tetto(&[
-        "reprocess",
-        "--all",
-        "--params",
-        r#"{"base_mode":"flat-min","recon":{"plane_epsilon_m":0.15}}"#,
-    ]);
+    let out = common::tetto_cmd()
+        .env("DATABASE_URL", &db.url)
+        .env("RUST_LOG", "info")
+        .args([
+            "reprocess",
+            "--all",
+            "--params",
+            r#"{"base_mode":"flat-min","recon":{"plane_epsilon_m":0.15}}"#,
+        ])
+        .output()
+        .unwrap();
     assert!(out.status.success(), "{}", output_text(&out));
     assert_eq!(String::from_utf8_lossy(&out.stdout).trim(), "160");
     // Logs to a pipe are plain text.

@@ -337,7 +337,8 @@ async fn a_footprint_without_points_fails_at_once_and_status_reports_it() {
 
 async fn listening(c: &tokio_postgres::Client) -> i64 {
     c.query_one(
-        "SELECT count(*) FROM pg_stat_activity WHERE datname = current_database() AND query = 'LISTEN tetto_jobs'",
+        // sql/job_listen.sql goes out with its header comment.
+        "SELECT count(*) FROM pg_stat_activity WHERE datname = current_database() AND query LIKE '%LISTEN tetto_jobs%' AND pid <> pg_backend_pid()",
         &[],
     )
     .await
