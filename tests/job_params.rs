@@ -305,3 +305,40 @@ async fn status_groups_errors_that_differ_only_by_footprint_id() {
         "{text}"
     );
 }
+
+#[tokio::test]
+async fn a_job_whose_stored_params_do_not_fit_fails_with_the_same_line() {
+    let db = TestDb::migrated(28992).await;
+    let c = db.connect().await;
+    let ids = q::seed(&c, 2, "{}", true).await;
+    // Around the checks: a plain UPDATE of the job row.
+    c.execute(
+        "UPDATE tetto.job SET params = '{\"recon\": {\"knn\": \"ten\"}}' WHERE footprint_id = $1",
+        &[&ids[0]],
+    )
+    .await
+    .unwrap();
+    let out = db.tetto(&["work", "--until-empty"]);
+    assert!(out.status.success(), "{}", output_text(&out));
+    let rows = c
+        .query(
+            "SELECT state::text, coalesce(last_error, '') FROM tetto.job ORDER BY footprint_id",
+            &[],
+        )
+        .await
+        .unwrap();
+    let got: Vec<(String, String)> = rows.iter().map(|r| (r.get(0), r.get(1))).collect();
+    assert_eq!(
+        got,
+        [
+            (
+                "failed".to_string(),
+                format!(
+                    r#"footprint {}: job parameters: recon.knn must be a whole number from 1 to 2147483647, got "ten""#,
+                    ids[0]
+                )
+            ),
+            ("done".to_string(), String::new()),
+        ]
+    );
+}
