@@ -2,15 +2,15 @@
 //! rows turned into [`ExportBuilding`]s one at a time so memory stays bounded.
 
 use futures_util::{pin_mut, TryStreamExt};
-use nalgebra::{Point3, Vector3};
 use tokio_postgres::types::ToSql;
 use tokio_postgres::Client;
 
 use super::DbError;
+use crate::geom::model::{kind_by_normal, ExportBuilding};
 use crate::geom::{wkb, Face, Solid, SurfaceKind};
-use crate::io::cityjson::ExportBuilding;
 
 const BUILDING_EXPORT: &str = include_str!("../../sql/building_export.sql");
+const SPATIAL_REF_SYS_HAS: &str = include_str!("../../sql/spatial_ref_sys_has.sql");
 
 /// Which buildings to export.
 #[derive(Debug, Clone, Default)]
@@ -56,10 +56,7 @@ pub async fn for_each_building(
         .map_err(DbError::query("starting the export"))?;
     if let Some((_, srid)) = filter.bbox {
         let known: bool = tx
-            .query_one(
-                "SELECT EXISTS (SELECT 1 FROM spatial_ref_sys WHERE srid = $1)",
-                &[&srid],
-            )
+            .query_one(SPATIAL_REF_SYS_HAS, &[&srid])
             .await
             .map_err(DbError::query("checking the bbox SRID"))?
             .get(0);
@@ -139,37 +136,14 @@ pub fn solid_from_wkb(bytes: &[u8]) -> Result<Solid, wkb::WkbError> {
                 }
             }
             let mut it = rings.into_iter();
-            let exterior = it.next()?;
-            let kind = kind_of(&exterior);
-            Some(Face {
-                kind,
-                exterior,
+            let mut face = Face {
+                kind: SurfaceKind::Wall,
+                exterior: it.next()?,
                 interiors: it.collect(),
-            })
+            };
+            face.kind = kind_by_normal(&face);
+            Some(face)
         })
         .collect();
     Ok(Solid { faces })
-}
-
-fn kind_of(ring: &[Point3<f64>]) -> SurfaceKind {
-    // Newell's normal: robust for any simple ring.
-    let mut n = Vector3::<f64>::zeros();
-    for (i, a) in ring.iter().enumerate() {
-        let b = ring[(i + 1) % ring.len()];
-        n.x += (a.y - b.y) * (a.z + b.z);
-        n.y += (a.z - b.z) * (a.x + b.x);
-        n.z += (a.x - b.x) * (a.y + b.y);
-    }
-    let len = n.norm();
-    if len == 0.0 {
-        return SurfaceKind::Wall;
-    }
-    let nz = n.z / len;
-    if nz > 0.1 {
-        SurfaceKind::Roof
-    } else if nz < -0.1 {
-        SurfaceKind::Ground
-    } else {
-        SurfaceKind::Wall
-    }
 }

@@ -5,81 +5,22 @@
 //! Geometries go to PostGIS as EWKB with their SRID ([`crate::geom::wkb`]): the best
 //! solid as MultiPolygonZ, each face as PolygonZ. Callers: `worker` (finishing a batch).
 
-use nalgebra::{Point3, Vector3};
 use tokio_postgres::types::{ToSql, Type};
 use tokio_postgres::Client;
 
 use super::queue::{fail_outcomes, fail_params, FailOutcome, Failure, Lease, JOB_FAIL};
 use super::DbError;
+use crate::geom::model::{face_attributes, FaceAttributes};
 use crate::geom::wkb::{face_to_ewkb, faces_to_ewkb};
-use crate::geom::{Face, Solid, SurfaceKind};
+use crate::geom::Solid;
 
 const BUILDING_STORE: &str = include_str!("../../sql/building_store.sql");
 
 /// The version written to `building.tetto_version`.
 pub const TETTO_VERSION: &str = env!("CARGO_PKG_VERSION");
 
-/// Below this slope (degrees) a face is horizontal and has no azimuth.
-const FLAT_SLOPE_DEG: f64 = 0.1;
-
 /// The level of detail of a model; `as_str` is how `building.lod` spells it.
 pub use crate::recon::Lod;
-
-/// Area, slope and azimuth of one face, as `tetto.surface` stores them.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SurfaceAttrs {
-    pub kind: SurfaceKind,
-    /// m2, holes subtracted.
-    pub area: f64,
-    /// Degrees from horizontal, 0..=90.
-    pub slope: f64,
-    /// Degrees clockwise from north of the downhill (outward) direction; `None` when
-    /// the face is horizontal.
-    pub azimuth: Option<f64>,
-}
-
-impl SurfaceAttrs {
-    /// Measures a planar face (Newell's normal, so any simple ring works).
-    pub fn of(face: &Face) -> SurfaceAttrs {
-        let n = newell(&face.exterior);
-        let holes: f64 = face.interiors.iter().map(|r| newell(r).norm() / 2.0).sum();
-        let len = n.norm();
-        let area = (len / 2.0 - holes).max(0.0);
-        let (slope, azimuth) = if len > 0.0 {
-            let u = n / len;
-            let slope = u.z.abs().clamp(0.0, 1.0).acos().to_degrees();
-            let az = (slope >= FLAT_SLOPE_DEG).then(|| {
-                let a = u.x.atan2(u.y).to_degrees();
-                if a < 0.0 {
-                    a + 360.0
-                } else {
-                    a
-                }
-            });
-            (slope, az)
-        } else {
-            (0.0, None)
-        };
-        SurfaceAttrs {
-            kind: face.kind,
-            area,
-            slope,
-            azimuth,
-        }
-    }
-}
-
-/// Twice the area vector of a ring (Newell's method).
-fn newell(ring: &[Point3<f64>]) -> Vector3<f64> {
-    let mut n = Vector3::zeros();
-    for (i, a) in ring.iter().enumerate() {
-        let b = &ring[(i + 1) % ring.len()];
-        n.x += (a.y - b.y) * (a.z + b.z);
-        n.y += (a.z - b.z) * (a.x + b.x);
-        n.z += (a.x - b.x) * (a.y + b.y);
-    }
-    n
-}
 
 /// The attribute columns of `tetto.building` a reconstructor fills in; `None` is NULL.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -130,14 +71,14 @@ pub struct BuildingModel {
     pub lod13: Option<Solid>,
     pub lod22: Option<Solid>,
     /// One per face of `solid`, same order.
-    pub surfaces: Vec<SurfaceAttrs>,
+    pub surfaces: Vec<FaceAttributes>,
     pub attrs: BuildingAttrs,
 }
 
 impl BuildingModel {
     /// A model whose best (and only) solid is `solid` at `lod`; surfaces are measured.
     pub fn new(lod: Lod, solid: Solid, attrs: BuildingAttrs) -> BuildingModel {
-        let surfaces = solid.faces.iter().map(SurfaceAttrs::of).collect();
+        let surfaces = solid.faces.iter().map(face_attributes).collect();
         let mut m = BuildingModel {
             lod,
             solid: solid.clone(),
@@ -439,8 +380,8 @@ impl SurfaceColumns {
                 c.kind.push(face.kind.as_str());
                 c.geom.push(face_to_ewkb(face, Some(srid)));
                 c.area.push(s.area);
-                c.slope.push(s.slope);
-                c.azimuth.push(s.azimuth);
+                c.slope.push(s.slope_deg);
+                c.azimuth.push(s.azimuth_deg);
             }
         }
         c
@@ -468,6 +409,8 @@ fn int_array_literal(v: &[i32]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geom::{Face, SurfaceKind};
+    use nalgebra::Point3;
 
     fn face(kind: SurfaceKind, pts: &[[f64; 3]]) -> Face {
         Face {
@@ -475,52 +418,6 @@ mod tests {
             exterior: pts.iter().map(|p| Point3::new(p[0], p[1], p[2])).collect(),
             interiors: Vec::new(),
         }
-    }
-
-    #[test]
-    fn a_south_facing_roof_has_its_slope_and_azimuth() {
-        // Rises northwards by 1 m over 1 m: 45 degrees, downhill towards the south.
-        let f = face(
-            SurfaceKind::Roof,
-            &[
-                [0.0, 0.0, 0.0],
-                [2.0, 0.0, 0.0],
-                [2.0, 1.0, 1.0],
-                [0.0, 1.0, 1.0],
-            ],
-        );
-        let s = SurfaceAttrs::of(&f);
-        assert!((s.area - 2.0 * 2f64.sqrt()).abs() < 1e-9, "{s:?}");
-        assert!((s.slope - 45.0).abs() < 1e-9, "{s:?}");
-        assert!((s.azimuth.unwrap() - 180.0).abs() < 1e-9, "{s:?}");
-    }
-
-    #[test]
-    fn a_flat_face_has_no_azimuth_and_holes_reduce_its_area() {
-        let mut f = face(
-            SurfaceKind::Ground,
-            &[
-                [0.0, 0.0, 5.0],
-                [0.0, 4.0, 5.0],
-                [4.0, 4.0, 5.0],
-                [4.0, 0.0, 5.0],
-            ],
-        );
-        f.interiors.push(
-            [
-                [1.0, 1.0, 5.0],
-                [2.0, 1.0, 5.0],
-                [2.0, 2.0, 5.0],
-                [1.0, 2.0, 5.0],
-            ]
-            .iter()
-            .map(|p| Point3::new(p[0], p[1], p[2]))
-            .collect(),
-        );
-        let s = SurfaceAttrs::of(&f);
-        assert_eq!(s.azimuth, None);
-        assert!(s.slope.abs() < 1e-9);
-        assert!((s.area - 15.0).abs() < 1e-9);
     }
 
     #[test]

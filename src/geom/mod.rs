@@ -5,6 +5,7 @@
 //! types, so none of them needs to know the others.
 
 pub mod footprint_index;
+pub mod model;
 pub mod raster;
 pub mod validate;
 pub mod wkb;

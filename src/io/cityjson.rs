@@ -4,8 +4,8 @@
 //! write one `Building` per footprint: the footprint as LoD0 `MultiSurface` at the
 //! ground height, then one `Solid` per LoD (`"1.2"`, `"1.3"`, `"2.2"`, ...) with
 //! semantic surfaces (`RoofSurface`, `WallSurface`, `GroundSurface`; a face with
-//! [`FaceAttributes`] gets its own surface object carrying them, as the 3D BAG does
-//! for roof slope and azimuth). The CityObject id is the footprint reference; the
+//! measured [`FaceAttributes`] gets its own surface object carrying its `slope`,
+//! `azimuth` and `area`, as the 3D BAG does for roof slope and azimuth). The CityObject id is the footprint reference; the
 //! attributes are the building's plus `tetto_id`.
 //!
 //! Vertices are integers under `transform` (`scale` given, `translate` the floored
@@ -34,39 +34,12 @@ use std::io::{BufReader, BufWriter, Read, Seek, SeekFrom, Write};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use geo::{BoundingRect, MultiPolygon};
+use geo::BoundingRect;
 use nalgebra::Point3;
 use serde_json::{json, Map, Value};
 
-use crate::geom::{Solid, SurfaceKind};
-
-/// A building as the exporters see it: the footprint, its ground height and the
-/// solids reconstructed for it.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ExportBuilding {
-    /// `tetto.footprint.id`.
-    pub id: i64,
-    /// `tetto.footprint.ref`, the CityObject id. Unique within a file.
-    pub reference: String,
-    pub footprint: MultiPolygon<f64>,
-    /// Height of the LoD0 footprint surface.
-    pub ground_z: f64,
-    /// `(lod, solid)`, e.g. `("2.2", solid)`, in output order.
-    pub lods: Vec<(String, Solid)>,
-    pub attributes: Map<String, Value>,
-    /// Optional attributes of single faces (e.g. roof slope and azimuth).
-    pub face_attributes: Vec<FaceAttributes>,
-}
-
-/// Attributes of one face of one LoD's solid.
-#[derive(Debug, Clone, PartialEq)]
-pub struct FaceAttributes {
-    /// The LoD as in [`ExportBuilding::lods`].
-    pub lod: String,
-    /// Index into that solid's faces.
-    pub face: usize,
-    pub attributes: Map<String, Value>,
-}
+use crate::geom::model::{ExportBuilding, FaceAttributes};
+use crate::geom::SurfaceKind;
 
 /// What went wrong writing CityJSON.
 #[derive(Debug, thiserror::Error)]
@@ -148,6 +121,19 @@ fn reference_system(epsg: Option<u32>) -> Option<String> {
 /// Where a building's vertices go: returns the index of a quantized vertex.
 trait VertexSink {
     fn index(&mut self, v: [i64; 3]) -> Result<usize, CityJsonError>;
+}
+
+/// The semantic surface object of a measured face: its type and measurements, under
+/// `tetto.surface`'s column names.
+fn measured_surface(a: &FaceAttributes) -> Value {
+    let mut s = Map::new();
+    s.insert("type".into(), Value::from(a.kind.as_str()));
+    s.insert("area".into(), Value::from(a.area));
+    s.insert("slope".into(), Value::from(a.slope_deg));
+    if let Some(az) = a.azimuth_deg {
+        s.insert("azimuth".into(), Value::from(az));
+    }
+    Value::Object(s)
 }
 
 /// Builds a building's CityObject, asking `sink` for vertex indices.
@@ -232,9 +218,7 @@ fn city_object(
                 .find(|a| a.lod == *lod && a.face == fi);
             let slot = match own {
                 Some(a) => {
-                    let mut s = a.attributes.clone();
-                    s.insert("type".into(), Value::from(face.kind.as_str()));
-                    surfaces.push(Value::Object(s));
+                    surfaces.push(measured_surface(&a.attributes));
                     surfaces.len() - 1
                 }
                 None => {
@@ -554,8 +538,10 @@ impl<W: Write> CityJsonSeqWriter<W> {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use crate::geom::Face;
+    use crate::geom::model::LodFaceAttributes;
+    use crate::geom::{Face, Solid};
     use geo::polygon;
+    use geo::MultiPolygon;
     use std::path::Path;
 
     fn p(x: f64, y: f64, z: f64) -> Point3<f64> {
@@ -665,11 +651,10 @@ pub(crate) mod tests {
         let bx = house(85000.0, 447000.0, 10.0, 8.0, 6.0, 6.0);
         let gable = house(85010.0, 447000.0, 6.0, 8.0, 5.0, 9.0);
         let lod12 = house(85010.0, 447000.0, 6.0, 8.0, 7.0, 7.0);
+        // The south roof: 4 m rise over 4 m, 45 degrees, azimuth 180.
+        let roof_face_5 = crate::geom::model::face_attributes(&gable.faces[5]);
         let mut attributes = Map::new();
         attributes.insert("roof_type".into(), Value::from("slanted"));
-        let mut slope = Map::new();
-        slope.insert("slope".into(), Value::from(45.0));
-        slope.insert("azimuth".into(), Value::from(180.0));
         vec![
             ExportBuilding {
                 id: 1,
@@ -693,10 +678,10 @@ pub(crate) mod tests {
                 ground_z: 0.0,
                 lods: vec![("1.2".into(), lod12), ("2.2".into(), gable)],
                 attributes,
-                face_attributes: vec![FaceAttributes {
+                face_attributes: vec![LodFaceAttributes {
                     lod: "2.2".into(),
                     face: 5,
-                    attributes: slope,
+                    attributes: roof_face_5,
                 }],
             },
         ]
@@ -738,9 +723,18 @@ pub(crate) mod tests {
         assert_eq!(kind_of(0), "GroundSurface");
         assert_eq!(kind_of(1), "WallSurface");
         assert_eq!(kind_of(5), "RoofSurface");
-        assert_eq!(
-            surfaces[values[5].as_u64().unwrap() as usize]["slope"],
-            45.0
+        let own = &surfaces[values[5].as_u64().unwrap() as usize];
+        assert!(
+            (own["slope"].as_f64().unwrap() - 45.0).abs() < 1e-9,
+            "{own}"
+        );
+        assert!(
+            (own["azimuth"].as_f64().unwrap() - 180.0).abs() < 1e-9,
+            "{own}"
+        );
+        assert!(
+            (own["area"].as_f64().unwrap() - 24.0 * 2f64.sqrt()).abs() < 1e-9,
+            "{own}"
         );
         assert_eq!(kind_of(6), "RoofSurface");
         assert_ne!(values[5], values[6]);

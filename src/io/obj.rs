@@ -17,10 +17,11 @@ use std::collections::HashMap;
 use std::io::Write;
 
 use geo::{Coord, LineString, Polygon, TriangulateEarcut};
-use nalgebra::{Point3, Vector3};
+use nalgebra::Point3;
 
+use crate::geom::model::ExportBuilding;
+use crate::geom::validate::area_vector;
 use crate::geom::{Face, SurfaceKind};
-use crate::io::cityjson::ExportBuilding;
 
 /// How to write an OBJ file.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -163,21 +164,9 @@ fn obj_name(s: &str) -> String {
         .collect()
 }
 
-/// Newell normal of a ring (not normalized).
-fn newell(ring: &[Point3<f64>]) -> Vector3<f64> {
-    let mut n = Vector3::zeros();
-    for (i, a) in ring.iter().enumerate() {
-        let b = &ring[(i + 1) % ring.len()];
-        n.x += (a.y - b.y) * (a.z + b.z);
-        n.y += (a.z - b.z) * (a.x + b.x);
-        n.z += (a.x - b.x) * (a.y + b.y);
-    }
-    n
-}
-
 /// Triangles of a face with holes, wound like the face's exterior.
 fn triangulate(face: &Face) -> Option<Vec<[Point3<f64>; 3]>> {
-    let normal = newell(&face.exterior);
+    let normal = area_vector(face);
     let axis = (0..3).max_by(|&a, &b| normal[a].abs().total_cmp(&normal[b].abs()))?;
     let (u, v) = match axis {
         0 => (1, 2),

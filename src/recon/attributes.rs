@@ -5,6 +5,10 @@ use nalgebra::{Point3, Vector3};
 
 use crate::geom::{validate::area_vector, Face, Solid, SurfaceKind};
 
+/// Per-face area, slope and azimuth: the one measurement `db` stores and the
+/// exporters write.
+pub use crate::geom::model::{face_attributes, FaceAttributes};
+
 /// The roof shape, as 3D BAG names them (also the synthetic towns' truth).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum RoofType {
@@ -27,38 +31,6 @@ impl RoofType {
             RoofType::Pyramid => "pyramid",
             RoofType::Complex => "complex",
         }
-    }
-}
-
-/// Area, slope and orientation of one face of the best solid.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FaceAttributes {
-    pub kind: SurfaceKind,
-    /// m2.
-    pub area: f64,
-    /// Degrees from horizontal (0 flat roof, 90 wall, 180 base).
-    pub slope_deg: f64,
-    /// Direction the face looks, degrees clockwise from north; `None` when horizontal.
-    pub azimuth_deg: Option<f64>,
-}
-
-/// Area, slope and azimuth of a face.
-pub fn face_attributes(f: &Face) -> FaceAttributes {
-    let a = area_vector(f);
-    let area = a.norm();
-    let n = if area > 0.0 {
-        a / area
-    } else {
-        Vector3::new(0.0, 0.0, 1.0)
-    };
-    let slope_deg = n.z.clamp(-1.0, 1.0).acos().to_degrees();
-    let horiz = n.x.hypot(n.y);
-    let azimuth_deg = (horiz > 1e-6).then(|| n.x.atan2(n.y).to_degrees().rem_euclid(360.0));
-    FaceAttributes {
-        kind: f.kind,
-        area,
-        slope_deg,
-        azimuth_deg,
     }
 }
 

@@ -277,7 +277,7 @@ mod tests {
             .iter()
             .find(|s| s.kind == SurfaceKind::Roof)
             .unwrap();
-        assert!((roof.area - 76.0).abs() < 1e-9 && roof.slope < 1e-9);
+        assert!((roof.area - 76.0).abs() < 1e-9 && roof.slope_deg < 1e-9);
         m.check().unwrap();
     }
 

@@ -18,7 +18,7 @@ use geo::MultiPolygon;
 
 use super::{JobError, Reconstruct};
 use crate::db::inputs::BuildingInputs;
-use crate::db::store::{BuildingAttrs, BuildingModel, SurfaceAttrs};
+use crate::db::store::{BuildingAttrs, BuildingModel};
 use crate::geom::{class, FlatGround, Ground};
 use crate::io::pgraster;
 use crate::recon::{self, BuildingInput, Params, ReconError};
@@ -292,7 +292,7 @@ fn model(r: recon::Reconstruction, ground: &BuildingGround, base_mode: BaseMode)
     let a = &r.attributes;
     let lod = r.best;
     let solid = r.best_solid().clone();
-    let surfaces = solid.faces.iter().map(SurfaceAttrs::of).collect();
+    let surfaces = a.faces.clone();
     let finite = |v: f64| v.is_finite().then_some(v);
     BuildingModel {
         lod,
