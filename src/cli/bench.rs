@@ -14,10 +14,11 @@ use anyhow::Context;
 use clap::{Args, Subcommand};
 
 use super::{runtime, Global};
+use crate::db::bench::{self as db_bench, QueueReset};
 use crate::db::inputs::BuildingInputs;
-use crate::db::queue;
 use crate::db::store::{BuildingAttrs, BuildingModel, Lod};
 use crate::db::DbTarget;
+use crate::db::{queue, scratch};
 use crate::worker::{self, extrude, JobError, Reconstruct, WorkConfig};
 
 #[derive(Debug, Subcommand)]
@@ -85,16 +86,12 @@ fn run_queue(global: &Global, args: QueueBench) -> anyhow::Result<ExitCode> {
     runtime()?.block_on(async move {
         let name = format!("tetto_bench_{}", std::process::id());
         let admin_client = admin.connect().await?;
-        admin_client
-            .batch_execute(&format!("CREATE DATABASE {name}"))
+        scratch::database_create(&admin_client, &name)
             .await
-            .with_context(|| format!("creating scratch database {name} on {admin}"))?;
+            .with_context(|| format!("on {admin}"))?;
         let target = admin.with_dbname(&name);
         let result = bench(&target, &args).await;
-        admin_client
-            .batch_execute(&format!("DROP DATABASE IF EXISTS {name} WITH (FORCE)"))
-            .await
-            .ok();
+        scratch::database_drop(&admin_client, &name).await.ok();
         result?;
         Ok(ExitCode::SUCCESS)
     })
@@ -103,7 +100,7 @@ fn run_queue(global: &Global, args: QueueBench) -> anyhow::Result<ExitCode> {
 async fn bench(target: &DbTarget, args: &QueueBench) -> anyhow::Result<()> {
     let mut client = target.connect().await?;
     crate::db::migrate::migrate(&mut client, Some(28992)).await?;
-    add_footprints(&client, 0, args.jobs.max(args.done_small)).await?;
+    db_bench::footprints_add_boxes(&client, 0, args.jobs.max(args.done_small)).await?;
     println!(
         "throughput, no-op reconstruction, {} jobs per run (claim + inputs + store + complete):",
         args.jobs
@@ -113,7 +110,15 @@ async fn bench(target: &DbTarget, args: &QueueBench) -> anyhow::Result<()> {
         "workers", "batch", "seconds", "jobs/s"
     );
     for (workers, batch) in [(1, 1), (1, 50), (4, 1), (4, 50)] {
-        reset(&client, args.jobs).await?;
+        db_bench::queue_reset(
+            &mut client,
+            QueueReset {
+                pending: args.jobs,
+                keep_done: None,
+                clear_results: true,
+            },
+        )
+        .await?;
         let t = Instant::now();
         let mut handles = Vec::new();
         for _ in 0..workers {
@@ -161,17 +166,18 @@ async fn bench(target: &DbTarget, args: &QueueBench) -> anyhow::Result<()> {
             continue;
         }
         if done + 1000 > have {
-            add_footprints(&client, have, done + 1000 - have).await?;
+            db_bench::footprints_add_boxes(&client, have, done + 1000 - have).await?;
             have = done + 1000;
         }
-        client
-            .batch_execute(&format!(
-                "UPDATE tetto.job SET state = 'done', finished_at = now(), lease_owner = NULL, lease_until = NULL, lease_token = NULL;
-                 UPDATE tetto.job SET state = 'pending' WHERE footprint_id IN (SELECT footprint_id FROM tetto.job ORDER BY footprint_id LIMIT 1000);
-                 DELETE FROM tetto.job WHERE footprint_id IN (SELECT footprint_id FROM tetto.job WHERE state = 'done' ORDER BY footprint_id DESC OFFSET {done});"
-            ))
-            .await?;
-        client.batch_execute("VACUUM ANALYZE tetto.job").await?;
+        db_bench::queue_reset(
+            &mut client,
+            QueueReset {
+                pending: 1000,
+                keep_done: Some(done),
+                clear_results: false,
+            },
+        )
+        .await?;
         let owner = queue::worker_id();
         let mut lat = Vec::with_capacity(args.samples);
         for _ in 0..args.samples {
@@ -183,10 +189,7 @@ async fn bench(target: &DbTarget, args: &QueueBench) -> anyhow::Result<()> {
         }
         lat.sort_by(f64::total_cmp);
         let q = |p: f64| lat[((lat.len() - 1) as f64 * p) as usize];
-        let n_done: i64 = client
-            .query_one("SELECT count(*) FROM tetto.job WHERE state = 'done'", &[])
-            .await?
-            .get(0);
+        let n_done = db_bench::jobs_done(&client).await?;
         println!(
             "{n_done:>10} {:>10.3} {:>10.3} {:>10.3}",
             q(0.5),
@@ -194,41 +197,5 @@ async fn bench(target: &DbTarget, args: &QueueBench) -> anyhow::Result<()> {
             q(1.0)
         );
     }
-    Ok(())
-}
-
-/// Adds `n` footprints after the first `from` (their jobs are queued by the trigger).
-async fn add_footprints(
-    client: &tokio_postgres::Client,
-    from: usize,
-    n: usize,
-) -> anyhow::Result<()> {
-    let (a, b) = (from as i64, (from + n) as i64 - 1);
-    client
-        .execute(
-            "INSERT INTO tetto.footprint (ref, geom)
-             SELECT 'B' || i, ST_Multi(ST_MakeEnvelope(85000 + (i % 1000) * 20, 447000 + (i / 1000) * 20,
-                    85010 + (i % 1000) * 20, 447008 + (i / 1000) * 20, 28992))
-             FROM generate_series($1::bigint, $2::bigint) AS i",
-            &[&a, &b],
-        )
-        .await
-        .context("adding footprints")?;
-    Ok(())
-}
-
-/// Makes the first `n` jobs pending and the rest done, and clears earlier results.
-async fn reset(client: &tokio_postgres::Client, n: usize) -> anyhow::Result<()> {
-    client
-        .batch_execute(&format!(
-            "TRUNCATE tetto.surface, tetto.building;
-             UPDATE tetto.job SET state = 'done', attempts = 0, finishes = 0, lease_owner = NULL, lease_until = NULL, lease_token = NULL;
-             UPDATE tetto.job SET state = 'pending', run_after = now()
-               WHERE footprint_id IN (SELECT footprint_id FROM tetto.job ORDER BY footprint_id LIMIT {n});"
-        ))
-        .await
-        .context("resetting the jobs")?;
-    // VACUUM refuses to run inside the implicit transaction of a multi-statement query.
-    client.batch_execute("VACUUM ANALYZE tetto.job").await?;
     Ok(())
 }

@@ -24,6 +24,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::bench_city::{bench_database, import_town, town, BENCH_DB};
 use super::{runtime, Global};
+use crate::db::bench::{self as db_bench, ChaosCounts};
 use crate::db::DbTarget;
 
 #[derive(Debug, Args)]
@@ -52,16 +53,6 @@ pub(crate) struct ChaosBench {
     /// Leave the private cluster running afterwards (prints how to stop it).
     #[arg(long)]
     keep: bool,
-}
-
-/// What the database says after the run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-struct Verdict {
-    footprints: i64,
-    lost: i64,
-    duplicated: i64,
-    bad_surfaces: i64,
-    failed: i64,
 }
 
 /// The worker processes, each with its log file.
@@ -136,11 +127,8 @@ async fn done_jobs(client: &mut Option<tokio_postgres::Client>, target: &DbTarge
         *client = target.connect().await.ok();
     }
     let c = client.as_ref()?;
-    match c
-        .query_one("SELECT count(*) FROM tetto.job WHERE state = 'done'", &[])
-        .await
-    {
-        Ok(r) => Some(r.get(0)),
+    match db_bench::jobs_done(c).await {
+        Ok(n) => Some(n),
         Err(_) => {
             *client = None;
             None
@@ -148,50 +136,17 @@ async fn done_jobs(client: &mut Option<tokio_postgres::Client>, target: &DbTarge
     }
 }
 
-async fn verdict(target: &DbTarget) -> anyhow::Result<Verdict> {
+async fn verdict(target: &DbTarget) -> anyhow::Result<ChaosCounts> {
     let c = target.connect().await?;
-    let r = c
-        .query_one(
-            "SELECT
-               (SELECT count(*) FROM tetto.footprint),
-               (SELECT count(*) FROM tetto.footprint f
-                  LEFT JOIN tetto.building b ON b.footprint_id = f.id
-                  LEFT JOIN tetto.job j ON j.footprint_id = f.id
-                 WHERE b.footprint_id IS NULL OR j.state IS DISTINCT FROM 'done'),
-               (SELECT coalesce(sum(finishes - 1), 0)::bigint FROM tetto.job WHERE finishes > 1),
-               (SELECT count(*) FROM tetto.surface s
-                  LEFT JOIN tetto.building b USING (footprint_id)
-                 WHERE b.footprint_id IS NULL OR s.lod <> b.lod
-                    OR s.face < 0 OR s.face >= ST_NumGeometries(b.geom))
-               + (SELECT count(*) FROM tetto.building b
-                   WHERE ST_NumGeometries(b.geom) <> (SELECT count(*) FROM tetto.surface s
-                         WHERE s.footprint_id = b.footprint_id AND s.lod = b.lod)),
-               (SELECT count(*) FROM tetto.job WHERE state = 'failed')",
-            &[],
-        )
-        .await
-        .context("reading the verdict")?;
-    Ok(Verdict {
-        footprints: r.get(0),
-        lost: r.get(1),
-        duplicated: r.get(2),
-        bad_surfaces: r.get(3),
-        failed: r.get(4),
-    })
+    Ok(db_bench::chaos_counts(&c).await?)
 }
 
 /// Cuts every session of the database but ours: the restart on a server that is not ours.
 async fn terminate_sessions(target: &DbTarget) -> anyhow::Result<i64> {
     let c = target.connect().await?;
-    let r = c
-        .query_one(
-            "SELECT count(*) FILTER (WHERE pg_terminate_backend(pid)) FROM pg_stat_activity \
-             WHERE datname = current_database() AND pid <> pg_backend_pid()",
-            &[],
-        )
+    db_bench::sessions_terminate(&c)
         .await
-        .context("terminating the workers' sessions")?;
-    Ok(r.get(0))
+        .context("terminating the workers' sessions")
 }
 
 fn prepare(url: &str, dir: &Path, buildings: usize) -> anyhow::Result<()> {

@@ -18,7 +18,9 @@ use clap::Args;
 
 use super::demo::fresh_database;
 use super::{runtime, Global};
+use crate::db::bench as db_bench;
 use crate::db::cluster::PrivateCluster;
+use crate::db::queue::{self, Selection};
 use crate::db::DbTarget;
 use crate::synth::{self, TownParams};
 
@@ -413,8 +415,7 @@ fn print_profile(
 fn requeue(target: &DbTarget) -> anyhow::Result<()> {
     runtime()?.block_on(async {
         let client = target.connect().await?;
-        client
-            .batch_execute("SELECT tetto.reprocess_all()")
+        queue::reprocess(&client, &Selection::All, None)
             .await
             .context("requeueing")?;
         anyhow::Ok(())
@@ -425,13 +426,6 @@ fn requeue(target: &DbTarget) -> anyhow::Result<()> {
 fn done_and_recon_seconds(target: &DbTarget) -> anyhow::Result<(i64, f64)> {
     runtime()?.block_on(async {
         let client = target.connect().await?;
-        let r = client
-            .query_one(
-                "SELECT (SELECT count(*) FROM tetto.job WHERE state = 'done'), coalesce(sum(elapsed_ms), 0) / 1000.0 FROM tetto.building",
-                &[],
-            )
-            .await
-            .context("reading the results")?;
-        anyhow::Ok((r.get(0), r.get(1)))
+        anyhow::Ok(db_bench::done_and_recon_seconds(&client).await?)
     })
 }

@@ -2,9 +2,9 @@
 //! this command connects to.
 //!
 //! Reads the SRID (`tetto.settings`), its definition (`spatial_ref_sys`) and the extent
-//! of the results (else of the footprints), then hands them to
-//! [`crate::io::qgis_project`]. The project names host, port, database and user, never
-//! the password.
+//! of the results (else of the footprints) through [`crate::db::settings`], then hands
+//! them to [`crate::io::qgis_project`]. The project names host, port, database and
+//! user, never the password.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -14,7 +14,7 @@ use clap::Args;
 use tokio_postgres::config::{Host, SslMode};
 
 use super::{runtime, Global};
-use crate::db::DbTarget;
+use crate::db::{settings, DbTarget};
 use crate::io::qgis_project::{project_xml, Crs, Extent, PgSource, QgisProject};
 
 #[derive(Debug, Args)]
@@ -24,23 +24,6 @@ pub(crate) struct QgisProjectArgs {
     /// Project title (default: "tetto: DBNAME").
     #[arg(long)]
     title: Option<String>,
-}
-
-const SQL_CRS: &str =
-    "SELECT s.srid, coalesce(r.auth_name, 'EPSG'), coalesce(r.auth_srid, s.srid), \
-     coalesce(r.proj4text, ''), coalesce(r.srtext, ''), r.srid IS NOT NULL \
-     FROM tetto.settings s LEFT JOIN spatial_ref_sys r ON r.srid = s.srid";
-
-/// Extent of a table's geometries: the planner's estimate when the table has been
-/// analysed (instant on millions of rows), else the exact extent (a full scan, which
-/// only an unanalysed, hence new or small, table gets).
-fn sql_extent(table: &str) -> String {
-    format!(
-        "SELECT ST_XMin(e), ST_YMin(e), ST_XMax(e), ST_YMax(e) \
-         FROM (SELECT coalesce(ST_EstimatedExtent('tetto', '{table}', 'geom'), \
-                               (SELECT ST_Extent(geom) FROM tetto.{table})) AS e) x \
-         WHERE e IS NOT NULL"
-    )
 }
 
 pub(crate) fn run(global: &Global, args: QgisProjectArgs) -> anyhow::Result<ExitCode> {
@@ -69,49 +52,34 @@ pub(crate) async fn write_project(
 
 async fn read_project(target: &DbTarget, title: Option<String>) -> anyhow::Result<QgisProject> {
     let client = target.connect().await?;
-    let has_schema = client
-        .query_one("SELECT to_regclass('tetto.settings') IS NOT NULL", &[])
+    let def = settings::srid_definition(&client)
         .await
-        .with_context(|| format!("reading the schema of {target}"))?;
-    if !has_schema.get::<_, bool>(0) {
-        bail!("{target}: the tetto schema is missing: run `tetto db migrate --srid N` first");
-    }
-    let row = client
-        .query_one(SQL_CRS, &[])
-        .await
-        .with_context(|| format!("reading the SRID of {target}"))?;
-    let srid: i32 = row.get(0);
-    if !row.get::<_, bool>(5) {
+        .map_err(|e| anyhow::anyhow!("{target}: {e}"))?;
+    let srid = def.srid;
+    if !def.known {
         bail!("{target}: SRID {srid} of tetto.settings is not in spatial_ref_sys");
     }
-    let wkt: String = row.get(4);
-    let auth_name: String = row.get(1);
-    let auth_srid: i32 = row.get(2);
-    let description = wkt_name(&wkt).unwrap_or_else(|| format!("{auth_name}:{auth_srid}"));
+    let description =
+        wkt_name(&def.wkt).unwrap_or_else(|| format!("{}:{}", def.auth_name, def.auth_srid));
     let crs = Crs {
         srid,
-        auth_name,
-        auth_srid,
-        proj4: row.get(3),
-        wkt,
+        auth_name: def.auth_name,
+        auth_srid: def.auth_srid,
+        proj4: def.proj4,
+        wkt: def.wkt,
         description,
     };
-    let mut extent = None;
-    for table in ["building", "footprint"] {
-        let rows = client
-            .query(&sql_extent(table), &[])
-            .await
-            .with_context(|| format!("reading the extent of tetto.{table} in {target}"))?;
-        if let Some(r) = rows.first() {
-            extent = Some(pad(Extent {
-                xmin: r.get(0),
-                ymin: r.get(1),
-                xmax: r.get(2),
-                ymax: r.get(3),
-            }));
-            break;
-        }
-    }
+    let extent = settings::data_extent(&client)
+        .await
+        .with_context(|| format!("reading {target}"))?
+        .map(|[xmin, ymin, xmax, ymax]| {
+            pad(Extent {
+                xmin,
+                ymin,
+                xmax,
+                ymax,
+            })
+        });
     Ok(QgisProject {
         title: title.unwrap_or_else(|| format!("tetto: {}", target.dbname())),
         source: pg_source(target),

@@ -20,6 +20,12 @@ pub enum Grant {
 
 /// A role name checked to be a plain identifier, quoted for SQL.
 pub fn quote_role(name: &str) -> Result<String, DbError> {
+    quote_identifier("role", name)
+}
+
+/// A name checked to be a plain identifier, quoted for SQL; `what` names it in the
+/// error ("role", "database").
+pub fn quote_identifier(what: &str, name: &str) -> Result<String, DbError> {
     let ok = !name.is_empty()
         && name.len() <= 63
         && name
@@ -31,7 +37,7 @@ pub fn quote_role(name: &str) -> Result<String, DbError> {
         Ok(format!("\"{name}\""))
     } else {
         Err(DbError::BadTarget(format!(
-            "role name '{name}': use letters, digits and underscores (at most 63), starting with a letter"
+            "{what} name '{name}': use letters, digits and underscores (at most 63), starting with a letter"
         )))
     }
 }

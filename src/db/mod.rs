@@ -3,6 +3,7 @@
 //!
 //! Statements live in `sql/`, one per file, and are included at build time.
 
+pub mod bench;
 pub mod cluster;
 pub mod connect;
 pub mod export;
@@ -13,6 +14,8 @@ pub mod migrate;
 pub mod points;
 pub mod queue;
 pub mod report;
+pub mod scratch;
+pub mod settings;
 pub mod store;
 pub mod tls;
 

@@ -1,0 +1,123 @@
+//! Statements only the benches (`tetto bench ...`) run: synthetic footprints, queue
+//! resets between runs, progress counts and the chaos bench's verdict.
+
+use tokio_postgres::Client;
+
+use super::DbError;
+
+const BENCH_FOOTPRINT_BOXES: &str = include_str!("../../sql/bench_footprint_boxes.sql");
+const BENCH_RESULTS_CLEAR: &str = include_str!("../../sql/bench_results_clear.sql");
+const BENCH_JOB_ALL_DONE: &str = include_str!("../../sql/bench_job_all_done.sql");
+const BENCH_JOB_FIRST_PENDING: &str = include_str!("../../sql/bench_job_first_pending.sql");
+const BENCH_JOB_KEEP_DONE: &str = include_str!("../../sql/bench_job_keep_done.sql");
+const BENCH_JOB_VACUUM: &str = include_str!("../../sql/bench_job_vacuum.sql");
+const BENCH_CHAOS_VERDICT: &str = include_str!("../../sql/bench_chaos_verdict.sql");
+const BENCH_SESSIONS_TERMINATE: &str = include_str!("../../sql/bench_sessions_terminate.sql");
+const BENCH_DONE_RECON_SECONDS: &str = include_str!("../../sql/bench_done_recon_seconds.sql");
+const JOB_COUNT_DONE: &str = include_str!("../../sql/job_count_done.sql");
+
+/// Adds synthetic 10 x 8 m footprints number `from .. from + n` (their jobs are queued
+/// by the trigger).
+pub async fn footprints_add_boxes(client: &Client, from: usize, n: usize) -> Result<(), DbError> {
+    let (a, b) = (from as i64, (from + n) as i64 - 1);
+    client
+        .execute(BENCH_FOOTPRINT_BOXES, &[&a, &b])
+        .await
+        .map_err(DbError::query("adding footprints"))?;
+    Ok(())
+}
+
+/// How the queue is set up before a run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct QueueReset {
+    /// Jobs made pending, the lowest footprint ids; all others are done.
+    pub pending: usize,
+    /// Done jobs kept, those of the highest footprint ids (the rest deleted); `None`
+    /// keeps all.
+    pub keep_done: Option<usize>,
+    /// Remove the stored buildings and surfaces too.
+    pub clear_results: bool,
+}
+
+/// Resets the queue as `reset` says, in one transaction, then vacuums `tetto.job` so
+/// the planner sees the new table.
+pub async fn queue_reset(client: &mut Client, reset: QueueReset) -> Result<(), DbError> {
+    let q = |what: &'static str| DbError::query(format!("resetting the jobs: {what}"));
+    let tx = client.transaction().await.map_err(q("begin"))?;
+    if reset.clear_results {
+        tx.execute(BENCH_RESULTS_CLEAR, &[])
+            .await
+            .map_err(q("clearing results"))?;
+    }
+    tx.execute(BENCH_JOB_ALL_DONE, &[])
+        .await
+        .map_err(q("all done"))?;
+    tx.execute(BENCH_JOB_FIRST_PENDING, &[&(reset.pending as i64)])
+        .await
+        .map_err(q("pending"))?;
+    if let Some(keep) = reset.keep_done {
+        tx.execute(BENCH_JOB_KEEP_DONE, &[&(keep as i64)])
+            .await
+            .map_err(q("deleting done jobs"))?;
+    }
+    tx.commit().await.map_err(q("commit"))?;
+    client
+        .batch_execute(BENCH_JOB_VACUUM)
+        .await
+        .map_err(DbError::query("vacuuming tetto.job"))
+}
+
+/// Jobs done.
+pub async fn jobs_done(client: &Client) -> Result<i64, DbError> {
+    Ok(client
+        .query_one(JOB_COUNT_DONE, &[])
+        .await
+        .map_err(DbError::query("counting done jobs"))?
+        .get(0))
+}
+
+/// Jobs done and the reconstruction time summed over the stored buildings, s.
+pub async fn done_and_recon_seconds(client: &Client) -> Result<(i64, f64), DbError> {
+    let r = client
+        .query_one(BENCH_DONE_RECON_SECONDS, &[])
+        .await
+        .map_err(DbError::query("reading the results"))?;
+    Ok((r.get(0), r.get(1)))
+}
+
+/// What a chaos run left behind (`bench_chaos_verdict.sql`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ChaosCounts {
+    pub footprints: i64,
+    /// Footprints without a building or whose job is not done.
+    pub lost: i64,
+    /// Finishes beyond the first.
+    pub duplicated: i64,
+    /// Surfaces that do not match their building.
+    pub bad_surfaces: i64,
+    pub failed: i64,
+}
+
+/// Counts what a chaos run lost, duplicated or left inconsistent.
+pub async fn chaos_counts(client: &Client) -> Result<ChaosCounts, DbError> {
+    let r = client
+        .query_one(BENCH_CHAOS_VERDICT, &[])
+        .await
+        .map_err(DbError::query("reading the verdict"))?;
+    Ok(ChaosCounts {
+        footprints: r.get(0),
+        lost: r.get(1),
+        duplicated: r.get(2),
+        bad_surfaces: r.get(3),
+        failed: r.get(4),
+    })
+}
+
+/// Terminates every session of the current database but this one; returns how many.
+pub async fn sessions_terminate(client: &Client) -> Result<i64, DbError> {
+    Ok(client
+        .query_one(BENCH_SESSIONS_TERMINATE, &[])
+        .await
+        .map_err(DbError::query("terminating the other sessions"))?
+        .get(0))
+}
