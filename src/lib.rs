@@ -3,23 +3,29 @@
 //!
 //! # Layout
 //!
-//! - [`geom`]: shared geometry types (LiDAR points, faces, solids), predicates,
-//!   validation with val3dity's error numbers and (E)WKB encoding.
+//! - [`geom`]: shared geometry types (LiDAR points, faces, solids), the result model
+//!   (face attributes, buildings as exported), predicates, validation with val3dity's
+//!   error numbers and (E)WKB encoding.
 //! - [`recon`]: pure reconstruction, plain data in, solid out; no I/O, no async.
 //! - [`terrain`]: DTM sampling, footprint x grid intersection, bases on the terrain,
 //!   ground from points.
 //! - [`io`]: file formats (LAS/LAZ, GeoJSON/GeoPackage footprints, GeoTIFF,
 //!   CityJSON and OBJ writers).
 //! - [`db`]: tokio-postgres: connection, migrations, the job queue, loading inputs and
-//!   storing models. The only module that knows SQL.
+//!   storing models. The only module that knows SQL (its statements are in `sql/`).
+//! - [`import`]: footprint, point and DTM files into the database, with typed configs;
+//!   reads with `io`, writes with `db`.
+//! - [`synth`]: synthetic towns with exact truth (footprints, LiDAR, DTM) for the demo,
+//!   the benches and the acceptance tests.
 //! - [`worker`]: the claim -> reconstruct -> store loop, leases, heartbeats, shutdown.
 //! - [`cli`]: one file per subcommand, turning flags into configuration.
 //!
-//! Dependencies point one way: `cli -> worker/db/io -> recon/terrain -> geom`.
+//! Dependencies point one way: `cli -> worker/import -> db/io/synth -> recon/terrain -> geom`.
 
 pub mod cli;
 pub mod db;
 pub mod geom;
+pub mod import;
 pub mod io;
 pub mod recon;
 pub mod synth;

@@ -10,10 +10,11 @@ use std::time::Instant;
 use anyhow::Context;
 use clap::Args;
 
-use super::import::{self, DtmArgs, FootprintArgs, PointArgs};
-use super::{qgis, runtime, Global};
+use super::{import, qgis, runtime, Global};
 use crate::db::cluster::PrivateCluster;
+use crate::db::scratch;
 use crate::db::DbTarget;
+use crate::import::{DtmConfig, FootprintConfig, PointConfig};
 use crate::synth::{self, TownParams};
 use crate::worker::{self, Lod22, WorkConfig};
 
@@ -40,14 +41,8 @@ const DEMO_DB: &str = "tetto_demo";
 pub(crate) fn fresh_database(admin: &DbTarget, name: &str) -> anyhow::Result<DbTarget> {
     runtime()?.block_on(async {
         let client = admin.connect().await?;
-        client
-            .batch_execute(&format!("DROP DATABASE IF EXISTS {name} WITH (FORCE)"))
-            .await
-            .with_context(|| format!("dropping database {name}"))?;
-        client
-            .batch_execute(&format!("CREATE DATABASE {name}"))
-            .await
-            .with_context(|| format!("creating database {name}"))?;
+        scratch::database_drop(&client, name).await?;
+        scratch::database_create(&client, name).await?;
         anyhow::Ok(())
     })?;
     Ok(admin.with_dbname(name))
@@ -93,36 +88,18 @@ pub(crate) fn run(global: &Global, args: DemoArgs) -> anyhow::Result<ExitCode> {
         crate::db::migrate::migrate(&mut client, Some(town.epsg as i32)).await?;
         import::import_footprints(
             &target,
-            FootprintArgs {
-                file: files.footprints.clone(),
+            FootprintConfig {
                 ref_field: Some("ref".into()),
-                index_as_ref: false,
-                layer: None,
-                srid: None,
-                reproject: false,
-                repair: false,
-                skip_invalid: false,
+                ..FootprintConfig::new(&files.footprints)
             },
         )
         .await?;
-        import::import_dtm(
-            &target,
-            DtmArgs {
-                files: files.dtm.clone(),
-                from_points: false,
-                cell: 0.5,
-                srid: None,
-                tile: (256, 256),
-            },
-        )
-        .await?;
+        import::import_dtm(&target, DtmConfig::new(files.dtm.clone())).await?;
         import::import_points(
             &target,
-            PointArgs {
-                files: vec![files.points.clone()],
-                srid: None,
-                buffer: 0.5,
+            PointConfig {
                 jobs: 1,
+                ..PointConfig::new(vec![files.points.clone()])
             },
         )
         .await?;

@@ -1,0 +1,194 @@
+//! Importing user files into a tetto database: footprints (GeoJSON, GeoPackage),
+//! LiDAR points (LAS/LAZ) and a DTM (GeoTIFF, or built from ground points).
+//!
+//! Each import takes a typed config ([`FootprintConfig`], [`PointConfig`],
+//! [`DtmConfig`]), reads with [`crate::io`], and writes through [`crate::db::import`],
+//! which holds the SQL. It reports what it did and never prints: `cli::import` turns
+//! flags into these configs and the reports into lines, `cli::demo` calls it directly.
+//!
+//! Point files stream: a reader thread decodes, assigns points to footprints and packs
+//! them per footprint while the calling task COPYs the packed chunks; a channel of two
+//! batches between them bounds the memory whatever the file size.
+
+mod dtm;
+mod footprints;
+mod points;
+
+use std::path::PathBuf;
+
+pub use dtm::{dtm, DtmStored, GroundRaster};
+pub use footprints::{footprints, FootprintReport};
+pub use points::{points, PointFileReport, PointProgress};
+
+use crate::db::import::InvalidPolicy;
+use crate::db::DbError;
+
+/// A footprint file to import.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FootprintConfig {
+    /// GeoJSON (.geojson, .json) or GeoPackage (.gpkg) file.
+    pub file: PathBuf,
+    /// Property or column holding the source identifier (`None`: the feature id).
+    pub ref_field: Option<String>,
+    /// Give features without a ref `<file stem>/<index>`.
+    pub index_as_ref: bool,
+    /// GeoPackage layer (`None`: the first features table).
+    pub layer: Option<String>,
+    /// EPSG code of a file that does not say.
+    pub srid: Option<i32>,
+    /// Transform from the file's CRS to the database's.
+    pub reproject: bool,
+    /// What to do with footprints PostGIS finds invalid.
+    pub invalid: InvalidPolicy,
+}
+
+impl FootprintConfig {
+    /// `file` with the defaults: refs from the feature id, the first layer, the file's
+    /// CRS, no reprojection, invalid footprints refused.
+    pub fn new(file: impl Into<PathBuf>) -> FootprintConfig {
+        FootprintConfig {
+            file: file.into(),
+            ref_field: None,
+            index_as_ref: false,
+            layer: None,
+            srid: None,
+            reproject: false,
+            invalid: InvalidPolicy::Reject,
+        }
+    }
+}
+
+/// LAS/LAZ files to import.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PointConfig {
+    pub files: Vec<PathBuf>,
+    /// EPSG code for files without a CRS record.
+    pub srid: Option<i32>,
+    /// Distance around a footprint within which points are kept (walls, eaves), m.
+    pub buffer_m: f64,
+    /// Files imported at once (at least 1).
+    pub jobs: usize,
+}
+
+impl PointConfig {
+    /// `files` with the defaults: a 0.5 m buffer, two files at once.
+    pub fn new(files: Vec<PathBuf>) -> PointConfig {
+        PointConfig {
+            files,
+            srid: None,
+            buffer_m: 0.5,
+            jobs: 2,
+        }
+    }
+}
+
+/// Where a DTM comes from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum DtmSource {
+    /// GeoTIFF files (float32/64, int16, uint16; none, DEFLATE or LZW), one at a time.
+    GeoTiff,
+    /// The ground-class points of LAS/LAZ files (classified first when none is class
+    /// 2), as a TIN rasterised with cells of `cell_m`.
+    Points { cell_m: f64 },
+}
+
+/// A DTM to import.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DtmConfig {
+    pub files: Vec<PathBuf>,
+    pub source: DtmSource,
+    /// EPSG code for files without one.
+    pub srid: Option<i32>,
+    /// Tile size in cells (width, height), like raster2pgsql -t.
+    pub tile: (usize, usize),
+}
+
+impl DtmConfig {
+    /// GeoTIFF `files` in tiles of 256 x 256 cells.
+    pub fn new(files: Vec<PathBuf>) -> DtmConfig {
+        DtmConfig {
+            files,
+            source: DtmSource::GeoTiff,
+            srid: None,
+            tile: (256, 256),
+        }
+    }
+}
+
+/// Why an import failed. Each file is one transaction, so a failed file wrote nothing;
+/// files before it stay imported.
+#[derive(Debug, thiserror::Error)]
+pub enum ImportError {
+    #[error(transparent)]
+    Footprints(#[from] crate::io::footprints::FootprintError),
+    #[error(transparent)]
+    Las(#[from] crate::io::las::LasError),
+    #[error(transparent)]
+    GeoTiff(#[from] crate::io::geotiff::GeoTiffError),
+    #[error(transparent)]
+    Terrain(#[from] crate::terrain::TerrainError),
+    #[error(transparent)]
+    Db(#[from] DbError),
+    /// The database refused a file, or failed while taking it.
+    #[error("{file}")]
+    Store {
+        file: String,
+        #[source]
+        source: crate::db::import::ImportError,
+    },
+    #[error("{file}")]
+    Write {
+        file: String,
+        #[source]
+        source: DbError,
+    },
+    #[error("{file}: decoding footprints")]
+    StoredFootprint {
+        file: String,
+        #[source]
+        source: crate::geom::wkb::WkbError,
+    },
+    #[error("{name}")]
+    Encode {
+        name: String,
+        #[source]
+        source: crate::io::pgraster::PgRasterError,
+    },
+    #[error("{file}: the file does not say its CRS; pass --srid N")]
+    NoCrs { file: String },
+    #[error("{file}: coordinates are in {unit}; tetto needs metres: reproject the file first (e.g. pdal translate with filters.reprojection out_srs=EPSG:{database})")]
+    Feet {
+        file: String,
+        unit: &'static str,
+        database: i32,
+    },
+    #[error("{file}: the file says EPSG:{epsg} but --srid {given} was given; drop --srid or fix the file")]
+    SridContradicted { file: String, epsg: u32, given: i32 },
+    #[error("{file}: {what}; pass --srid N to say which (the database is EPSG:{database})")]
+    NoEpsg {
+        file: String,
+        what: &'static str,
+        database: i32,
+    },
+    #[error("{file}: the file is in EPSG:{epsg}, the database in EPSG:{database}; reproject the file first (e.g. pdal translate with filters.reprojection out_srs=EPSG:{database})")]
+    PointCrsMismatch {
+        file: String,
+        epsg: i32,
+        database: i32,
+    },
+    #[error("{file}: the GeoTIFF has no EPSG code; pass --srid N")]
+    GeoTiffNoEpsg { file: String },
+    #[error("{name}: the DTM is in EPSG:{epsg}, the database in EPSG:{database}; reproject it first (gdalwarp -t_srs EPSG:{database})")]
+    DtmCrsMismatch {
+        name: String,
+        epsg: i32,
+        database: i32,
+    },
+    /// A reader thread panicked or was cancelled.
+    #[error("{what}")]
+    Thread {
+        what: &'static str,
+        #[source]
+        source: tokio::task::JoinError,
+    },
+}
