@@ -18,6 +18,15 @@ test:
 	scripts/deps.sh --test
 	TETTO_TEST_ADMIN_URL="$$(scripts/pg.sh)" $(CARGO) test --release --all-targets
 
+## Figures for the record (not tests): a generated city through import, work and store
+## in a private PostGIS, then reconstruction quality and speed on a generated town and,
+## when the shared data is there, on the Delft test area.
+DELFT ?= /work/shared/data/delft-3dfier-ahn3-bgt
+bench:
+	$(CARGO) run --release --quiet -- bench e2e
+	$(CARGO) run --release --quiet --example recon_synth_eval
+	if [ -d "$(DELFT)" ]; then $(CARGO) run --release --quiet --example recon_eval -- "$(DELFT)"; fi
+
 ## Formatting and lints as CI would want them.
 lint:
 	$(CARGO) fmt --check
