@@ -11,7 +11,7 @@ use geo::MultiPolygon;
 
 use super::{JobError, Reconstruct};
 use crate::db::inputs::BuildingInputs;
-use crate::db::store::{BuildingAttrs, BuildingModel, SurfaceAttrs};
+use crate::db::store::{BuildingAttrs, BuildingModel};
 use crate::io::pgraster;
 use crate::params::JobParams;
 use crate::recon::{self, BuildingInput, ReconError};
@@ -146,7 +146,7 @@ fn model(r: recon::Reconstruction, ground: &BuildingGround, base_mode: BaseMode)
     let a = &r.attributes;
     let lod = r.best;
     let solid = r.best_solid().clone();
-    let surfaces = solid.faces.iter().map(SurfaceAttrs::of).collect();
+    let surfaces = a.faces.clone();
     let finite = |v: f64| v.is_finite().then_some(v);
     BuildingModel {
         lod,
