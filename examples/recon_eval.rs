@@ -21,7 +21,11 @@ use geo::{
 };
 use nalgebra::Point3;
 use rstar::{primitives::GeomWithData, RTree, AABB};
-use tetto::geom::{class, validate::validate, FlatGround, LidarPoint};
+use tetto::geom::{
+    class,
+    validate::{quantized, validate},
+    FlatGround, LidarPoint,
+};
 use tetto::recon::{attributes, reconstruct, BuildingInput, Lod, Params};
 
 fn read_laz(path: &Path) -> Result<Vec<LidarPoint>> {
@@ -145,6 +149,7 @@ fn main() -> Result<()> {
 
     let mut counts = [0usize; 3];
     let mut invalid = Vec::new();
+    let (mut fails_204, mut fails_204_mm): (Vec<String>, Vec<String>) = (Vec::new(), Vec::new());
     let mut rmses: Vec<(f64, String, &'static str, usize, String)> = Vec::new();
     let mut times = Vec::new();
     let mut errors = Vec::new();
@@ -284,6 +289,23 @@ fn main() -> Result<()> {
                 if !errs.is_empty() {
                     invalid.push(format!("{id}: {}", errs[0]));
                 }
+                let lods = [Some(&rec.lod12), rec.lod13.as_ref(), rec.lod22.as_ref()];
+                let has_204 = |s: &tetto::geom::Solid| validate(s).iter().any(|e| e.code == 204);
+                if lods.iter().flatten().any(|s| has_204(s)) {
+                    fails_204.push(id.clone());
+                }
+                if lods.iter().flatten().any(|s| has_204(&quantized(s, 1e-3))) {
+                    fails_204_mm.push(id.clone());
+                }
+                if std::env::var("RECON_DUMP").ok().as_deref() == Some(id.as_str()) {
+                    for s in lods.iter().flatten() {
+                        let q = quantized(s, 1e-3);
+                        for e in validate(&q) {
+                            let ring = e.face.map(|f| q.faces[f].exterior.clone());
+                            println!("val3dity at mm: {e}: {ring:?}");
+                        }
+                    }
+                }
                 let b6: Vec<Point3<f64>> = crop
                     .iter()
                     .filter(|p| {
@@ -357,6 +379,13 @@ fn main() -> Result<()> {
         v.iter().sum::<f64>() / v.len().max(1) as f64
     );
     rmses.sort_by(|a, b| b.0.total_cmp(&a.0));
+    println!(
+        "val3dity 204 at any LoD: {} buildings {:?}; at mm coordinates: {} {:?}",
+        fails_204.len(),
+        fails_204,
+        fails_204_mm.len(),
+        fails_204_mm
+    );
     println!("worst ten:");
     for (r, id, lod, n, info) in rmses.iter().take(10) {
         println!("  {id}  rmse {r:.3} m  lod {lod}  {n} pts  {info}");

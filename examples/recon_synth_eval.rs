@@ -19,7 +19,10 @@ use std::time::Instant;
 
 use anyhow::Result;
 use geo::BoundingRect;
-use tetto::geom::{validate::validate, SurfaceKind};
+use tetto::geom::{
+    validate::{quantized, validate},
+    SurfaceKind,
+};
 use tetto::recon::{reconstruct, BuildingInput, Lod, Params};
 use tetto::synth::score::{footprint_iou, model_roof_height, score_roof, TownPoints};
 use tetto::synth::{generate_town, TownParams};
@@ -65,6 +68,7 @@ fn main() -> Result<()> {
     let params = Params::default();
     let mut counts = [0usize; 3];
     let mut invalid = 0;
+    let (mut fails_204, mut fails_204_mm): (Vec<String>, Vec<String>) = (Vec::new(), Vec::new());
     let mut rmses: Vec<(f64, String, String, String)> = Vec::new();
     let (mut single, mut single_right) = (0, 0);
     let (mut all_right, mut errors) = (0, 0);
@@ -147,6 +151,14 @@ fn main() -> Result<()> {
         if !validate(s).is_empty() {
             invalid += 1;
         }
+        let lods = [Some(&rec.lod12), rec.lod13.as_ref(), rec.lod22.as_ref()];
+        let has_204 = |s: &tetto::geom::Solid| validate(s).iter().any(|e| e.code == 204);
+        if lods.iter().flatten().any(|s| has_204(s)) {
+            fails_204.push(b.reference.clone());
+        }
+        if lods.iter().flatten().any(|s| has_204(&quantized(s, 1e-3))) {
+            fails_204_mm.push(b.reference.clone());
+        }
         ious.push(footprint_iou(s, &b.built_footprint()));
         if let Some(open) = &b.open {
             println!(
@@ -224,6 +236,13 @@ fn main() -> Result<()> {
         counts[0],
         counts[1],
         counts[2]
+    );
+    println!(
+        "val3dity 204 at any LoD: {} buildings {:?}; at mm coordinates: {} {:?}",
+        fails_204.len(),
+        fails_204,
+        fails_204_mm.len(),
+        fails_204_mm
     );
     println!(
         "roof height rmse vs truth: median {:.4} m  mean {:.4} m  p90 {:.4} m  under 0.30 m {:.1}%",

@@ -5,7 +5,9 @@
 //! types, so none of them needs to know the others.
 
 pub mod footprint_index;
+pub mod predicates;
 pub mod raster;
+pub mod triangulate;
 pub mod validate;
 pub mod wkb;
 

@@ -14,7 +14,7 @@ use geo::{Area, BooleanOps, Contains, Coord, LineString, MultiPolygon, Polygon};
 use rstar::{primitives::GeomWithData, RTree, AABB};
 
 use super::lines::Line2;
-use super::solid::ring_area;
+use crate::geom::predicates::{ring_area, seg_point_dist, seg_point_param};
 
 /// Vertices closer than this are one vertex, metres.
 pub const SNAP_TOL: f64 = 2e-3;
@@ -178,20 +178,6 @@ fn cut(
     next
 }
 
-fn seg_dist(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> (f64, f64) {
-    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-    let l2 = dx * dx + dy * dy;
-    if l2 <= 0.0 {
-        return (((p[0] - a[0]).powi(2) + (p[1] - a[1]).powi(2)).sqrt(), 0.0);
-    }
-    let t = ((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / l2;
-    let tc = t.clamp(0.0, 1.0);
-    (
-        ((p[0] - a[0] - tc * dx).powi(2) + (p[1] - a[1] - tc * dy).powi(2)).sqrt(),
-        t,
-    )
-}
-
 fn clean_ring(ring: &mut Vec<usize>) {
     loop {
         let before = ring.len();
@@ -273,8 +259,9 @@ pub fn reconcile(polys: &[Polygon<f64>]) -> Result<PlanarGraph, ArrangementError
                     .locate_in_envelope(&env)
                     .filter(|g| g.data != u && g.data != v)
                     .filter_map(|g| {
-                        let (d, t) = seg_dist(*g.geom(), a, b);
-                        (d < SNAP_TOL && t > 0.0 && t < 1.0).then_some((t, g.data))
+                        let (p, t) = (*g.geom(), seg_point_param(*g.geom(), a, b));
+                        (seg_point_dist(p, a, b) < SNAP_TOL && t > 0.0 && t < 1.0)
+                            .then_some((t, g.data))
                     })
                     .collect();
                 on.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));

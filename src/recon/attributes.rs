@@ -3,7 +3,8 @@
 
 use nalgebra::{Point3, Vector3};
 
-use crate::geom::{validate::area_vector, Face, Solid, SurfaceKind};
+use crate::geom::predicates::{face_area_vector, seg_point_dist3};
+use crate::geom::{Face, Solid, SurfaceKind};
 
 /// The roof shape, as 3D BAG names them (also the synthetic towns' truth).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -44,7 +45,7 @@ pub struct FaceAttributes {
 
 /// Area, slope and azimuth of a face.
 pub fn face_attributes(f: &Face) -> FaceAttributes {
-    let a = area_vector(f);
+    let a = face_area_vector(f);
     let area = a.norm();
     let n = if area > 0.0 {
         a / area
@@ -75,7 +76,7 @@ struct FaceGeom {
 }
 
 fn prepare(f: &Face) -> Option<FaceGeom> {
-    let a = area_vector(f);
+    let a = face_area_vector(f);
     let len = a.norm();
     if len < 1e-12 {
         return None;
@@ -135,17 +136,6 @@ fn inside(p: [f64; 2], rings: &[Vec<[f64; 2]>]) -> bool {
     c
 }
 
-fn seg_dist(p: &Point3<f64>, a: &Point3<f64>, b: &Point3<f64>) -> f64 {
-    let d = b - a;
-    let l2 = d.norm_squared();
-    let t = if l2 > 0.0 {
-        ((p - a).dot(&d) / l2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (p - (a + d * t)).norm()
-}
-
 fn bbox_dist(p: &Point3<f64>, lo: &Point3<f64>, hi: &Point3<f64>) -> f64 {
     let mut s = 0.0;
     for k in 0..3 {
@@ -165,7 +155,7 @@ impl FaceGeom {
         }
         self.edges
             .iter()
-            .map(|(a, b)| seg_dist(p, a, b))
+            .map(|(a, b)| seg_point_dist3(p, a, b))
             .fold(f64::MAX, f64::min)
     }
 }

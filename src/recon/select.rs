@@ -36,7 +36,7 @@ use rstar::{primitives::GeomWithData, RTree, AABB};
 
 use super::arrangement::PlanarGraph;
 use super::planes::RoofPlane;
-use super::solid::point_in_ring;
+use crate::geom::predicates::point_in_ring;
 
 /// Settings of the labelling.
 #[derive(Debug, Clone, Copy)]

@@ -18,11 +18,14 @@
 use std::collections::{BTreeMap, BTreeSet};
 
 use nalgebra::{Point3, Vector3};
-use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
 
 use super::arrangement::PlanarGraph;
 use super::planes::RoofPlane;
-use crate::geom::{validate::area_vector, Face, Ground, Solid, SurfaceKind};
+use crate::geom::predicates::{
+    face_area_vector, point_in_ring, ring_area, seg_point_dist, seg_point_dist3,
+};
+use crate::geom::triangulate::{self, TriangulateError};
+use crate::geom::{Face, Ground, Solid, SurfaceKind};
 
 /// Heights at one vertex closer than this become one vertex, in metres.
 pub const HEIGHT_TOL: f64 = 1e-3;
@@ -30,6 +33,9 @@ pub const HEIGHT_TOL: f64 = 1e-3;
 pub const BASE_PLANAR_TOL: f64 = 5e-4;
 /// The smallest roof height above the ground the extrusion accepts, in metres.
 pub const MIN_ROOF_ABOVE_GROUND: f64 = 0.05;
+/// A vertex with two neighbours closer than this to the segment between them is
+/// dropped before extrusion, in metres (see [`drop_straight_vertices`]).
+pub const STRAIGHT_TOL: f64 = 5e-3;
 
 /// Why a labelled partition could not be extruded.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -101,6 +107,82 @@ impl Stacks {
         }
         out
     }
+}
+
+/// Drops every vertex that has exactly two neighbours in the graph and lies within
+/// `tol` of the segment between them, from every ring that uses it, so both faces of
+/// each edge lose it alike and the solid stays closed.
+///
+/// Why: such a vertex (a footprint vertex a few millimetres out of line, or one a
+/// centimetre from the next) makes a sliver triangle when val3dity triangulates the
+/// roof or wall ring, and a sliver's normal swings far off the face's normal when a
+/// vertex moves by the millimetre a file's rounding or the height clustering moves it
+/// (error 204). A vertex with three or more neighbours is a corner of some face and
+/// stays. A vertex is kept too when dropping it would leave a ring with fewer than
+/// three vertices, join two vertices that are already joined, or pass the new edge
+/// over another vertex.
+pub fn drop_straight_vertices(graph: &mut PlanarGraph, tol: f64) {
+    let nv = graph.verts.len();
+    let mut nbrs: Vec<BTreeSet<usize>> = vec![BTreeSet::new(); nv];
+    for ring in graph.cells.iter().flat_map(|c| c.rings.iter()) {
+        for i in 0..ring.len() {
+            let (u, v) = (ring[i], ring[(i + 1) % ring.len()]);
+            nbrs[u].insert(v);
+            nbrs[v].insert(u);
+        }
+    }
+    let mut dropped = vec![false; nv];
+    let mut changed = true;
+    while changed {
+        changed = false;
+        for v in 0..nv {
+            if dropped[v] || nbrs[v].len() != 2 {
+                continue;
+            }
+            let mut it = nbrs[v].iter().copied();
+            let (Some(a), Some(b)) = (it.next(), it.next()) else {
+                continue;
+            };
+            let (pa, pv, pb) = (graph.verts[a], graph.verts[v], graph.verts[b]);
+            if nbrs[a].contains(&b) || seg_point_dist(pv, pa, pb) >= tol {
+                continue;
+            }
+            let rings_using_v = graph.cells.iter().flat_map(|c| c.rings.iter());
+            if rings_using_v
+                .filter(|r| r.contains(&v))
+                .any(|r| r.len() <= 3)
+            {
+                continue;
+            }
+            let inside_sliver = (0..nv).any(|w| {
+                !dropped[w] && w != a && w != b && w != v && in_triangle(graph.verts[w], pa, pv, pb)
+            });
+            if inside_sliver {
+                continue;
+            }
+            for ring in graph.cells.iter_mut().flat_map(|c| c.rings.iter_mut()) {
+                ring.retain(|&w| w != v);
+            }
+            nbrs[a].remove(&v);
+            nbrs[b].remove(&v);
+            nbrs[a].insert(b);
+            nbrs[b].insert(a);
+            nbrs[v].clear();
+            dropped[v] = true;
+            changed = true;
+        }
+    }
+}
+
+/// Whether `p` lies in the closed triangle `a b c` (either orientation; a flat
+/// triangle is the segment it covers).
+fn in_triangle(p: [f64; 2], a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> bool {
+    let in_box =
+        (0..2).all(|k| p[k] >= a[k].min(b[k]).min(c[k]) && p[k] <= a[k].max(b[k]).max(c[k]));
+    let side =
+        |u: [f64; 2], v: [f64; 2]| (v[0] - u[0]) * (p[1] - u[1]) - (v[1] - u[1]) * (p[0] - u[0]);
+    let (d1, d2, d3) = (side(a, b), side(b, c), side(c, a));
+    in_box && !((d1 < 0.0 || d2 < 0.0 || d3 < 0.0) && (d1 > 0.0 || d2 > 0.0 || d3 > 0.0))
 }
 
 /// A directed edge of a cell ring: (from, to) vertex ids -> cell.
@@ -231,32 +313,6 @@ pub(crate) fn trace_rings(edges: &[(usize, usize)], verts: &[[f64; 2]]) -> Vec<V
     rings
 }
 
-pub(crate) fn ring_area(ring: &[usize], verts: &[[f64; 2]]) -> f64 {
-    let mut a = 0.0;
-    for i in 0..ring.len() {
-        let p = verts[ring[i]];
-        let q = verts[ring[(i + 1) % ring.len()]];
-        a += p[0] * q[1] - q[0] * p[1];
-    }
-    a / 2.0
-}
-
-pub(crate) fn point_in_ring(p: [f64; 2], ring: &[[f64; 2]]) -> bool {
-    let mut inside = false;
-    let n = ring.len();
-    for i in 0..n {
-        let a = ring[i];
-        let b = ring[(i + 1) % n];
-        if (a[1] > p[1]) != (b[1] > p[1]) {
-            let x = a[0] + (p[1] - a[1]) / (b[1] - a[1]) * (b[0] - a[0]);
-            if x > p[0] {
-                inside = !inside;
-            }
-        }
-    }
-    inside
-}
-
 /// Groups traced rings into polygons: each counter-clockwise ring with the clockwise
 /// rings inside it.
 fn group_rings(rings: Vec<Vec<usize>>, verts: &[[f64; 2]]) -> Vec<(Vec<usize>, Vec<Vec<usize>>)> {
@@ -294,7 +350,6 @@ fn group_rings(rings: Vec<Vec<usize>>, verts: &[[f64; 2]]) -> Vec<(Vec<usize>, V
     outers.into_iter().map(|(o, h, _)| (o, h)).collect()
 }
 
-/// A closure giving the terrain height at local `(x, y)`.
 /// The ground seen in local coordinates (world = local + origin).
 pub struct LocalGround<'a> {
     pub inner: &'a dyn Ground,
@@ -336,7 +391,7 @@ fn oriented(mut ring: Vec<Point3<f64>>, want: Vector3<f64>) -> Vec<Point3<f64>> 
         exterior: ring.clone(),
         interiors: vec![],
     };
-    if area_vector(&f).dot(&want) < 0.0 {
+    if face_area_vector(&f).dot(&want) < 0.0 {
         ring.reverse();
     }
     ring
@@ -358,186 +413,329 @@ pub fn extrude(
     planes: &[RoofPlane],
     ground: &LocalGround,
 ) -> Result<Solid, SolidError> {
+    extrude_with(graph, labels, planes, ground, STRAIGHT_TOL)
+}
+
+/// [`extrude`] dropping the vertices within `straight_tol` of straight.
+fn extrude_with(
+    graph: &PlanarGraph,
+    labels: &[usize],
+    planes: &[RoofPlane],
+    ground: &LocalGround,
+    straight_tol: f64,
+) -> Result<Solid, SolidError> {
     let mut graph = graph.clone();
+    drop_straight_vertices(&mut graph, straight_tol);
     split_crossings(&mut graph, labels, planes)?;
-    let he = half_edges(&graph)?;
-    let nv = graph.verts.len();
-
-    // Cells at each vertex and outer-boundary vertices.
-    let mut raw: Vec<Vec<f64>> = vec![Vec::new(); nv];
-    let mut on_boundary = vec![false; nv];
-    let mut ground_z = vec![f64::NAN; nv];
-    for (&(u, v), &c) in &he {
-        let p = graph.verts[u];
-        raw[u].push(planes[labels[c]].z(p[0], p[1]));
-        if !he.contains_key(&(v, u)) {
-            on_boundary[u] = true;
-            on_boundary[v] = true;
-        }
+    let ex = Extrusion::new(&graph, labels, planes, ground)?;
+    let mut faces = ex.roofs();
+    faces.extend(ex.inner_walls());
+    let boundary: Vec<(usize, usize)> = ex
+        .he
+        .keys()
+        .filter(|(u, v)| !ex.he.contains_key(&(*v, *u)))
+        .copied()
+        .collect();
+    let crossings: BTreeMap<(usize, usize), Vec<Point3<f64>>> = boundary
+        .iter()
+        .map(|&(u, v)| ((u, v), ground.crossings(graph.verts[u], graph.verts[v])))
+        .collect();
+    let rings = trace_rings(&boundary, &graph.verts);
+    for r in &rings {
+        faces.extend(ex.outer_walls(r, &crossings)?);
     }
-    for v in 0..nv {
-        if raw[v].is_empty() {
-            continue;
-        }
-        let p = graph.verts[v];
-        let g = ground.height(p);
-        let top = raw[v].iter().cloned().fold(f64::MAX, f64::min);
-        if top - g < MIN_ROOF_ABOVE_GROUND {
-            return Err(SolidError::RoofBelowGround {
-                x: p[0] + ground.origin[0],
-                y: p[1] + ground.origin[1],
-                gap: top - g,
-            });
-        }
-        if on_boundary[v] {
-            ground_z[v] = g;
-            raw[v].push(g);
-        }
-    }
-    let stacks = Stacks::new(raw);
-    let lift = |v: usize, c: usize| -> Point3<f64> {
-        let p = graph.verts[v];
-        Point3::new(p[0], p[1], stacks.level(v, planes[labels[c]].z(p[0], p[1])))
-    };
-    let ground_pt = |v: usize| -> Point3<f64> {
-        let p = graph.verts[v];
-        Point3::new(p[0], p[1], stacks.level(v, ground_z[v]))
-    };
+    faces.extend(ex.base(rings, &crossings)?);
+    let mut solid = Solid { faces };
+    drop_straight_corners(&mut solid, straight_tol);
+    Ok(solid)
+}
 
-    let mut faces = Vec::new();
+/// A vertex of the solid, by its exact coordinates (shared vertices are bitwise equal).
+type VertexKey = [u64; 3];
 
-    // Roofs: connected components of same-label cells.
-    let nc = graph.cells.len();
-    let mut comp: Vec<usize> = (0..nc).collect();
-    fn find(c: &mut [usize], i: usize) -> usize {
-        let mut r = i;
-        while c[r] != r {
-            r = c[r];
-        }
-        let mut j = i;
-        while c[j] != r {
-            let n = c[j];
-            c[j] = r;
-            j = n;
-        }
-        r
-    }
-    for (&(u, v), &c) in &he {
-        if let Some(&d) = he.get(&(v, u)) {
-            if labels[c] == labels[d] {
-                let (a, b) = (find(&mut comp, c), find(&mut comp, d));
-                if a != b {
-                    comp[a.max(b)] = a.min(b);
+fn vertex_key(p: &Point3<f64>) -> VertexKey {
+    [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()]
+}
+
+/// The 3D twin of [`drop_straight_vertices`], for the vertices the graph needs but no
+/// face does: where cells of one roof plane meet the outline, the roof, the wall top
+/// and the base all pass straight through the vertex. A vertex with exactly two
+/// neighbours in the solid's edges, within `tol` of the segment between them, is
+/// dropped from every ring that has it (the two faces along that straight edge), so
+/// the shell stays closed. Neighbouring vertices are not dropped in the same pass, and
+/// no ring is left with fewer than three vertices.
+fn drop_straight_corners(solid: &mut Solid, tol: f64) {
+    loop {
+        let mut nbrs: BTreeMap<VertexKey, BTreeSet<VertexKey>> = BTreeMap::new();
+        let mut uses: BTreeMap<VertexKey, Vec<(usize, usize)>> = BTreeMap::new();
+        let mut at: BTreeMap<VertexKey, Point3<f64>> = BTreeMap::new();
+        let mut sizes: BTreeMap<(usize, usize), usize> = BTreeMap::new();
+        for (fi, f) in solid.faces.iter().enumerate() {
+            for (ri, ring) in std::iter::once(&f.exterior).chain(&f.interiors).enumerate() {
+                sizes.insert((fi, ri), ring.len());
+                for i in 0..ring.len() {
+                    let (a, b) = (
+                        vertex_key(&ring[i]),
+                        vertex_key(&ring[(i + 1) % ring.len()]),
+                    );
+                    nbrs.entry(a).or_default().insert(b);
+                    nbrs.entry(b).or_default().insert(a);
+                    uses.entry(a).or_default().push((fi, ri));
+                    at.insert(a, ring[i]);
                 }
             }
         }
-    }
-    let mut comp_edges: BTreeMap<usize, Vec<(usize, usize)>> = BTreeMap::new();
-    for (&(u, v), &c) in &he {
-        let keep = match he.get(&(v, u)) {
-            Some(&d) => labels[d] != labels[c],
-            None => true,
-        };
-        if keep {
-            let r = find(&mut comp, c);
-            comp_edges.entry(r).or_default().push((u, v));
+        let mut dropped: BTreeSet<VertexKey> = BTreeSet::new();
+        for (k, ns) in &nbrs {
+            let [a, b] = match ns.iter().collect::<Vec<_>>()[..] {
+                [a, b] => [a, b],
+                _ => continue,
+            };
+            if dropped.contains(a) || dropped.contains(b) {
+                continue;
+            }
+            let (Some(p), Some(pa), Some(pb)) = (at.get(k), at.get(a), at.get(b)) else {
+                continue;
+            };
+            if seg_point_dist3(p, pa, pb) >= tol {
+                continue;
+            }
+            let ring_uses = &uses[k];
+            if ring_uses.iter().any(|r| sizes[r] <= 3) {
+                continue;
+            }
+            for r in ring_uses {
+                if let Some(n) = sizes.get_mut(r) {
+                    *n -= 1;
+                }
+            }
+            dropped.insert(*k);
+        }
+        if dropped.is_empty() {
+            return;
+        }
+        for f in &mut solid.faces {
+            f.exterior.retain(|p| !dropped.contains(&vertex_key(p)));
+            for h in &mut f.interiors {
+                h.retain(|p| !dropped.contains(&vertex_key(p)));
+            }
         }
     }
-    for (root, edges) in &comp_edges {
-        let cell = *root;
-        let rings = trace_rings(edges, &graph.verts);
-        for (outer, holes) in group_rings(rings, &graph.verts) {
-            let mut ext: Vec<Point3<f64>> = outer.iter().map(|&v| lift(v, cell)).collect();
-            dedup_ring(&mut ext);
-            let ints = holes
-                .iter()
-                .map(|h| {
-                    let mut r: Vec<Point3<f64>> = h.iter().map(|&v| lift(v, cell)).collect();
-                    dedup_ring(&mut r);
-                    r
-                })
-                .collect();
+}
+
+/// A partition ready to extrude: its half-edges and the clustered heights at each
+/// vertex.
+struct Extrusion<'a> {
+    graph: &'a PlanarGraph,
+    labels: &'a [usize],
+    planes: &'a [RoofPlane],
+    he: HalfEdges,
+    stacks: Stacks,
+    /// Terrain height at each outer-boundary vertex (NaN inside).
+    ground_z: Vec<f64>,
+}
+
+impl<'a> Extrusion<'a> {
+    /// Collects the heights of all faces meeting at each vertex (the ground too at the
+    /// outer boundary); refuses a roof less than [`MIN_ROOF_ABOVE_GROUND`] above it.
+    fn new(
+        graph: &'a PlanarGraph,
+        labels: &'a [usize],
+        planes: &'a [RoofPlane],
+        ground: &LocalGround,
+    ) -> Result<Self, SolidError> {
+        let he = half_edges(graph)?;
+        let nv = graph.verts.len();
+        let mut raw: Vec<Vec<f64>> = vec![Vec::new(); nv];
+        let mut on_boundary = vec![false; nv];
+        let mut ground_z = vec![f64::NAN; nv];
+        for (&(u, v), &c) in &he {
+            let p = graph.verts[u];
+            raw[u].push(planes[labels[c]].z(p[0], p[1]));
+            if !he.contains_key(&(v, u)) {
+                on_boundary[u] = true;
+                on_boundary[v] = true;
+            }
+        }
+        for v in 0..nv {
+            if raw[v].is_empty() {
+                continue;
+            }
+            let p = graph.verts[v];
+            let g = ground.height(p);
+            let top = raw[v].iter().cloned().fold(f64::MAX, f64::min);
+            if top - g < MIN_ROOF_ABOVE_GROUND {
+                return Err(SolidError::RoofBelowGround {
+                    x: p[0] + ground.origin[0],
+                    y: p[1] + ground.origin[1],
+                    gap: top - g,
+                });
+            }
+            if on_boundary[v] {
+                ground_z[v] = g;
+                raw[v].push(g);
+            }
+        }
+        Ok(Extrusion {
+            graph,
+            labels,
+            planes,
+            he,
+            stacks: Stacks::new(raw),
+            ground_z,
+        })
+    }
+
+    /// Vertex `v` on the roof of cell `c`.
+    fn lift(&self, v: usize, c: usize) -> Point3<f64> {
+        let p = self.graph.verts[v];
+        let z = self.planes[self.labels[c]].z(p[0], p[1]);
+        Point3::new(p[0], p[1], self.stacks.level(v, z))
+    }
+
+    /// Vertex `v` on the ground (outer-boundary vertices only).
+    fn ground_pt(&self, v: usize) -> Point3<f64> {
+        let p = self.graph.verts[v];
+        Point3::new(p[0], p[1], self.stacks.level(v, self.ground_z[v]))
+    }
+
+    /// The points of a vertical side at vertex `v` strictly between heights `from` and
+    /// `to`, in that order.
+    fn side(&self, v: usize, from: f64, to: f64) -> impl Iterator<Item = Point3<f64>> + '_ {
+        let p = self.graph.verts[v];
+        self.stacks
+            .between(v, from, to)
+            .into_iter()
+            .map(move |z| Point3::new(p[0], p[1], z))
+    }
+
+    /// Roof faces: one per polygon of each edge-connected group of same-label cells.
+    fn roofs(&self) -> Vec<Face> {
+        let (he, labels) = (&self.he, self.labels);
+        let mut comp: Vec<usize> = (0..self.graph.cells.len()).collect();
+        fn find(c: &mut [usize], i: usize) -> usize {
+            let mut r = i;
+            while c[r] != r {
+                r = c[r];
+            }
+            let mut j = i;
+            while c[j] != r {
+                let n = c[j];
+                c[j] = r;
+                j = n;
+            }
+            r
+        }
+        for (&(u, v), &c) in he {
+            if let Some(&d) = he.get(&(v, u)) {
+                if labels[c] == labels[d] {
+                    let (a, b) = (find(&mut comp, c), find(&mut comp, d));
+                    if a != b {
+                        comp[a.max(b)] = a.min(b);
+                    }
+                }
+            }
+        }
+        let mut comp_edges: BTreeMap<usize, Vec<(usize, usize)>> = BTreeMap::new();
+        for (&(u, v), &c) in he {
+            let keep = match he.get(&(v, u)) {
+                Some(&d) => labels[d] != labels[c],
+                None => true,
+            };
+            if keep {
+                let r = find(&mut comp, c);
+                comp_edges.entry(r).or_default().push((u, v));
+            }
+        }
+        let mut faces = Vec::new();
+        for (&cell, edges) in &comp_edges {
+            let rings = trace_rings(edges, &self.graph.verts);
+            for (outer, holes) in group_rings(rings, &self.graph.verts) {
+                let lifted = |r: &[usize]| -> Vec<Point3<f64>> {
+                    let mut out: Vec<Point3<f64>> = r.iter().map(|&v| self.lift(v, cell)).collect();
+                    dedup_ring(&mut out);
+                    out
+                };
+                faces.push(Face {
+                    kind: SurfaceKind::Roof,
+                    exterior: lifted(&outer),
+                    interiors: holes.iter().map(|h| lifted(h)).collect(),
+                });
+            }
+        }
+        faces
+    }
+
+    /// Inner walls, one per edge between cells of different planes that differ in height.
+    fn inner_walls(&self) -> Vec<Face> {
+        let mut faces = Vec::new();
+        for (&(u, v), &cl) in &self.he {
+            let Some(cr) = self.he.get(&(v, u)).copied() else {
+                continue;
+            };
+            if u > v || self.labels[cl] == self.labels[cr] {
+                continue;
+            }
+            let (a, b) = (self.graph.verts[u], self.graph.verts[v]);
+            let (top_u, top_v) = (self.lift(u, cl), self.lift(v, cl));
+            let (bot_u, bot_v) = (self.lift(u, cr), self.lift(v, cr));
+            if (top_u.z - bot_u.z).abs() < HEIGHT_TOL / 2.0
+                && (top_v.z - bot_v.z).abs() < HEIGHT_TOL / 2.0
+            {
+                continue;
+            }
+            // Ring: up the side at u from the right cell to the left, along the left top
+            // to v, down the side at v.
+            let mut ring = vec![bot_u];
+            ring.extend(self.side(u, bot_u.z, top_u.z));
+            ring.push(top_u);
+            ring.push(top_v);
+            ring.extend(self.side(v, top_v.z, bot_v.z));
+            ring.push(bot_v);
+            dedup_ring(&mut ring);
+            if ring.len() < 3 {
+                continue;
+            }
+            // Outward is towards the lower side; the right of u -> v is (dy, -dx).
+            let right = Vector3::new(b[1] - a[1], -(b[0] - a[0]), 0.0);
+            let left_higher = (top_u.z - bot_u.z) + (top_v.z - bot_v.z) > 0.0;
+            let want = if left_higher { right } else { -right };
             faces.push(Face {
-                kind: SurfaceKind::Roof,
-                exterior: ext,
-                interiors: ints,
+                kind: SurfaceKind::Wall,
+                exterior: oriented(ring, want),
+                interiors: vec![],
             });
         }
+        faces
     }
 
-    // Inner walls, one per edge between cells of different planes.
-    for (&(u, v), &cl) in &he {
-        let Some(cr) = he.get(&(v, u)).copied() else {
-            continue;
-        };
-        if u > v || labels[cl] == labels[cr] {
-            continue;
-        }
-        let (a, b) = (graph.verts[u], graph.verts[v]);
-        let (top_u, top_v) = (lift(u, cl), lift(v, cl));
-        let (bot_u, bot_v) = (lift(u, cr), lift(v, cr));
-        if (top_u.z - bot_u.z).abs() < HEIGHT_TOL / 2.0
-            && (top_v.z - bot_v.z).abs() < HEIGHT_TOL / 2.0
-        {
-            continue;
-        }
-        // Ring: up the side at u from the right cell to the left, along the left top to
-        // v, down the side at v.
-        let mut ring = vec![bot_u];
-        for z in stacks.between(u, bot_u.z, top_u.z) {
-            ring.push(Point3::new(a[0], a[1], z));
-        }
-        ring.push(top_u);
-        ring.push(top_v);
-        for z in stacks.between(v, top_v.z, bot_v.z) {
-            ring.push(Point3::new(b[0], b[1], z));
-        }
-        ring.push(bot_v);
-        dedup_ring(&mut ring);
-        if ring.len() < 3 {
-            continue;
-        }
-        // Outward is towards the lower side; the right of u -> v is (dy, -dx).
-        let right = Vector3::new(b[1] - a[1], -(b[0] - a[0]), 0.0);
-        let left_higher = (top_u.z - bot_u.z) + (top_v.z - bot_v.z) > 0.0;
-        let want = if left_higher { right } else { -right };
-        faces.push(Face {
-            kind: SurfaceKind::Wall,
-            exterior: oriented(ring, want),
-            interiors: vec![],
-        });
-    }
-
-    // Outer walls: one per run of collinear boundary edges whose inner vertices carry
-    // only the ground and one roof height (so no other face needs the vertical there).
-    let boundary: Vec<(usize, usize)> = he
-        .keys()
-        .filter(|(u, v)| !he.contains_key(&(*v, *u)))
-        .copied()
-        .collect();
-    let mut crossings: BTreeMap<(usize, usize), Vec<Point3<f64>>> = BTreeMap::new();
-    for &(u, v) in &boundary {
-        crossings.insert((u, v), ground.crossings(graph.verts[u], graph.verts[v]));
-    }
-    let rings = trace_rings(&boundary, &graph.verts);
-    for r in &rings {
+    /// Outer walls along boundary ring `r`: one per run of collinear edges whose inner
+    /// vertices carry only the ground and one roof height (so no other face needs the
+    /// vertical there).
+    fn outer_walls(
+        &self,
+        r: &[usize],
+        crossings: &BTreeMap<(usize, usize), Vec<Point3<f64>>>,
+    ) -> Result<Vec<Face>, SolidError> {
+        let verts = &self.graph.verts;
         let n = r.len();
         let straight = |i: usize| -> bool {
             let (p, v, q) = (
-                graph.verts[r[(i + n - 1) % n]],
-                graph.verts[r[i]],
-                graph.verts[r[(i + 1) % n]],
+                verts[r[(i + n - 1) % n]],
+                verts[r[i]],
+                verts[r[(i + 1) % n]],
             );
             let (dx, dy) = (q[0] - p[0], q[1] - p[1]);
             let l = dx.hypot(dy).max(1e-12);
             ((v[0] - p[0]) * dy - (v[1] - p[1]) * dx).abs() / l < 1e-4
-                && stacks.levels[r[i]].len() == 2
+                && self.stacks.levels[r[i]].len() == 2
         };
         let Some(start) = (0..n).find(|&i| !straight(i)) else {
             return Err(SolidError::Partition(
                 "boundary ring without a corner".to_string(),
             ));
         };
+        let mut faces = Vec::new();
         let mut i = start;
         loop {
             // Run from r[i] to the next corner.
@@ -548,34 +746,28 @@ pub fn extrude(
                 j = (j + 1) % n;
             }
             run.push(r[j]);
-            let cell_of = |k: usize| he.get(&(run[k], run[k + 1])).copied().unwrap_or(0);
+            let cell_of = |k: usize| self.he.get(&(run[k], run[k + 1])).copied().unwrap_or(0);
             let last = run.len() - 1;
             let mut ring: Vec<Point3<f64>> = Vec::new();
             for k in 0..last {
-                ring.push(ground_pt(run[k]));
+                ring.push(self.ground_pt(run[k]));
                 if let Some(cs) = crossings.get(&(run[k], run[k + 1])) {
                     ring.extend(cs.iter().copied());
                 }
             }
-            let end_g = ground_pt(run[last]);
+            let end_g = self.ground_pt(run[last]);
             ring.push(end_g);
-            let end_top = lift(run[last], cell_of(last - 1));
-            let ev = graph.verts[run[last]];
-            for z in stacks.between(run[last], end_g.z, end_top.z) {
-                ring.push(Point3::new(ev[0], ev[1], z));
-            }
+            let end_top = self.lift(run[last], cell_of(last - 1));
+            ring.extend(self.side(run[last], end_g.z, end_top.z));
             ring.push(end_top);
             for k in (1..last).rev() {
-                ring.push(lift(run[k], cell_of(k)));
+                ring.push(self.lift(run[k], cell_of(k)));
             }
-            let start_top = lift(run[0], cell_of(0));
+            let start_top = self.lift(run[0], cell_of(0));
             ring.push(start_top);
-            let sv = graph.verts[run[0]];
-            for z in stacks.between(run[0], start_top.z, ground_pt(run[0]).z) {
-                ring.push(Point3::new(sv[0], sv[1], z));
-            }
+            ring.extend(self.side(run[0], start_top.z, self.ground_pt(run[0]).z));
             dedup_ring(&mut ring);
-            let (a, b) = (graph.verts[run[0]], graph.verts[run[last]]);
+            let (a, b) = (verts[run[0]], verts[run[last]]);
             let right = Vector3::new(b[1] - a[1], -(b[0] - a[0]), 0.0);
             if ring.len() >= 3 {
                 faces.push(Face {
@@ -589,44 +781,51 @@ pub fn extrude(
                 break;
             }
         }
+        Ok(faces)
     }
 
-    // Base.
-    for (outer, holes) in group_rings(rings, &graph.verts) {
-        let expand = |r: &[usize]| -> Vec<Point3<f64>> {
-            let mut out = Vec::new();
-            for i in 0..r.len() {
-                let (u, v) = (r[i], r[(i + 1) % r.len()]);
-                out.push(ground_pt(u));
-                if let Some(cs) = crossings.get(&(u, v)) {
-                    out.extend(cs.iter().copied());
+    /// The base: one face per boundary polygon on the terrain, triangulated when it does
+    /// not lie within [`BASE_PLANAR_TOL`] of one plane.
+    fn base(
+        &self,
+        rings: Vec<Vec<usize>>,
+        crossings: &BTreeMap<(usize, usize), Vec<Point3<f64>>>,
+    ) -> Result<Vec<Face>, SolidError> {
+        let mut faces = Vec::new();
+        for (outer, holes) in group_rings(rings, &self.graph.verts) {
+            let expand = |r: &[usize]| -> Vec<Point3<f64>> {
+                let mut out = Vec::new();
+                for i in 0..r.len() {
+                    let (u, v) = (r[i], r[(i + 1) % r.len()]);
+                    out.push(self.ground_pt(u));
+                    if let Some(cs) = crossings.get(&(u, v)) {
+                        out.extend(cs.iter().copied());
+                    }
                 }
+                dedup_ring(&mut out);
+                out
+            };
+            let mut f = Face {
+                kind: SurfaceKind::Ground,
+                exterior: expand(&outer),
+                interiors: holes.iter().map(|h| expand(h)).collect(),
+            };
+            if is_planar(&f, BASE_PLANAR_TOL) {
+                f.exterior.reverse();
+                for h in &mut f.interiors {
+                    h.reverse();
+                }
+                faces.push(f);
+            } else {
+                faces.extend(triangulate_base(&f)?);
             }
-            dedup_ring(&mut out);
-            out
-        };
-        let ext = expand(&outer);
-        let ints: Vec<Vec<Point3<f64>>> = holes.iter().map(|h| expand(h)).collect();
-        let mut f = Face {
-            kind: SurfaceKind::Ground,
-            exterior: ext,
-            interiors: ints,
-        };
-        if is_planar(&f, BASE_PLANAR_TOL) {
-            f.exterior.reverse();
-            for h in &mut f.interiors {
-                h.reverse();
-            }
-            faces.push(f);
-        } else {
-            faces.extend(triangulate_base(&f)?);
         }
+        Ok(faces)
     }
-    Ok(Solid { faces })
 }
 
 fn is_planar(f: &Face, tol: f64) -> bool {
-    let n = area_vector(f);
+    let n = face_area_vector(f);
     let len = n.norm();
     if len < 1e-12 {
         return false;
@@ -646,104 +845,152 @@ fn is_planar(f: &Face, tol: f64) -> bool {
 /// Triangulates a base polygon (rings counter-clockwise from above, holes clockwise)
 /// into downward-facing triangles on its own vertices.
 fn triangulate_base(f: &Face) -> Result<Vec<Face>, SolidError> {
-    let mut cdt: ConstrainedDelaunayTriangulation<Point2<f64>> =
-        ConstrainedDelaunayTriangulation::new();
-    let mut zs: BTreeMap<spade::handles::FixedVertexHandle, Point3<f64>> = BTreeMap::new();
     let rings: Vec<&Vec<Point3<f64>>> = std::iter::once(&f.exterior)
         .chain(f.interiors.iter())
         .collect();
-    let mut handles: Vec<Vec<spade::handles::FixedVertexHandle>> = Vec::new();
-    for ring in &rings {
-        let mut hs = Vec::new();
-        for p in ring.iter() {
-            let h = cdt
-                .insert(Point2::new(p.x, p.y))
-                .map_err(|e| SolidError::Base(format!("{e:?}")))?;
-            zs.insert(h, *p);
-            hs.push(h);
-        }
-        handles.push(hs);
-    }
-    for hs in &handles {
-        for i in 0..hs.len() {
-            let (a, b) = (hs[i], hs[(i + 1) % hs.len()]);
-            if a == b {
-                continue;
-            }
-            if !cdt.can_add_constraint(a, b) {
-                return Err(SolidError::Base("base ring edges cross".to_string()));
-            }
-            cdt.add_constraint(a, b);
-        }
-    }
-    // Inside = crossed an odd number of constraint edges from the outer face (a 0-1
-    // breadth-first search); a centroid test fails on the slivers that collinear
-    // boundary vertices produce.
-    let n = cdt.num_all_faces();
-    let mut depth: Vec<u32> = vec![u32::MAX; n];
-    let mut queue: std::collections::VecDeque<(usize, u32)> = std::collections::VecDeque::new();
-    for f in cdt.inner_faces() {
-        for e in f.adjacent_edges() {
-            if e.rev().face().fix().is_outer() {
-                let d = u32::from(e.is_constraint_edge());
-                let idx = f.fix().index();
-                if d < depth[idx] {
-                    depth[idx] = d;
-                    if d == 0 {
-                        queue.push_front((idx, d));
-                    } else {
-                        queue.push_back((idx, d));
-                    }
-                }
-            }
-        }
-    }
-    let inner: BTreeMap<usize, spade::handles::FixedFaceHandle<spade::handles::InnerTag>> = cdt
-        .inner_faces()
-        .map(|f| (f.fix().index(), f.fix()))
+    let plan: Vec<Vec<[f64; 2]>> = rings
+        .iter()
+        .map(|r| r.iter().map(|p| [p.x, p.y]).collect())
         .collect();
-    while let Some((idx, d)) = queue.pop_front() {
-        if d > depth[idx] {
-            continue;
-        }
-        let Some(&fh) = inner.get(&idx) else { continue };
-        for e in cdt.face(fh).adjacent_edges() {
-            let Some(g) = e.rev().face().fix().as_inner() else {
-                continue;
-            };
-            let nd = d + u32::from(e.is_constraint_edge());
-            let gi = g.index();
-            if nd < depth[gi] {
-                depth[gi] = nd;
-                if nd == d {
-                    queue.push_front((gi, nd));
-                } else {
-                    queue.push_back((gi, nd));
-                }
-            }
-        }
-    }
-    let mut out = Vec::new();
-    for face in cdt.inner_faces() {
-        if depth[face.fix().index()] % 2 == 0 {
-            continue;
-        }
-        let vs = face.vertices();
-        let ps: Vec<Point3<f64>> = vs
-            .iter()
-            .filter_map(|v| zs.get(&v.fix()).copied())
-            .collect();
-        if ps.len() != 3 {
-            return Err(SolidError::Base(
-                "triangle vertex without height".to_string(),
-            ));
-        }
-        let tri = oriented(ps, Vector3::new(0.0, 0.0, -1.0));
-        out.push(Face {
+    let flat: Vec<Point3<f64>> = rings.iter().flat_map(|r| r.iter().copied()).collect();
+    let tris = triangulate::polygon(&plan).map_err(|e| match e {
+        TriangulateError::Crossing => SolidError::Base("base ring edges cross".to_string()),
+        TriangulateError::Insert(m) => SolidError::Base(m),
+    })?;
+    Ok(tris
+        .into_iter()
+        .map(|t| Face {
             kind: SurfaceKind::Ground,
-            exterior: tri,
+            exterior: oriented(t.map(|i| flat[i]).to_vec(), Vector3::new(0.0, 0.0, -1.0)),
             interiors: vec![],
-        });
+        })
+        .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geom::validate::{quantized, validate};
+    use crate::geom::FlatGround;
+    use crate::recon::arrangement::Cell;
+
+    /// A 10 x 6 m footprint cut at x = 5 into two cells; `extra` vertices are put into
+    /// the front edge of the left cell (0, 0) -> (5, 0).
+    fn two_cells(extra: &[[f64; 2]]) -> PlanarGraph {
+        let mut verts = vec![[0., 0.], [5., 0.], [10., 0.], [10., 6.], [5., 6.], [0., 6.]];
+        let mut left = vec![0];
+        for p in extra {
+            left.push(verts.len());
+            verts.push(*p);
+        }
+        left.extend([1, 4, 5]);
+        PlanarGraph {
+            verts,
+            cells: vec![
+                Cell { rings: vec![left] },
+                Cell {
+                    rings: vec![vec![1, 2, 3, 4]],
+                },
+            ],
+        }
     }
-    Ok(out)
+
+    fn flat_ground() -> LocalGround<'static> {
+        static GROUND: FlatGround = FlatGround(0.0);
+        LocalGround {
+            inner: &GROUND,
+            origin: [0.0, 0.0],
+        }
+    }
+
+    fn codes(s: &Solid) -> Vec<u16> {
+        validate(s).iter().map(|e| e.code).collect()
+    }
+
+    #[test]
+    fn two_cells_at_two_heights_give_a_closed_solid_with_the_step_wall() {
+        let planes = [RoofPlane::flat(3.0), RoofPlane::flat(5.0)];
+        let s = extrude(&two_cells(&[]), &[0, 1], &planes, &flat_ground()).expect("extrudes");
+        assert!(codes(&s).is_empty(), "{:?}", validate(&s));
+        let walls: Vec<&Face> = s
+            .faces
+            .iter()
+            .filter(|f| f.kind == SurfaceKind::Wall)
+            .collect();
+        let step: Vec<&&Face> = walls
+            .iter()
+            .filter(|f| f.exterior.iter().all(|p| p.x == 5.0))
+            .collect();
+        assert_eq!(step.len(), 1, "one wall stands at the step");
+        let zs: Vec<f64> = step[0].exterior.iter().map(|p| p.z).collect();
+        assert_eq!(zs.iter().cloned().fold(f64::MAX, f64::min), 3.0);
+        assert_eq!(zs.iter().cloned().fold(f64::MIN, f64::max), 5.0);
+        // The step wall looks towards the lower cell (-x).
+        assert!(face_area_vector(step[0]).x < 0.0);
+        let volume = crate::geom::validate::signed_volume(&s);
+        assert!((volume - (5.0 * 6.0 * 3.0 + 5.0 * 6.0 * 5.0)).abs() < 1e-9);
+    }
+
+    #[test]
+    fn cells_of_one_plane_leave_no_vertex_where_they_meet_the_outline() {
+        let planes = [RoofPlane::flat(3.0)];
+        let s = extrude(&two_cells(&[]), &[0, 0], &planes, &flat_ground()).expect("extrudes");
+        assert!(codes(&s).is_empty(), "{:?}", validate(&s));
+        assert_eq!(s.faces.len(), 6);
+        assert!(!s
+            .faces
+            .iter()
+            .flat_map(|f| f.exterior.iter())
+            .any(|p| p.x == 5.0));
+    }
+
+    #[test]
+    fn a_roof_below_the_ground_is_refused() {
+        let planes = [RoofPlane::flat(3.0), RoofPlane::flat(0.02)];
+        let e = extrude(&two_cells(&[]), &[0, 1], &planes, &flat_ground());
+        assert!(
+            matches!(e, Err(SolidError::RoofBelowGround { .. })),
+            "{e:?}"
+        );
+    }
+
+    /// A sloped roof (rising 0.6 m per metre in y, from 3 m) over the left cell, whose
+    /// front edge has three vertices 2 cm apart near x = 2.5, the middle one 0.8 mm out
+    /// of line: the kind of ring val3dity rejected on the independent town.
+    fn kinked() -> (PlanarGraph, [RoofPlane; 2]) {
+        let graph = two_cells(&[[2.48, 0.0], [2.5, -0.0008], [2.52, 0.0]]);
+        let slope = RoofPlane {
+            c: [0.0, 0.0, 3.0],
+            g: [0.0, 0.6],
+            inliers: Vec::new(),
+        };
+        (graph, [slope, RoofPlane::flat(2.0)])
+    }
+
+    #[test]
+    fn near_collinear_vertices_are_dropped_from_every_face_and_the_solid_stays_closed() {
+        let (graph, planes) = kinked();
+        let s = extrude(&graph, &[0, 1], &planes, &flat_ground()).expect("extrudes");
+        assert!(codes(&s).is_empty(), "{:?}", validate(&s));
+        assert!(codes(&quantized(&s, 1e-3)).is_empty());
+        let near_kink = |p: &Point3<f64>| (p.x - 2.5).abs() < 0.05 && p.y < 0.01;
+        assert!(!s
+            .faces
+            .iter()
+            .flat_map(|f| f.exterior.iter())
+            .any(near_kink));
+    }
+
+    #[test]
+    fn without_the_cleaning_the_kinked_roof_fails_204() {
+        // The same extrusion with the cleaning switched off (a zero tolerance keeps
+        // every vertex) shows what val3dity saw: the millimetre file fails 204.
+        let (graph, planes) = kinked();
+        let mut kept = graph.clone();
+        drop_straight_vertices(&mut kept, 0.0);
+        assert_eq!(kept, graph);
+        let s = extrude_with(&graph, &[0, 1], &planes, &flat_ground(), 0.0).expect("extrudes");
+        assert!(codes(&s).is_empty(), "{:?}", validate(&s));
+        assert!(codes(&quantized(&s, 1e-3)).contains(&204));
+    }
 }

@@ -116,9 +116,9 @@ fn model_height(s: &Solid, x: f64, y: f64) -> Option<f64> {
     for f in s.faces.iter().filter(|f| f.kind == SurfaceKind::Roof) {
         let ring2 =
             |r: &Vec<Point3<f64>>| -> Vec<[f64; 2]> { r.iter().map(|p| [p.x, p.y]).collect() };
-        let mut inside = solid::point_in_ring([x, y], &ring2(&f.exterior));
+        let mut inside = crate::geom::predicates::point_in_ring([x, y], &ring2(&f.exterior));
         for h in &f.interiors {
-            if solid::point_in_ring([x, y], &ring2(h)) {
+            if crate::geom::predicates::point_in_ring([x, y], &ring2(h)) {
                 inside = !inside;
             }
         }
