@@ -256,3 +256,62 @@ pub fn roof_type(planes: &[PlaneShape], roof: &Solid, flat_slope_deg: f64) -> Ro
         _ => RoofType::Complex,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn two_opposite_slopes_are_a_gable() {
+        let side = |azimuth_deg| PlaneShape {
+            area: 50.0,
+            slope_deg: 35.0,
+            azimuth_deg,
+        };
+        let planes = [side(90.0), side(270.0)];
+        assert_eq!(roof_type(&planes, &Solid::default(), 10.0), RoofType::Gable);
+        // A chimney's cheek under 3 % of the roof does not make it complex.
+        let cheek = PlaneShape {
+            area: 1.0,
+            slope_deg: 80.0,
+            azimuth_deg: 0.0,
+        };
+        let with_cheek = [side(90.0), side(270.0), cheek];
+        assert_eq!(
+            roof_type(&with_cheek, &Solid::default(), 10.0),
+            RoofType::Gable
+        );
+        let flat = [PlaneShape {
+            area: 80.0,
+            slope_deg: 2.0,
+            azimuth_deg: 0.0,
+        }];
+        assert_eq!(roof_type(&flat, &Solid::default(), 10.0), RoofType::Flat);
+    }
+
+    #[test]
+    fn a_roof_rising_to_the_east_at_30_degrees_faces_west() {
+        let t = 30f64.to_radians().tan();
+        let f = Face {
+            kind: SurfaceKind::Roof,
+            exterior: vec![
+                Point3::new(0.0, 0.0, 0.0),
+                Point3::new(2.0, 0.0, 2.0 * t),
+                Point3::new(2.0, 3.0, 2.0 * t),
+                Point3::new(0.0, 3.0, 0.0),
+            ],
+            interiors: vec![],
+        };
+        let a = face_attributes(&f);
+        assert_eq!(a.kind, SurfaceKind::Roof);
+        assert!((a.slope_deg - 30.0).abs() < 1e-9, "{}", a.slope_deg);
+        let az = a.azimuth_deg.expect("a sloped face has an azimuth");
+        assert!((az - 270.0).abs() < 1e-9, "{az}");
+        assert!((a.area - 6.0 / 30f64.to_radians().cos()).abs() < 1e-9);
+        let mut level = f.clone();
+        for p in &mut level.exterior {
+            p.z = 1.0;
+        }
+        assert_eq!(face_attributes(&level).azimuth_deg, None);
+    }
+}

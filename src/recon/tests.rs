@@ -399,9 +399,9 @@ fn sloped_terrain_gives_one_tilted_base_on_the_ground() {
         .filter(|f| f.kind == SurfaceKind::Ground)
         .collect();
     assert_eq!(bases.len(), 1, "a planar terrain gives one base face");
-    // Densified at the 1 m grid: 13 + 8 crossings on each pair of sides, plus the
-    // corners and the two ends of the ridge.
-    assert_eq!(bases[0].exterior.len(), 4 + 2 + 2 * 13 + 2 * 8);
+    // The 1 m grid crossings (and the points under the ridge ends) lie on a straight
+    // line on a planar terrain, so the extruder drops them: the corners remain.
+    assert_eq!(bases[0].exterior.len(), 4);
 }
 
 #[test]
