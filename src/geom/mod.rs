@@ -6,8 +6,10 @@
 
 pub mod footprint_index;
 pub mod model;
+pub mod predicates;
 pub mod prism;
 pub mod raster;
+pub mod triangulate;
 pub mod validate;
 pub mod wkb;
 

@@ -3,7 +3,8 @@
 
 use nalgebra::{Point3, Vector3};
 
-use crate::geom::{validate::area_vector, Face, Solid, SurfaceKind};
+use crate::geom::predicates::{face_area_vector, seg_point_dist3};
+use crate::geom::{Face, Solid, SurfaceKind};
 
 /// Per-face area, slope and azimuth: the one measurement `db` stores and the
 /// exporters write.
@@ -47,7 +48,7 @@ struct FaceGeom {
 }
 
 fn prepare(f: &Face) -> Option<FaceGeom> {
-    let a = area_vector(f);
+    let a = face_area_vector(f);
     let len = a.norm();
     if len < 1e-12 {
         return None;
@@ -107,17 +108,6 @@ fn inside(p: [f64; 2], rings: &[Vec<[f64; 2]>]) -> bool {
     c
 }
 
-fn seg_dist(p: &Point3<f64>, a: &Point3<f64>, b: &Point3<f64>) -> f64 {
-    let d = b - a;
-    let l2 = d.norm_squared();
-    let t = if l2 > 0.0 {
-        ((p - a).dot(&d) / l2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (p - (a + d * t)).norm()
-}
-
 fn bbox_dist(p: &Point3<f64>, lo: &Point3<f64>, hi: &Point3<f64>) -> f64 {
     let mut s = 0.0;
     for k in 0..3 {
@@ -137,7 +127,7 @@ impl FaceGeom {
         }
         self.edges
             .iter()
-            .map(|(a, b)| seg_dist(p, a, b))
+            .map(|(a, b)| seg_point_dist3(p, a, b))
             .fold(f64::MAX, f64::min)
     }
 }
@@ -236,5 +226,64 @@ pub fn roof_type(planes: &[PlaneShape], roof: &Solid, flat_slope_deg: f64) -> Ro
             }
         }
         _ => RoofType::Complex,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn two_opposite_slopes_are_a_gable() {
+        let side = |azimuth_deg| PlaneShape {
+            area: 50.0,
+            slope_deg: 35.0,
+            azimuth_deg,
+        };
+        let planes = [side(90.0), side(270.0)];
+        assert_eq!(roof_type(&planes, &Solid::default(), 10.0), RoofType::Gable);
+        // A chimney's cheek under 3 % of the roof does not make it complex.
+        let cheek = PlaneShape {
+            area: 1.0,
+            slope_deg: 80.0,
+            azimuth_deg: 0.0,
+        };
+        let with_cheek = [side(90.0), side(270.0), cheek];
+        assert_eq!(
+            roof_type(&with_cheek, &Solid::default(), 10.0),
+            RoofType::Gable
+        );
+        let flat = [PlaneShape {
+            area: 80.0,
+            slope_deg: 2.0,
+            azimuth_deg: 0.0,
+        }];
+        assert_eq!(roof_type(&flat, &Solid::default(), 10.0), RoofType::Flat);
+    }
+
+    #[test]
+    fn a_roof_rising_to_the_east_at_30_degrees_faces_west() {
+        let t = 30f64.to_radians().tan();
+        let f = Face {
+            kind: SurfaceKind::Roof,
+            exterior: vec![
+                Point3::new(0.0, 0.0, 0.0),
+                Point3::new(2.0, 0.0, 2.0 * t),
+                Point3::new(2.0, 3.0, 2.0 * t),
+                Point3::new(0.0, 3.0, 0.0),
+            ],
+            interiors: vec![],
+        };
+        let a = face_attributes(&f);
+        assert_eq!(a.kind, SurfaceKind::Roof);
+        assert!((a.slope_deg - 30.0).abs() < 1e-9, "{}", a.slope_deg);
+        let az = a.azimuth_deg.expect("a sloped face has an azimuth");
+        assert!((az - 270.0).abs() < 1e-9, "{az}");
+        assert!((a.area - 6.0 / 30f64.to_radians().cos()).abs() < 1e-9);
+        let mut level = f.clone();
+        for p in &mut level.exterior {
+            p.z = 1.0;
+        }
+        assert_eq!(face_attributes(&level).azimuth_deg, None);
     }
 }

@@ -116,9 +116,9 @@ fn model_height(s: &Solid, x: f64, y: f64) -> Option<f64> {
     for f in s.faces.iter().filter(|f| f.kind == SurfaceKind::Roof) {
         let ring2 =
             |r: &Vec<Point3<f64>>| -> Vec<[f64; 2]> { r.iter().map(|p| [p.x, p.y]).collect() };
-        let mut inside = solid::point_in_ring([x, y], &ring2(&f.exterior));
+        let mut inside = crate::geom::predicates::point_in_ring([x, y], &ring2(&f.exterior));
         for h in &f.interiors {
-            if solid::point_in_ring([x, y], &ring2(h)) {
+            if crate::geom::predicates::point_in_ring([x, y], &ring2(h)) {
                 inside = !inside;
             }
         }
@@ -399,9 +399,9 @@ fn sloped_terrain_gives_one_tilted_base_on_the_ground() {
         .filter(|f| f.kind == SurfaceKind::Ground)
         .collect();
     assert_eq!(bases.len(), 1, "a planar terrain gives one base face");
-    // Densified at the 1 m grid: 13 + 8 crossings on each pair of sides, plus the
-    // corners and the two ends of the ridge.
-    assert_eq!(bases[0].exterior.len(), 4 + 2 + 2 * 13 + 2 * 8);
+    // The 1 m grid crossings (and the points under the ridge ends) lie on a straight
+    // line on a planar terrain, so the extruder drops them: the corners remain.
+    assert_eq!(bases[0].exterior.len(), 4);
 }
 
 #[test]
