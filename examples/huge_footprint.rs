@@ -109,14 +109,15 @@ fn main() {
                 peak_rss_mb()
             );
             println!(
-                "stages: points {:.2} s, planes {:.2} s, lines {:.2} s, arrangement {:.2} s, selection {:.2} s, solids {:.2} s, attributes {:.2} s",
-                a.elapsed.points.as_secs_f64(),
-                a.elapsed.planes.as_secs_f64(),
-                a.elapsed.lines.as_secs_f64(),
-                a.elapsed.arrangement.as_secs_f64(),
-                a.elapsed.selection.as_secs_f64(),
-                a.elapsed.solids.as_secs_f64(),
-                a.elapsed.attributes.as_secs_f64()
+                "stages: points {:.2} s, planes {:.2} s, lines {:.2} s, arrangement {:.2} s, select {:.2} s, repair {:.2} s, solid {:.2} s, attributes {:.2} s",
+                a.timings.points.as_secs_f64(),
+                a.timings.planes.as_secs_f64(),
+                a.timings.lines.as_secs_f64(),
+                a.timings.arrangement.as_secs_f64(),
+                a.timings.select.as_secs_f64(),
+                a.timings.repair.as_secs_f64(),
+                a.timings.solid.as_secs_f64(),
+                a.timings.attributes.as_secs_f64()
             );
         }
         Err(e) => println!(

@@ -153,7 +153,7 @@ fn main() -> Result<()> {
     let mut reasons = Vec::new();
     let mut open: Vec<String> = Vec::new();
     let mut ground_inside: Vec<(usize, String, f64)> = Vec::new();
-    let mut stages: Vec<[f64; 8]> = Vec::new();
+    let mut stages: Vec<[f64; 9]> = Vec::new();
     for (id, fp) in &fps {
         let Some(r) = fp.bounding_rect() else {
             continue;
@@ -220,15 +220,16 @@ fn main() -> Result<()> {
                     Lod::Lod22 => 2,
                 }] += 1;
                 *solvers.entry(rec.attributes.solver).or_default() += 1;
-                let e = &rec.attributes.elapsed;
+                let e = &rec.attributes.timings;
                 stages.push(
                     [
                         e.points,
                         e.planes,
                         e.lines,
                         e.arrangement,
-                        e.selection,
-                        e.solids,
+                        e.select,
+                        e.repair,
+                        e.solid,
                         e.attributes,
                         e.total,
                     ]
@@ -373,12 +374,13 @@ fn main() -> Result<()> {
         "planes",
         "lines",
         "arrangement",
-        "selection",
-        "solids",
+        "select",
+        "repair",
+        "solid",
         "attributes",
         "total",
     ];
-    let per: Vec<String> = (0..8)
+    let per: Vec<String> = (0..9)
         .map(|k| {
             let v: Vec<f64> = stages.iter().map(|s| s[k]).collect();
             format!(

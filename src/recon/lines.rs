@@ -21,6 +21,9 @@
 //! edge needs support along about 1.5 m, so stray ground returns under a roof do not
 //! cut it.
 
+use geo::MultiPolygon;
+
+use super::directions::snap_angle;
 use super::planes::{Planes, RoofPlane, NONE};
 
 /// A 2D segment.
@@ -238,25 +241,6 @@ fn snap_dir(dir: [f64; 2], directions: &[f64], snap: f64) -> [f64; 2] {
     }
 }
 
-/// The footprint direction (or one of its right angles) closest to `theta`, when it
-/// is within `snap` radians.
-pub(crate) fn snap_angle(theta: f64, directions: &[f64], snap: f64) -> Option<f64> {
-    let mut best: Option<(f64, f64)> = None;
-    for &d in directions {
-        for k in 0..4 {
-            let cand = d + k as f64 * std::f64::consts::FRAC_PI_2;
-            let mut diff = (theta - cand).rem_euclid(std::f64::consts::TAU);
-            if diff > std::f64::consts::PI {
-                diff -= std::f64::consts::TAU;
-            }
-            if diff.abs() < snap && best.is_none_or(|(b, _)| diff.abs() < b) {
-                best = Some((diff.abs(), cand));
-            }
-        }
-    }
-    best.map(|(_, c)| c)
-}
-
 /// The intersection of two planes as a 2D line (point, unit direction), when they are
 /// not parallel.
 fn intersection(pa: &RoofPlane, pb: &RoofPlane) -> Option<([f64; 2], [f64; 2])> {
@@ -275,17 +259,99 @@ fn intersection(pa: &RoofPlane, pb: &RoofPlane) -> Option<([f64; 2], [f64; 2])> 
     Some((p0, [-m[1] / l, m[0] / l]))
 }
 
-/// Settings of the line stage.
+/// Settings of the line stage (made from [`super::Params`] by `from_params` in
+/// `recon/mod.rs`, which scales `spacing_m` with the density).
 #[derive(Debug, Clone, Copy)]
 pub struct LineConfig {
+    /// Fewest neighbour links between two planes (or a plane and the ground) that make
+    /// a line, links.
     pub min_links: usize,
+    /// Shortest line, m.
     pub min_length_m: f64,
+    /// Step lines within this of a footprint direction snap to it, degrees.
     pub snap_angle_deg: f64,
+    /// Mean point spacing of the roof evidence, m.
     pub spacing_m: f64,
+    /// Height difference along a plane boundary that makes it a step edge, m.
     pub step_min_m: f64,
+    /// At most this many lines, the best supported.
     pub max_lines: usize,
     /// Step edges pass through a footprint corner closer than this, m.
     pub anchor_m: f64,
+    /// A yard edge closer than this to the footprint boundary at both ends and its
+    /// middle cuts nothing, m: it would only bound a strip too narrow to be open.
+    pub yard_clearance_m: f64,
+}
+
+/// The lines of stage 3: between planes, and between planes and the ground evidence.
+#[derive(Debug, Clone, Default)]
+pub struct RoofLines {
+    /// Ridges, hips, valleys and steps between planes, ranked ([`detect`]).
+    pub planes: Vec<RoofLine>,
+    /// Yard edges: steps from a plane down to ground evidence inside the footprint
+    /// ([`ground_lines`]), those hugging the footprint boundary left out; unranked.
+    pub yard: Vec<RoofLine>,
+}
+
+impl RoofLines {
+    /// The lines that cut the footprint: the plane lines alone, or with the yard
+    /// edges ranked in among them.
+    pub fn cutting(&self, with_yard: bool, max_lines: usize) -> Vec<RoofLine> {
+        if with_yard {
+            let mut all = self.planes.clone();
+            all.extend_from_slice(&self.yard);
+            ranked(all, max_lines)
+        } else {
+            self.planes.clone()
+        }
+    }
+}
+
+/// Stage 3: the plane lines ([`detect`]) and the yard edges ([`ground_lines`]) of
+/// `footprint` (local coordinates), whose vertices are the `anchors`.
+pub fn detect_with_yard(
+    pts: &[[f64; 3]],
+    pl: &Planes,
+    ground: &[[f64; 3]],
+    footprint: &MultiPolygon<f64>,
+    anchors: &[[f64; 2]],
+    directions: &[f64],
+    cfg: &LineConfig,
+) -> RoofLines {
+    let planes = detect(pts, pl, cfg, directions, anchors);
+    // A yard edge along the footprint boundary, closer than the narrowest believable
+    // open region, only bounds a strip the selection's guard refuses (ground returns
+    // along a misaligned footprint edge), so it cuts nothing.
+    let hugs_boundary = |l: &Line2| {
+        let mid = [(l.a[0] + l.b[0]) / 2.0, (l.a[1] + l.b[1]) / 2.0];
+        [l.a, mid, l.b]
+            .iter()
+            .all(|&p| boundary_distance(footprint, p) < cfg.yard_clearance_m)
+    };
+    let yard = ground_lines(pts, pl, ground, cfg, directions, anchors)
+        .into_iter()
+        .filter(|l| !hugs_boundary(&l.line))
+        .collect();
+    RoofLines { planes, yard }
+}
+
+/// Distance from `p` to the nearest edge of the footprint's rings, m.
+fn boundary_distance(fp: &MultiPolygon<f64>, p: [f64; 2]) -> f64 {
+    fp.0.iter()
+        .flat_map(|poly| std::iter::once(poly.exterior()).chain(poly.interiors()))
+        .flat_map(|ring| ring.lines())
+        .map(|l| seg_point_dist(p, [l.start.x, l.start.y], [l.end.x, l.end.y]))
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Distance from `p` to the segment `a`-`b`.
+// Not `seg_dist`: its guard on degenerate segments differs (1e-12 against 1e-18 m2),
+// which would move results; both belong in `geom::predicates`.
+pub(super) fn seg_point_dist(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let l2 = (dx * dx + dy * dy).max(1e-18);
+    let t = (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / l2).clamp(0.0, 1.0);
+    (p[0] - a[0] - t * dx).hypot(p[1] - a[1] - t * dy)
 }
 
 /// Step edges between each plane and the ground evidence `ground` (local xyz) inside

@@ -2,44 +2,100 @@
 //! async, no database types.
 //!
 //! [`reconstruct`] runs the stages of DESIGN section 5 in the 2.5D form of City3D's
-//! binary program, as roofer does:
+//! binary program, as roofer does, one module and one `<Stage>Config` per stage:
 //!
-//! 1. [`points`]: roof evidence by class (or height and returns), thinning;
-//! 2. [`planes`]: region growing on PCA normals, merging, regularization;
-//! 3. [`lines`]: ridges/hips/valleys (plane intersections) and step edges;
-//! 4. [`arrangement`]: the footprint cut by the lines into cells sharing edges;
+//! 1. [`points`]: roof evidence by class (or height and returns), ground evidence,
+//!    thinning ([`points::gather`], [`points::PointsConfig`]);
+//! 2. [`planes`]: region growing on PCA normals, merging, regularization to the
+//!    footprint's [`directions`] ([`planes::detect_roof`], [`planes::PlaneConfig`]);
+//! 3. [`lines`]: ridges/hips/valleys (plane intersections), step edges and yard edges
+//!    ([`lines::detect_with_yard`], [`lines::LineConfig`]);
+//! 4. [`arrangement`]: the footprint cut by the lines into cells sharing edges
+//!    ([`ArrangementConfig`]);
 //! 5. [`select`]: one plane or "no roof" per cell, data fit + boundary length + roof
-//!    preference, HiGHS (or greedy);
-//! 6. [`solid`]: roofs lifted, walls where heights differ, base on the terrain; cells
-//!    without roof are left out (their rim becomes outer wall);
-//! 7. validation ([`crate::geom::validate`]) and the fallback chain
-//!    LoD2.2 -> LoD1.3 (one flat height per height cluster) -> LoD1.2 (one height).
+//!    preference, HiGHS (or greedy) ([`select::SelectConfig`], [`select::OpenConfig`]);
+//! 6. [`repair`]: the roofed cells extruded ([`solid`]: roofs lifted, walls where
+//!    heights differ, base on the terrain) and validated
+//!    ([`crate::geom::validate`]), cells relabelled at a fault;
+//! 7. [`fallback`]: the LoD1.3 (one flat height per height cluster) and LoD1.2 (one
+//!    height) solids ([`fallback::FallbackConfig`]); the best valid of LoD2.2, LoD1.3,
+//!    LoD1.2 wins;
+//! 8. [`attributes`]: heights, areas, roof type, fit ([`AttributesConfig`]).
+//!
+//! Each stage's time goes into [`Timings`]. The configs come from [`Params`] with
+//! `from_params`, scaled by the measured density where thresholds count points;
+//! their `Default` is that of `Params::default()` at [`DEFAULT_DENSITY`].
 //!
 //! Everything runs in local coordinates (the footprint's first vertex, rounded to the
 //! metre, is the origin) and is deterministic: ordered maps only, no threads, HiGHS
 //! single-threaded with a fixed seed. The only permanent failures are a footprint
 //! without usable points and an unusable footprint ([`ReconError`]).
+//!
+//! # Example
+//!
+//! A 10 x 8 m house with a gable roof (eaves at 3 m, ridge at 5 m along the long
+//! axis), sampled at 16 points per m2:
+//!
+//! ```
+//! use geo::{LineString, MultiPolygon, Polygon};
+//! use tetto::geom::{class, validate::validate, FlatGround, LidarPoint};
+//! use tetto::recon::{reconstruct, BuildingInput, Lod, Params, RoofType};
+//!
+//! let ring = vec![(0.0, 0.0), (10.0, 0.0), (10.0, 8.0), (0.0, 8.0), (0.0, 0.0)];
+//! let footprint = MultiPolygon(vec![Polygon::new(LineString::from(ring), vec![])]);
+//! let roof = |y: f64| 5.0 - 0.5 * (y - 4.0).abs();
+//! let points: Vec<LidarPoint> = (0..40 * 32)
+//!     .map(|i| {
+//!         let (x, y) = (0.125 + 0.25 * (i % 40) as f64, 0.125 + 0.25 * (i / 40) as f64);
+//!         LidarPoint {
+//!             x,
+//!             y,
+//!             // A millimetre of deterministic noise, as a scanner gives.
+//!             z: roof(y) + 0.001 * ((i * 7919 % 13) as f64 - 6.0),
+//!             class: class::BUILDING,
+//!             return_number: 1,
+//!             number_of_returns: 1,
+//!         }
+//!     })
+//!     .collect();
+//! let input = BuildingInput { footprint: &footprint, points: &points, ground: &FlatGround(0.0) };
+//!
+//! let rec = reconstruct(&input, &Params::default()).expect("a building");
+//! assert_eq!(rec.best, Lod::Lod22, "{:?}", rec.lod_reason);
+//! assert!(validate(rec.best_solid()).is_empty());
+//! assert_eq!(rec.attributes.roof_type, RoofType::Gable);
+//! assert_eq!(rec.attributes.roof_planes, 2);
+//! // Volume: 80 m2 at 3 m plus the prism under the roof, 10 x 8 x 2 / 2.
+//! assert!((rec.attributes.volume - 320.0).abs() < 3.0, "{}", rec.attributes.volume);
+//! ```
 
 pub mod arrangement;
 pub mod attributes;
+pub mod directions;
+pub mod fallback;
 pub mod grid;
 pub mod lines;
 pub mod planes;
 pub mod points;
+pub mod repair;
 pub mod select;
 pub mod solid;
 
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::time::{Duration, Instant};
 
-use geo::{Area, Contains, Coord, MapCoords, MultiPolygon};
+use geo::{Area, Coord, MapCoords, MultiPolygon};
 use nalgebra::Point3;
 use sha2::{Digest, Sha256};
 
 pub use attributes::{FaceAttributes, RoofType};
 
 use crate::geom::{validate::validate, Face, Ground, LidarPoint, Solid, SurfaceKind};
+use arrangement::{ArrangementError, PlanarGraph};
 use planes::RoofPlane;
+use points::Evidence;
+use repair::RoofedPart;
+use select::{OpenConfig, SelectConfig};
 use solid::LocalGround;
 
 /// Reconstruction parameters. Defaults suit AHN-like clouds (8-20 pts/m2);
@@ -183,16 +239,27 @@ impl Lod {
     }
 }
 
-/// Time spent per stage.
+/// Time spent per stage. A stage run twice (the roofs-only arrangement and selection
+/// after a failed open yard) counts both runs.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct Elapsed {
+pub struct Timings {
+    /// Stage 1: roof and ground evidence.
     pub points: Duration,
+    /// Stage 2: plane detection.
     pub planes: Duration,
+    /// Stage 3: roof and yard lines.
     pub lines: Duration,
+    /// Stage 4: the footprint partition.
     pub arrangement: Duration,
-    pub selection: Duration,
-    pub solids: Duration,
+    /// Stage 5: the labelling.
+    pub select: Duration,
+    /// Stage 6: the LoD2.2 extrusions, validations and relabellings.
+    pub repair: Duration,
+    /// Stage 7: the LoD1.2 and LoD1.3 solids.
+    pub solid: Duration,
+    /// Stage 8: the attributes and the choice of the best solid.
     pub attributes: Duration,
+    /// The whole reconstruction.
     pub total: Duration,
 }
 
@@ -235,7 +302,7 @@ pub struct Attributes {
     pub open_area: f64,
     /// Why cells the selection left open were roofed after all, if they were.
     pub open_roofed_reason: Option<String>,
-    pub elapsed: Elapsed,
+    pub timings: Timings,
     /// One per face of the best solid, in face order.
     pub faces: Vec<FaceAttributes>,
 }
@@ -273,67 +340,670 @@ pub enum ReconError {
 }
 
 /// Dominant directions of the footprint edges (radians, in [0, pi/2)), strongest first.
-pub fn dominant_directions(fp: &MultiPolygon<f64>) -> Vec<f64> {
-    let mut bins = [0.0f64; 90];
-    let mut edges: Vec<(f64, f64)> = Vec::new();
-    for poly in &fp.0 {
-        for ls in std::iter::once(poly.exterior()).chain(poly.interiors().iter()) {
-            for l in ls.lines() {
-                let (dx, dy) = (l.end.x - l.start.x, l.end.y - l.start.y);
-                let len = dx.hypot(dy);
-                if len < 1e-6 {
-                    continue;
-                }
-                let a = dy.atan2(dx).rem_euclid(std::f64::consts::FRAC_PI_2);
-                edges.push((a, len));
-                bins[((a.to_degrees()) as usize).min(89)] += len;
+
+/// Roof evidence density, points per m2, that the stage configs' `Default` assume: an
+/// AHN3-like cloud.
+pub const DEFAULT_DENSITY: f64 = 10.0;
+
+impl points::PointsConfig {
+    /// Stage 1 settings of `params`.
+    pub fn from_params(params: &Params) -> Self {
+        points::PointsConfig {
+            min_height_m: params.min_height_m,
+            thin_above_density: params.thin_above_density,
+            max_points: params.max_points,
+        }
+    }
+}
+
+impl Default for points::PointsConfig {
+    fn default() -> Self {
+        Self::from_params(&Params::default())
+    }
+}
+
+impl planes::PlaneConfig {
+    /// Stage 2 settings of `params` for roof evidence of `density` points per m2: a
+    /// plane needs `plane_min_area_m2` of it, and at least `plane_min_points`.
+    pub fn from_params(params: &Params, density: f64) -> Self {
+        planes::PlaneConfig {
+            k: params.knn,
+            epsilon_m: params.plane_epsilon_m,
+            normal_angle_deg: params.plane_normal_angle_deg,
+            min_points: params
+                .plane_min_points
+                .max((params.plane_min_area_m2 * density).round() as usize),
+            merge_angle_deg: params.merge_angle_deg,
+            flat_slope_deg: params.flat_slope_deg,
+            snap_angle_deg: params.snap_angle_deg,
+        }
+    }
+}
+
+impl Default for planes::PlaneConfig {
+    fn default() -> Self {
+        Self::from_params(&Params::default(), DEFAULT_DENSITY)
+    }
+}
+
+impl lines::LineConfig {
+    /// Stage 3 settings of `params` for roof evidence of `density` points per m2 (the
+    /// point spacing is `1 / sqrt(density)`).
+    pub fn from_params(params: &Params, density: f64) -> Self {
+        lines::LineConfig {
+            min_links: 3,
+            min_length_m: params.line_min_length_m,
+            snap_angle_deg: params.snap_angle_deg,
+            spacing_m: (1.0 / density).sqrt(),
+            step_min_m: params.step_min_m,
+            max_lines: params.max_lines,
+            anchor_m: params.anchor_m,
+            yard_clearance_m: params.open_min_width_m,
+        }
+    }
+}
+
+impl Default for lines::LineConfig {
+    fn default() -> Self {
+        Self::from_params(&Params::default(), DEFAULT_DENSITY)
+    }
+}
+
+/// Settings of the arrangement (stage 4).
+#[derive(Debug, Clone, Copy)]
+pub struct ArrangementConfig {
+    /// No split leaves a cell smaller than this, m2.
+    pub min_cell_area_m2: f64,
+}
+
+impl ArrangementConfig {
+    /// Stage 4 settings of `params`.
+    pub fn from_params(params: &Params) -> Self {
+        ArrangementConfig {
+            min_cell_area_m2: params.min_cell_area_m2,
+        }
+    }
+}
+
+impl Default for ArrangementConfig {
+    fn default() -> Self {
+        Self::from_params(&Params::default())
+    }
+}
+
+impl SelectConfig {
+    /// Stage 5 settings of `params` for roof evidence of `density` points per m2 (the
+    /// boundary cost is `smoothness` times it), roof planes only (`open: None`).
+    pub fn from_params(params: &Params, density: f64) -> Self {
+        SelectConfig {
+            residual_cap_m: params.residual_cap_m,
+            lambda: params.smoothness * density,
+            max_vars: params.ilp_max_vars,
+            time_limit_s: params.ilp_time_limit_s,
+            mip_rel_gap: params.mip_rel_gap,
+            open: None,
+        }
+    }
+}
+
+impl Default for SelectConfig {
+    fn default() -> Self {
+        Self::from_params(&Params::default(), DEFAULT_DENSITY)
+    }
+}
+
+impl OpenConfig {
+    /// The no-roof label of `params` for a return density (roof and ground evidence
+    /// inside the footprint) of `density` points per m2.
+    pub fn from_params(params: &Params, density: f64) -> Self {
+        OpenConfig {
+            cost_per_m2: params.roof_preference * params.residual_cap_m * density,
+            min_area_m2: params.open_min_area_m2,
+            min_width_m: params.open_min_width_m,
+            min_points: params.open_min_points,
+            min_points_per_m2: params.open_min_ground_share * density,
+        }
+    }
+}
+
+impl Default for OpenConfig {
+    fn default() -> Self {
+        Self::from_params(&Params::default(), DEFAULT_DENSITY)
+    }
+}
+
+impl fallback::FallbackConfig {
+    /// Stage 7 settings of `params`.
+    pub fn from_params(params: &Params) -> Self {
+        fallback::FallbackConfig {
+            flat_roof_quantile: params.flat_roof_quantile,
+            lod13_step_m: params.lod13_step_m,
+        }
+    }
+}
+
+impl Default for fallback::FallbackConfig {
+    fn default() -> Self {
+        Self::from_params(&Params::default())
+    }
+}
+
+/// Settings of the attributes (stage 8).
+#[derive(Debug, Clone, Copy)]
+pub struct AttributesConfig {
+    /// Roof planes flatter than this count as flat in the roof type, degrees.
+    pub flat_slope_deg: f64,
+}
+
+impl AttributesConfig {
+    /// Stage 8 settings of `params`.
+    pub fn from_params(params: &Params) -> Self {
+        AttributesConfig {
+            flat_slope_deg: params.flat_slope_deg,
+        }
+    }
+}
+
+impl Default for AttributesConfig {
+    fn default() -> Self {
+        Self::from_params(&Params::default())
+    }
+}
+
+/// Reconstructs one building: the best valid solid of LoD2.2, LoD1.3, LoD1.2.
+///
+/// # Errors
+///
+/// [`ReconError::NoPoints`] when no roof point lies inside the footprint,
+/// [`ReconError::InvalidFootprint`] when the footprint has no area or non-finite
+/// coordinates.
+pub fn reconstruct(input: &BuildingInput, params: &Params) -> Result<Reconstruction, ReconError> {
+    let t0 = Instant::now();
+    let mut timings = Timings::default();
+    let site = Site::new(input)?;
+
+    // 1. Points: roof and ground evidence inside the footprint, thinned, local.
+    let points_cfg = points::PointsConfig::from_params(params);
+    let evidence = timed(&mut timings.points, || site.gather(input, &points_cfg))?;
+    let open = open_config(params, &evidence);
+    let ground_evidence = open.map_or(&[][..], |_| &evidence.ground[..]);
+    let density = evidence.roof_density;
+    let fp_graph = site.graph()?;
+
+    // The LoD1.2 fallback first: every building has one.
+    let fallback_cfg = fallback::FallbackConfig::from_params(params);
+    let (lod12, flat) = timed(&mut timings.solid, || {
+        fallback::lod12(&fp_graph, &evidence.inside, &site.ground, &fallback_cfg)
+    });
+    let mut solids = Solids::flat(lod12);
+    let mut report = Report::new(flat.raised.iter().cloned().collect());
+    'lod22: {
+        // 2. Planes.
+        let directions = directions::dominant_directions(&site.footprint);
+        let plane_cfg = planes::PlaneConfig::from_params(params, density);
+        let detected = timed(&mut timings.planes, || {
+            planes::detect_roof(&evidence.roof, &plane_cfg, &directions)
+        });
+        let Ok(pl) = detected.inspect_err(|e| report.reasons.push(e.to_string())) else {
+            break 'lod22;
+        };
+        report.planes_detected = pl.planes.len();
+        report.inlier_fraction = pl.inlier_fraction();
+
+        // 3. Lines.
+        let line_cfg = lines::LineConfig::from_params(params, density);
+        let (fp, anchors, roof) = (&site.footprint, &fp_graph.verts, &evidence.roof);
+        let found = timed(&mut timings.lines, || {
+            lines::detect_with_yard(
+                roof,
+                &pl,
+                ground_evidence,
+                fp,
+                anchors,
+                &directions,
+                &line_cfg,
+            )
+        });
+
+        // 4-5. Arrangement and selection, with the yard edges when there are any.
+        let roofs = Roofs::new(&site, &evidence.roof, &pl, &found, params, density);
+        let open = open.filter(|_| !found.yard.is_empty());
+        let selected = select_roofs(&roofs, ground_evidence, open, &mut timings);
+        report.open_roofed_reason = selected.open_roofed_reason;
+        let Ok(labelling) = selected
+            .labelling
+            .inspect_err(|e| report.reasons.push(e.to_string()))
+        else {
+            break 'lod22;
+        };
+
+        // 6. Repair: the LoD2.2 solid, relabelled at faults.
+        let (labelling, part, outcome) =
+            repair_roofs(&roofs, labelling, selected.part, &mut report, &mut timings);
+        match outcome {
+            Ok(s) => {
+                report.open_area = part.open_area;
+                solids.lod22 = Some(s);
+            }
+            Err(first) => report.reasons.push(first),
+        }
+        let attributes_cfg = AttributesConfig::from_params(params);
+        (report.roof_planes, report.roof_type) =
+            roof_shape(&part, &pl.planes, solids.lod22.as_ref(), &attributes_cfg);
+
+        // 7. Solid: the LoD1.3 fallback on the same cells.
+        let (cells_pts, ground) = (&labelling.cells_pts, &site.ground);
+        let lod13 = timed(&mut timings.solid, || {
+            fallback::lod13(&part, cells_pts, roof, &flat, ground, &fallback_cfg)
+        });
+        match lod13 {
+            Ok(s) => solids.lod13 = Some(s),
+            Err(why) => report.reasons.push(why),
+        }
+    }
+
+    // 8. Attributes of the best solid.
+    let mut rec = finish(&site, &fp_graph, &evidence, solids, report, timings);
+    rec.attributes.timings.total = t0.elapsed();
+    Ok(rec)
+}
+
+/// The building in local coordinates: world = local + `origin`, the footprint's first
+/// vertex rounded to the metre.
+struct Site<'a> {
+    origin: [f64; 2],
+    /// The footprint, local.
+    footprint: MultiPolygon<f64>,
+    /// Footprint area, m2.
+    area: f64,
+    ground: LocalGround<'a>,
+}
+
+impl<'a> Site<'a> {
+    /// The local frame of `input`, or why its footprint is unusable: no polygon, no
+    /// area or a non-finite one.
+    fn new(input: &BuildingInput<'a>) -> Result<Self, ReconError> {
+        let fp_world = input.footprint;
+        let area = fp_world.unsigned_area();
+        let first = fp_world
+            .0
+            .first()
+            .and_then(|p| p.exterior().0.first())
+            .copied();
+        let Some(first) = first else {
+            return Err(ReconError::InvalidFootprint {
+                reason: "footprint has no polygon".to_string(),
+            });
+        };
+        if area.is_nan() || area <= 0.01 || !area.is_finite() {
+            return Err(ReconError::InvalidFootprint {
+                reason: format!("footprint area is {area:.3} m2"),
+            });
+        }
+        let origin = [first.x.round(), first.y.round()];
+        let footprint = fp_world.map_coords(|c| Coord {
+            x: c.x - origin[0],
+            y: c.y - origin[1],
+        });
+        Ok(Site {
+            origin,
+            footprint,
+            area,
+            ground: LocalGround {
+                inner: input.ground,
+                origin,
+            },
+        })
+    }
+
+    /// Stage 1 on `input`'s points, or [`ReconError::NoPoints`].
+    fn gather(
+        &self,
+        input: &BuildingInput,
+        cfg: &points::PointsConfig,
+    ) -> Result<Evidence, ReconError> {
+        let above_ground = |p: &LidarPoint| p.z - input.ground.height(p.x, p.y);
+        let (fp, origin, area) = (&self.footprint, self.origin, self.area);
+        points::gather(input.points, fp, origin, area, above_ground, cfg).ok_or(
+            ReconError::NoPoints {
+                given: input.points.len(),
+                area_m2: area,
+            },
+        )
+    }
+
+    /// The footprint as a planar graph, or why it is unusable (overlapping rings).
+    fn graph(&self) -> Result<PlanarGraph, ReconError> {
+        arrangement::reconcile(&self.footprint.0).map_err(|e| ReconError::InvalidFootprint {
+            reason: e.to_string(),
+        })
+    }
+}
+
+/// The no-roof label's settings, when the ground evidence could make the smallest
+/// believable open region. With fewer ground returns: no no-roof label, no yard
+/// edges, the selection of roof planes only.
+fn open_config(params: &Params, evidence: &Evidence) -> Option<OpenConfig> {
+    let open = OpenConfig::from_params(params, evidence.return_density);
+    let needed = (open.min_points as f64).max(open.min_points_per_m2 * open.min_area_m2);
+    (evidence.ground.len() as f64 >= needed).then_some(open)
+}
+
+/// What the stages tell the attributes besides the solids; zero where a stage did not
+/// run.
+struct Report {
+    /// Why a LoD was not made or not valid, in stage order.
+    reasons: Vec<String>,
+    planes_detected: usize,
+    inlier_fraction: f64,
+    roof_lines: usize,
+    cells: usize,
+    solver: &'static str,
+    roof_planes: usize,
+    roof_type: RoofType,
+    /// Footprint area the LoD2.2 solid leaves open, m2.
+    open_area: f64,
+    open_roofed_reason: Option<String>,
+}
+
+impl Report {
+    fn new(reasons: Vec<String>) -> Self {
+        Report {
+            reasons,
+            planes_detected: 0,
+            inlier_fraction: 0.0,
+            roof_lines: 0,
+            cells: 0,
+            solver: "none",
+            roof_planes: 0,
+            roof_type: RoofType::Flat,
+            open_area: 0.0,
+            open_roofed_reason: None,
+        }
+    }
+}
+
+/// The solids made, in local coordinates.
+struct Solids {
+    lod12: Solid,
+    lod13: Option<Solid>,
+    lod22: Option<Solid>,
+}
+
+impl Solids {
+    /// LoD1.2 only, so far.
+    fn flat(lod12: Solid) -> Self {
+        Solids {
+            lod12,
+            lod13: None,
+            lod22: None,
+        }
+    }
+}
+
+/// What stages 4 to 6 share: the evidence, planes and lines to cut and label with.
+struct Roofs<'a> {
+    site: &'a Site<'a>,
+    /// Roof evidence, local.
+    pts: &'a [[f64; 3]],
+    planes: &'a planes::Planes,
+    lines: &'a lines::RoofLines,
+    /// At most this many lines cut the footprint.
+    max_lines: usize,
+    arrangement: ArrangementConfig,
+    select: SelectConfig,
+}
+
+/// One labelled arrangement.
+struct Labelling {
+    graph: PlanarGraph,
+    /// Lines that cut the footprint.
+    lines: usize,
+    /// Roof points per cell.
+    cells_pts: Vec<Vec<usize>>,
+    /// Plane per cell, `None` for no roof.
+    selection: Vec<Option<usize>>,
+    how: select::Solver,
+}
+
+impl<'a> Roofs<'a> {
+    /// Stages 4 to 6 on the roof evidence `pts` with its planes and lines, for
+    /// `density` roof points per m2.
+    fn new(
+        site: &'a Site<'a>,
+        pts: &'a [[f64; 3]],
+        planes: &'a planes::Planes,
+        lines: &'a lines::RoofLines,
+        params: &Params,
+        density: f64,
+    ) -> Self {
+        Roofs {
+            site,
+            pts,
+            planes,
+            lines,
+            max_lines: params.max_lines,
+            arrangement: ArrangementConfig::from_params(params),
+            select: SelectConfig::from_params(params, density),
+        }
+    }
+
+    /// Stages 4 and 5 once: the footprint cut by the plane lines, and by the yard
+    /// edges too when `yard` holds ground evidence, and the cells labelled (some
+    /// perhaps without roof when `open` is set).
+    fn arrange_and_select(
+        &self,
+        yard: &[[f64; 3]],
+        open: Option<OpenConfig>,
+        timings: &mut Timings,
+    ) -> Result<Labelling, ArrangementError> {
+        let cutting = self.lines.cutting(!yard.is_empty(), self.max_lines);
+        let segs: Vec<lines::Line2> = cutting.iter().map(|l| l.line).collect();
+        let graph = timed(&mut timings.arrangement, || {
+            arrange(&self.site.footprint, &segs, &self.arrangement)
+        });
+        let cfg = SelectConfig {
+            open,
+            ..self.select
+        };
+        let (planes, ground) = (&self.planes.planes, &self.site.ground);
+        timed(&mut timings.select, || {
+            graph.map(|g| label_cells(g, planes, self.pts, yard, ground, &cfg, cutting.len()))
+        })
+    }
+}
+
+/// Stage 4: `footprint` cut by `lines`, most important first, into cells sharing
+/// edges. A partition that does not reconcile is rebuilt line by line, skipping the
+/// lines whose cut breaks it (halving the line set instead lost whole roofs to one bad
+/// line at a footprint sliver).
+fn arrange(
+    footprint: &MultiPolygon<f64>,
+    lines: &[lines::Line2],
+    cfg: &ArrangementConfig,
+) -> Result<PlanarGraph, ArrangementError> {
+    let cells = arrangement::partition(footprint, lines, cfg.min_cell_area_m2);
+    match arrangement::reconcile(&cells) {
+        Ok(g) => Ok(g),
+        Err(e) => {
+            tracing::debug!(error = %e, "arrangement rebuilt line by line");
+            arrangement::partition_line_by_line(footprint, lines, cfg.min_cell_area_m2)
+                .map_err(|_| e)
+        }
+    }
+}
+
+/// Stage 5: labels the cells of `graph`: roof points and the ground evidence `yard`
+/// counted per cell, planes under the ground at a cell corner priced out.
+fn label_cells(
+    graph: PlanarGraph,
+    planes: &[RoofPlane],
+    pts: &[[f64; 3]],
+    yard: &[[f64; 3]],
+    ground: &LocalGround,
+    cfg: &SelectConfig,
+    lines: usize,
+) -> Labelling {
+    let cells_pts = select::points_per_cell(&graph, pts);
+    let ground_per_cell: Vec<usize> = if yard.is_empty() {
+        vec![0; graph.cells.len()]
+    } else {
+        select::points_per_cell(&graph, yard)
+            .iter()
+            .map(Vec::len)
+            .collect()
+    };
+    // A plane under the ground at a cell corner cannot be that cell's roof (the
+    // extrusion would refuse it); the selection avoids it.
+    let ground_at: Vec<f64> = graph.verts.iter().map(|v| ground.height(*v)).collect();
+    let below_ground = |c: usize, p: &RoofPlane| {
+        graph.cells[c].rings.iter().flatten().any(|&v| {
+            let q = graph.verts[v];
+            p.z(q[0], q[1]) - ground_at[v] < solid::MIN_ROOF_ABOVE_GROUND
+        })
+    };
+    let (selection, how) = select::select(
+        &graph,
+        planes,
+        pts,
+        &cells_pts,
+        &ground_per_cell,
+        &below_ground,
+        cfg,
+    );
+    Labelling {
+        graph,
+        lines,
+        cells_pts,
+        selection,
+        how,
+    }
+}
+
+/// The outcome of stages 4 and 5.
+struct Selected {
+    labelling: Result<Labelling, ArrangementError>,
+    /// The roofed cells, when the labelling leaves some open.
+    part: Option<RoofedPart>,
+    /// Why open cells were roofed after all, if they were.
+    open_roofed_reason: Option<String>,
+}
+
+/// Stages 4 and 5. With ground evidence (`open` set) the yard edges cut the footprint
+/// too and the cells may go without roof. When none does, or the open cells cannot be
+/// left out, the building is done as without ground evidence: the same lines, cells
+/// and roofs, so ground returns change nothing but open yards.
+fn select_roofs(
+    roofs: &Roofs,
+    ground_evidence: &[[f64; 3]],
+    open: Option<OpenConfig>,
+    timings: &mut Timings,
+) -> Selected {
+    let yard: &[[f64; 3]] = if open.is_some() { ground_evidence } else { &[] };
+    let mut labelling = roofs.arrange_and_select(yard, open, timings);
+    let mut part = None;
+    let mut open_roofed_reason = None;
+    if let Ok(l) = &labelling {
+        if l.selection.iter().any(Option::is_none) {
+            match repair::roofed_part(&l.graph, &l.selection) {
+                Ok(p) => part = Some(p),
+                Err(why) => open_roofed_reason = Some(why),
             }
         }
     }
-    let mut out = Vec::new();
-    let mut taken = [false; 90];
-    let total: f64 = bins.iter().sum();
-    for _ in 0..2 {
-        let score = |i: usize| (0..7).map(|k| bins[(i + 90 + k - 3) % 90]).sum::<f64>();
-        let best = (0..90)
-            .filter(|&i| !taken[i])
-            .max_by(|&a, &b| score(a).total_cmp(&score(b)).then(b.cmp(&a)));
-        let Some(b) = best else { break };
-        if score(b) < 0.2 * total && !out.is_empty() {
-            break;
-        }
-        // Refine: length-weighted mean of the edges within 5 degrees (mod 90).
-        let centre = (b as f64 + 0.5).to_radians();
-        let (mut s, mut w) = (0.0, 0.0);
-        for &(a, len) in &edges {
-            let mut d = a - centre;
-            let q = std::f64::consts::FRAC_PI_2;
-            if d > q / 2.0 {
-                d -= q;
-            } else if d < -q / 2.0 {
-                d += q;
+    if part.is_none() && open.is_some() {
+        labelling = roofs.arrange_and_select(&[], None, timings);
+    }
+    Selected {
+        labelling,
+        part,
+        open_roofed_reason,
+    }
+}
+
+/// Stage 6: the LoD2.2 solid of `labelling` (of its roofed `part` when cells stay
+/// open), relabelled at faults. When the solid without the open cells fails, they are
+/// roofed after all: the roofs-only labelling is made and extruded instead. Records
+/// the lines, cells and solver of the labelling used, and why cells were roofed.
+fn repair_roofs(
+    roofs: &Roofs,
+    mut labelling: Labelling,
+    part: Option<RoofedPart>,
+    report: &mut Report,
+    timings: &mut Timings,
+) -> (Labelling, RoofedPart, Result<Solid, String>) {
+    let (planes, ground, origin) = (&roofs.planes.planes, &roofs.site.ground, roofs.site.origin);
+    let mut part =
+        part.unwrap_or_else(|| RoofedPart::whole(&labelling.graph, &labelling.selection));
+    let mut outcome = timed(&mut timings.repair, || {
+        repair::extrude_with_repairs(&mut part, planes, ground, origin)
+    });
+    if let (Err(why), true) = (&outcome, part.open_area > 0.0) {
+        report.open_roofed_reason = Some(format!(
+            "no roof: the solid without the {:.1} m2 open failed ({why}); roofed",
+            part.open_area
+        ));
+        match roofs.arrange_and_select(&[], None, timings) {
+            Ok(l) => {
+                labelling = l;
+                part = RoofedPart::whole(&labelling.graph, &labelling.selection);
+                outcome = timed(&mut timings.repair, || {
+                    repair::extrude_with_repairs(&mut part, planes, ground, origin)
+                });
             }
-            if d.abs() < 5f64.to_radians() {
-                s += d * len;
-                w += len;
-            }
-        }
-        let dir = if w > 0.0 { centre + s / w } else { centre };
-        out.push(dir.rem_euclid(std::f64::consts::FRAC_PI_2));
-        for k in 0..21 {
-            taken[(b + 90 + k - 10) % 90] = true;
+            Err(e) => outcome = Err(e.to_string()),
         }
     }
-    out
+    report.roof_lines = labelling.lines;
+    report.cells = labelling.graph.cells.len();
+    report.solver = match labelling.how {
+        select::Solver::Trivial => "trivial",
+        select::Solver::Highs => "highs",
+        select::Solver::Greedy => "greedy",
+    };
+    report.reasons.extend(report.open_roofed_reason.clone());
+    (labelling, part, outcome)
+}
+
+/// The number of planes the roof of `part` uses and, for a LoD2.2 roof, its type from
+/// those planes, superstructures (dormers, chimneys: planes inside one other plane)
+/// left out.
+fn roof_shape(
+    part: &RoofedPart,
+    planes: &[RoofPlane],
+    lod22: Option<&Solid>,
+    cfg: &AttributesConfig,
+) -> (usize, RoofType) {
+    let (graph, labels) = (&part.graph, &part.labels);
+    let mut used: Vec<usize> = labels.clone();
+    used.sort_unstable();
+    used.dedup();
+    let islands = superstructures(graph, labels);
+    let shapes: Vec<attributes::PlaneShape> = used
+        .iter()
+        .filter(|l| !islands.contains(l))
+        .map(|&l| {
+            let area: f64 = (0..graph.cells.len())
+                .filter(|&c| labels[c] == l)
+                .map(|c| graph.cell_area(c))
+                .sum();
+            let p = &planes[l];
+            attributes::PlaneShape {
+                area,
+                slope_deg: p.slope_deg(),
+                azimuth_deg: (-p.g[0]).atan2(-p.g[1]).to_degrees().rem_euclid(360.0),
+            }
+        })
+        .collect();
+    let roof_type = lod22.map_or(RoofType::Flat, |s| {
+        attributes::roof_type(&shapes, s, cfg.flat_slope_deg)
+    });
+    (used.len(), roof_type)
 }
 
 /// Planes that neither touch the footprint boundary nor border more than one other
 /// plane: dormers, chimneys, roof windows.
-fn superstructures(
-    graph: &arrangement::PlanarGraph,
-    labels: &[usize],
-) -> std::collections::BTreeSet<usize> {
-    use std::collections::{BTreeMap, BTreeSet};
+fn superstructures(graph: &PlanarGraph, labels: &[usize]) -> BTreeSet<usize> {
     let mut he: BTreeSet<(usize, usize)> = BTreeSet::new();
     for cell in &graph.cells {
         for r in &cell.rings {
@@ -363,288 +1033,106 @@ fn superstructures(
         .collect()
 }
 
-/// Relabelling attempts after a failed LoD2.2 extrusion or validation.
-const MAX_REPAIRS: usize = 6;
-
-/// Gives the smallest cell touching one of `spots` (local xy) and not in `repaired`
-/// the plane of the neighbour it shares the longest boundary with, and adds it to
-/// `repaired`; false when no cell can change.
-fn repair_labels(
-    graph: &arrangement::PlanarGraph,
-    labels: &mut [usize],
-    spots: &[[f64; 2]],
-    repaired: &mut BTreeSet<usize>,
-) -> bool {
-    let adj = select::cell_adjacency(graph);
-    let touches = |c: usize| {
-        graph.ring_coords(c).iter().any(|r| {
-            (0..r.len()).any(|i| {
-                let (a, b) = (r[i], r[(i + 1) % r.len()]);
-                spots.iter().any(|p| seg_point_dist(*p, a, b) < 1e-3)
-            })
-        })
-    };
-    let mut best: Option<(f64, usize, usize)> = None;
-    for c in 0..graph.cells.len() {
-        // A cell relabelled once is not relabelled again: the smallest cell at a
-        // fault would otherwise flip between its two neighbours' planes.
-        if repaired.contains(&c) || !touches(c) {
-            continue;
-        }
-        let mut shared: std::collections::BTreeMap<usize, f64> = std::collections::BTreeMap::new();
-        for &(a, b, len) in &adj {
-            let other = if a == c {
-                b
-            } else if b == c {
-                a
-            } else {
-                continue;
-            };
-            if labels[other] != labels[c] {
-                *shared.entry(labels[other]).or_default() += len;
-            }
-        }
-        let Some((&l, _)) = shared
-            .iter()
-            .max_by(|x, y| x.1.total_cmp(y.1).then(y.0.cmp(x.0)))
-        else {
-            continue;
-        };
-        let area = graph.cell_area(c);
-        if best.is_none_or(|(ba, _, _)| area < ba) {
-            best = Some((area, c, l));
-        }
-    }
-    match best {
-        Some((_, c, l)) => {
-            labels[c] = l;
-            repaired.insert(c);
-            true
-        }
-        None => false,
-    }
-}
-
-/// The cells a solid is built from and their planes: the whole arrangement, or the
-/// cells with a roof when the selection left some open.
-struct RoofedPart {
-    /// The kept cells only (vertices as in the arrangement).
-    graph: arrangement::PlanarGraph,
-    /// Plane per kept cell.
-    labels: Vec<usize>,
-    /// The kept cells' indices in the arrangement.
-    cells: Vec<usize>,
-    /// Area of the cells left out, m2.
-    open_area: f64,
-}
-
-impl RoofedPart {
-    /// Every cell with its plane; for a selection of roofs only (an open cell, which
-    /// that selection does not give, would take plane 0).
-    fn whole(graph: &arrangement::PlanarGraph, selection: &[Option<usize>]) -> Self {
-        RoofedPart {
-            graph: graph.clone(),
-            labels: selection.iter().map(|l| l.unwrap_or(0)).collect(),
-            cells: (0..graph.cells.len()).collect(),
-            open_area: 0.0,
-        }
-    }
-}
-
-/// The roofed cells of a selection, or why the open cells cannot be left out: none
-/// is roofed, or the roofed cells are not one edge-connected region (a solid is one
-/// shell).
-fn roofed_part(
-    graph: &arrangement::PlanarGraph,
-    selection: &[Option<usize>],
-) -> Result<RoofedPart, String> {
-    let cells: Vec<usize> = (0..graph.cells.len())
-        .filter(|&c| selection[c].is_some())
-        .collect();
-    if cells.len() == graph.cells.len() {
-        return Ok(RoofedPart::whole(graph, selection));
-    }
-    let open_area: f64 = (0..graph.cells.len())
-        .filter(|&c| selection[c].is_none())
-        .map(|c| graph.cell_area(c))
-        .sum();
-    if cells.is_empty() {
-        return Err(format!(
-            "no roof: every cell ({open_area:.1} m2) has ground returns; roofed"
-        ));
-    }
-    let sub = arrangement::PlanarGraph {
-        verts: graph.verts.clone(),
-        cells: cells.iter().map(|&c| graph.cells[c].clone()).collect(),
-    };
-    let mut reached = vec![false; cells.len()];
-    reached[0] = true;
-    let adj = select::cell_adjacency(&sub);
-    let mut grew = true;
-    while grew {
-        grew = false;
-        for &(a, b, _) in &adj {
-            if reached[a] != reached[b] {
-                reached[a] = true;
-                reached[b] = true;
-                grew = true;
-            }
-        }
-    }
-    if reached.iter().any(|r| !r) {
-        return Err(format!(
-            "no roof: without the {open_area:.1} m2 open the roofs are not one connected part; roofed"
-        ));
-    }
-    let labels = cells.iter().filter_map(|&c| selection[c]).collect();
-    Ok(RoofedPart {
-        graph: sub,
-        labels,
-        cells,
-        open_area,
-    })
-}
-
-/// Extrudes and validates `part`; on failure relabels the smallest cell at the fault
-/// to its neighbour's plane and tries again, up to [`MAX_REPAIRS`] times. The error
-/// is the first failure.
-fn extrude_with_repairs(
-    part: &mut RoofedPart,
-    planes: &[RoofPlane],
-    ground: &LocalGround,
-    origin: [f64; 2],
-) -> Result<Solid, String> {
-    let mut first_failure: Option<String> = None;
-    let mut repaired = BTreeSet::new();
-    for attempt in 0..=MAX_REPAIRS {
-        let outcome = match solid::extrude(&part.graph, &part.labels, planes, ground) {
-            Err(e) => {
-                let spots = match &e {
-                    solid::SolidError::RoofBelowGround { x, y, .. } => {
-                        vec![[x - origin[0], y - origin[1]]]
-                    }
-                    _ => Vec::new(),
-                };
-                Err((format!("lod2.2: {e}"), spots))
-            }
-            Ok(s) => {
-                let errs = validate(&s);
-                if errs.is_empty() {
-                    Ok(s)
-                } else {
-                    // An edge error names its place (a vertex where four cells meet in
-                    // a checkerboard of heights, say); elsewhere the whole face is the
-                    // place to repair.
-                    let spots: Vec<[f64; 2]> = match errs[0].at {
-                        Some(at) => vec![at],
-                        None => errs[0]
-                            .face
-                            .and_then(|f| s.faces.get(f))
-                            .map(|f| f.exterior.iter().map(|p| [p.x, p.y]).collect())
-                            .unwrap_or_default(),
-                    };
-                    let msg = errs
-                        .iter()
-                        .take(3)
-                        .map(|e| e.to_string())
-                        .collect::<Vec<_>>()
-                        .join("; ");
-                    Err((format!("lod2.2 invalid: {msg}"), spots))
-                }
-            }
-        };
-        match outcome {
-            Ok(s) => return Ok(s),
-            Err((msg, spots)) => {
-                let first = first_failure.get_or_insert(msg).clone();
-                if attempt == MAX_REPAIRS
-                    || !repair_labels(&part.graph, &mut part.labels, &spots, &mut repaired)
-                {
-                    return Err(first);
-                }
-            }
-        }
-    }
-    Err(first_failure.unwrap_or_default())
-}
-
-/// One labelled arrangement.
-struct Labelling {
-    graph: arrangement::PlanarGraph,
-    /// Lines that cut the footprint.
-    lines: usize,
-    /// Roof points per cell.
-    cells_pts: Vec<Vec<usize>>,
-    /// Plane per cell, `None` for no roof.
-    selection: Vec<Option<usize>>,
-    how: select::Solver,
-}
-
-/// Labels the cells of `graph`: roof points and the ground evidence `yard` counted
-/// per cell, planes under the ground at a cell corner priced out.
-fn label_cells(
-    graph: &arrangement::PlanarGraph,
-    planes: &[RoofPlane],
-    pts: &[[f64; 3]],
-    yard: &[[f64; 3]],
-    ground: &LocalGround,
-    cfg: &select::SelectConfig,
-    lines: usize,
-) -> Labelling {
-    let cells_pts = select::points_per_cell(graph, pts);
-    let ground_per_cell: Vec<usize> = if yard.is_empty() {
-        vec![0; graph.cells.len()]
+/// Stage 8: the best valid solid (LoD2.2, else LoD1.3, else LoD1.2, which may be
+/// invalid) with its attributes, the solids moved to world coordinates.
+fn finish(
+    site: &Site,
+    fp_graph: &PlanarGraph,
+    evidence: &Evidence,
+    solids: Solids,
+    report: Report,
+    mut timings: Timings,
+) -> Reconstruction {
+    let t = Instant::now();
+    let (best, best_solid, errs) = if let Some(s) = &solids.lod22 {
+        (Lod::Lod22, s, Vec::new())
+    } else if let Some(s) = &solids.lod13 {
+        (Lod::Lod13, s, Vec::new())
     } else {
-        select::points_per_cell(graph, yard)
-            .iter()
-            .map(Vec::len)
-            .collect()
+        (Lod::Lod12, &solids.lod12, validate(&solids.lod12))
     };
-    // A plane under the ground at a cell corner cannot be that cell's roof (the
-    // extrusion would refuse it); the selection avoids it.
-    let ground_at: Vec<f64> = graph.verts.iter().map(|v| ground.height(*v)).collect();
-    let below_ground = |c: usize, p: &RoofPlane| {
-        graph.cells[c].rings.iter().flatten().any(|&v| {
-            let q = graph.verts[v];
-            p.z(q[0], q[1]) - ground_at[v] < solid::MIN_ROOF_ABOVE_GROUND
-        })
+    let lod_reason = (best != Lod::Lod22).then(|| report.reasons.join("; "));
+    let inside_p: Vec<Point3<f64>> = evidence
+        .inside
+        .iter()
+        .map(|p| Point3::new(p[0], p[1], p[2]))
+        .collect();
+    let rmse = attributes::rms(&attributes::distances(best_solid, &inside_p));
+    let volume = crate::geom::validate::signed_volume(best_solid);
+    let faces: Vec<FaceAttributes> = best_solid
+        .faces
+        .iter()
+        .map(attributes::face_attributes)
+        .collect();
+    let roof_area = faces
+        .iter()
+        .filter(|f| f.kind == SurfaceKind::Roof)
+        .map(|f| f.area)
+        .sum();
+    let gz: Vec<f64> = fp_graph
+        .verts
+        .iter()
+        .map(|v| site.ground.height(*v))
+        .collect();
+    let zs: Vec<f64> = evidence.inside.iter().map(|p| p[2]).collect();
+    let h = |q: f64| points::quantile(&zs, q).unwrap_or(0.0);
+    let mut error_codes: Vec<u16> = errs.iter().map(|e| e.code).collect();
+    error_codes.sort_unstable();
+    error_codes.dedup();
+    timings.attributes = t.elapsed();
+    let attributes = Attributes {
+        roof_type: report.roof_type,
+        roof_planes: report.roof_planes,
+        ground_height_min: gz.iter().cloned().fold(f64::MAX, f64::min),
+        ground_height_mean: gz.iter().sum::<f64>() / gz.len().max(1) as f64,
+        h_min: h(0.0),
+        h_50p: h(0.5),
+        h_70p: h(0.7),
+        h_max: h(1.0),
+        volume,
+        roof_area,
+        rmse,
+        point_count: evidence.count_inside,
+        density: evidence.density,
+        valid: error_codes.is_empty(),
+        error_codes,
+        solver: report.solver,
+        planes_detected: report.planes_detected,
+        roof_lines: report.roof_lines,
+        cells: report.cells,
+        inlier_fraction: report.inlier_fraction,
+        open_area: if best == Lod::Lod22 {
+            report.open_area
+        } else {
+            0.0
+        },
+        open_roofed_reason: report.open_roofed_reason,
+        timings,
+        faces,
     };
-    let (selection, how) = select::select(
-        graph,
-        planes,
-        pts,
-        &cells_pts,
-        &ground_per_cell,
-        &below_ground,
-        cfg,
+    tracing::debug!(
+        lod = best.as_str(),
+        rmse,
+        reason = lod_reason.as_deref().unwrap_or(""),
+        "reconstructed"
     );
-    Labelling {
-        graph: graph.clone(),
-        lines,
-        cells_pts,
-        selection,
-        how,
+    let origin = site.origin;
+    Reconstruction {
+        best,
+        lod12: to_world(solids.lod12, origin),
+        lod13: solids.lod13.map(|s| to_world(s, origin)),
+        lod22: solids.lod22.map(|s| to_world(s, origin)),
+        lod_reason,
+        attributes,
     }
 }
 
-/// Distance from `p` to the nearest edge of the footprint's rings.
-fn boundary_distance(fp: &MultiPolygon<f64>, p: [f64; 2]) -> f64 {
-    fp.0.iter()
-        .flat_map(|poly| std::iter::once(poly.exterior()).chain(poly.interiors()))
-        .flat_map(|ring| ring.lines())
-        .map(|l| seg_point_dist(p, [l.start.x, l.start.y], [l.end.x, l.end.y]))
-        .fold(f64::INFINITY, f64::min)
-}
-
-fn seg_point_dist(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
-    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-    let l2 = (dx * dx + dy * dy).max(1e-18);
-    let t = (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / l2).clamp(0.0, 1.0);
-    (p[0] - a[0] - t * dx).hypot(p[1] - a[1] - t * dy)
-}
-
-fn flat_graph_labels(n: usize) -> Vec<usize> {
-    vec![0; n]
+/// Runs `stage`, adding its time to `spent`.
+fn timed<T>(spent: &mut Duration, stage: impl FnOnce() -> T) -> T {
+    let t = Instant::now();
+    let out = stage();
+    *spent += t.elapsed();
+    out
 }
 
 fn to_world(solid: Solid, origin: [f64; 2]) -> Solid {
@@ -664,500 +1152,6 @@ fn to_world(solid: Solid, origin: [f64; 2]) -> Solid {
             })
             .collect(),
     }
-}
-
-/// Reconstructs one building: the best valid solid of LoD2.2, LoD1.3, LoD1.2.
-///
-/// # Errors
-///
-/// [`ReconError::NoPoints`] when no roof point lies inside the footprint,
-/// [`ReconError::InvalidFootprint`] when the footprint has no area or non-finite
-/// coordinates.
-pub fn reconstruct(input: &BuildingInput, params: &Params) -> Result<Reconstruction, ReconError> {
-    let t0 = Instant::now();
-    let mut elapsed = Elapsed::default();
-    let fp_world = input.footprint;
-    let area = fp_world.unsigned_area();
-    let first = fp_world
-        .0
-        .first()
-        .and_then(|p| p.exterior().0.first())
-        .copied();
-    let Some(first) = first else {
-        return Err(ReconError::InvalidFootprint {
-            reason: "footprint has no polygon".to_string(),
-        });
-    };
-    if area.is_nan() || area <= 0.01 || !area.is_finite() {
-        return Err(ReconError::InvalidFootprint {
-            reason: format!("footprint area is {area:.3} m2"),
-        });
-    }
-    let origin = [first.x.round(), first.y.round()];
-    let fp: MultiPolygon<f64> = fp_world.map_coords(|c| Coord {
-        x: c.x - origin[0],
-        y: c.y - origin[1],
-    });
-    let ground = LocalGround {
-        inner: input.ground,
-        origin,
-    };
-
-    // 1. Points.
-    let sel_cfg = points::SelectPoints {
-        min_height_m: params.min_height_m,
-        thin_above_density: params.thin_above_density,
-    };
-    let above_ground = |p: &LidarPoint| p.z - input.ground.height(p.x, p.y);
-    let in_footprint = |i: usize| {
-        let p = &input.points[i];
-        fp.contains(&Coord {
-            x: p.x - origin[0],
-            y: p.y - origin[1],
-        })
-    };
-    let local = |&i: &usize| {
-        let p = &input.points[i];
-        [p.x - origin[0], p.y - origin[1], p.z]
-    };
-    let ids = points::select(input.points, &sel_cfg, above_ground);
-    let n_inside = ids.iter().filter(|&&i| in_footprint(i)).count();
-    if n_inside == 0 {
-        return Err(ReconError::NoPoints {
-            given: input.points.len(),
-            area_m2: area,
-        });
-    }
-    let density = n_inside as f64 / area;
-    let thin_to = params
-        .thin_above_density
-        .min(params.max_points as f64 / area);
-    let ids = points::thin(input.points, ids, density, thin_to);
-    let pts: Vec<[f64; 3]> = ids.iter().map(local).collect();
-    let inside: Vec<[f64; 3]> = pts
-        .iter()
-        .copied()
-        .filter(|p| fp.contains(&Coord { x: p[0], y: p[1] }))
-        .collect();
-    let eff_density = (inside.len() as f64 / area).max(1e-6);
-    // Ground evidence inside the footprint (yards, passages), thinned like the roof
-    // evidence; it only feeds the no-roof label.
-    let ground_ids: Vec<usize> = points::ground_evidence(input.points, &sel_cfg, above_ground)
-        .into_iter()
-        .filter(|&i| in_footprint(i))
-        .collect();
-    let ground_density = ground_ids.len() as f64 / area;
-    let ground_pts: Vec<[f64; 3]> = points::thin(input.points, ground_ids, ground_density, thin_to)
-        .iter()
-        .map(local)
-        .collect();
-    let return_density = (inside.len() + ground_pts.len()) as f64 / area;
-    let open_cfg = select::OpenConfig {
-        cost_per_m2: params.roof_preference * params.residual_cap_m * return_density,
-        min_area_m2: params.open_min_area_m2,
-        min_width_m: params.open_min_width_m,
-        min_points: params.open_min_points,
-        min_points_per_m2: params.open_min_ground_share * return_density,
-    };
-    // Fewer ground returns than the smallest believable open region needs: no
-    // no-roof label, no ground lines, the selection of roof planes only.
-    let open_cfg = (ground_pts.len() as f64
-        >= (open_cfg.min_points as f64).max(open_cfg.min_points_per_m2 * open_cfg.min_area_m2))
-    .then_some(open_cfg);
-    let ground_evidence: &[[f64; 3]] = if open_cfg.is_some() { &ground_pts } else { &[] };
-    let zs: Vec<f64> = inside.iter().map(|p| p[2]).collect();
-    let q = |f: f64| points::quantile(&zs, f).unwrap_or(0.0);
-    let (h_min, h_50p, h_70p, h_max) = (q(0.0), q(0.5), q(0.7), q(1.0));
-    elapsed.points = t0.elapsed();
-
-    // LoD1.2: one flat roof.
-    let t = Instant::now();
-    let fp_graph = arrangement::reconcile(&fp.0).map_err(|e| ReconError::InvalidFootprint {
-        reason: e.to_string(),
-    })?;
-    let ground_max = fp_graph
-        .verts
-        .iter()
-        .map(|v| ground.height(*v))
-        .fold(f64::MIN, f64::max);
-    let mut reasons: Vec<String> = Vec::new();
-    let z12 = {
-        let z = q(params.flat_roof_quantile);
-        if z < ground_max + 0.5 {
-            reasons.push(format!("lod1.2: roof height {z:.2} raised to 0.5 m above the highest ground {ground_max:.2}"));
-            ground_max + 0.5
-        } else {
-            z
-        }
-    };
-    let lod12 = solid::extrude(
-        &fp_graph,
-        &flat_graph_labels(fp_graph.cells.len()),
-        &[RoofPlane::flat(z12)],
-        &ground,
-    )
-    .unwrap_or_default();
-    elapsed.solids += t.elapsed();
-
-    // 2-5. Planes, lines, arrangement, labels.
-    let directions = dominant_directions(&fp);
-    let spacing = (1.0 / eff_density).sqrt();
-    let min_points = params
-        .plane_min_points
-        .max((params.plane_min_area_m2 * eff_density).round() as usize);
-    let plane_cfg = planes::PlaneConfig {
-        k: params.knn,
-        epsilon_m: params.plane_epsilon_m,
-        normal_angle_deg: params.plane_normal_angle_deg,
-        min_points,
-        merge_angle_deg: params.merge_angle_deg,
-        flat_slope_deg: params.flat_slope_deg,
-        snap_angle_deg: params.snap_angle_deg,
-    };
-    let mut lod22 = None;
-    let mut lod13 = None;
-    let mut roof_type = RoofType::Flat;
-    let mut roof_planes = 0;
-    let mut solver = "none";
-    let (mut planes_detected, mut n_lines, mut n_cells, mut inlier_fraction) = (0, 0, 0, 0.0);
-    let mut open_area = 0.0;
-    let mut open_roofed_reason: Option<String> = None;
-    let t = Instant::now();
-    let detected = if pts.len() >= min_points.max(3) {
-        Some(planes::detect(&pts, &plane_cfg, &directions))
-    } else {
-        None
-    };
-    elapsed.planes = t.elapsed();
-    match detected {
-        None => reasons.push(format!(
-            "planes: {} roof points, fewer than the {min_points} a plane needs",
-            pts.len()
-        )),
-        Some(pl) if pl.planes.is_empty() => reasons.push("planes: no roof plane found".to_string()),
-        Some(pl) => {
-            planes_detected = pl.planes.len();
-            inlier_fraction = pl.label.iter().filter(|&&l| l != planes::NONE).count() as f64
-                / pl.label.len().max(1) as f64;
-            let line_cfg = lines::LineConfig {
-                min_links: 3,
-                min_length_m: params.line_min_length_m,
-                snap_angle_deg: params.snap_angle_deg,
-                spacing_m: spacing,
-                step_min_m: params.step_min_m,
-                max_lines: params.max_lines,
-                anchor_m: params.anchor_m,
-            };
-            let anchors: Vec<[f64; 2]> = fp_graph.verts.clone();
-            let t = Instant::now();
-            let plane_lines = lines::detect(&pts, &pl, &line_cfg, &directions, &anchors);
-            // Yard edges; one that runs along the footprint boundary closer than the
-            // narrowest believable open region only bounds a strip the guard refuses
-            // (ground returns along a misaligned footprint edge), so it cuts nothing.
-            let hugs_boundary = |l: &lines::Line2| {
-                let mid = [(l.a[0] + l.b[0]) / 2.0, (l.a[1] + l.b[1]) / 2.0];
-                [l.a, mid, l.b]
-                    .iter()
-                    .all(|&p| boundary_distance(&fp, p) < params.open_min_width_m)
-            };
-            let yard_lines: Vec<lines::RoofLine> =
-                lines::ground_lines(&pts, &pl, ground_evidence, &line_cfg, &directions, &anchors)
-                    .into_iter()
-                    .filter(|l| !hugs_boundary(&l.line))
-                    .collect();
-            elapsed.lines += t.elapsed();
-            let sel_cfg = select::SelectConfig {
-                residual_cap_m: params.residual_cap_m,
-                lambda: params.smoothness * eff_density,
-                max_vars: params.ilp_max_vars,
-                time_limit_s: params.ilp_time_limit_s,
-                mip_rel_gap: params.mip_rel_gap,
-                open: None,
-            };
-            // The arrangement (with the yard edges when `yard` holds ground evidence)
-            // and the labelling, with the time of each stage.
-            let arrange_and_select = |yard: &[[f64; 3]], open: Option<select::OpenConfig>| {
-                let roof_lines = if yard.is_empty() {
-                    plane_lines.clone()
-                } else {
-                    let mut all = plane_lines.clone();
-                    all.extend_from_slice(&yard_lines);
-                    lines::ranked(all, params.max_lines)
-                };
-                let t = Instant::now();
-                let segs: Vec<lines::Line2> = roof_lines.iter().map(|l| l.line).collect();
-                // A partition that does not reconcile is rebuilt line by line, skipping
-                // the lines whose cut breaks it (halving the line set instead lost whole
-                // roofs to one bad line at a footprint sliver).
-                let cells = arrangement::partition(&fp, &segs, params.min_cell_area_m2);
-                let graph = match arrangement::reconcile(&cells) {
-                    Ok(g) => Ok(g),
-                    Err(e) => {
-                        tracing::debug!(error = %e, "arrangement rebuilt line by line");
-                        arrangement::partition_line_by_line(&fp, &segs, params.min_cell_area_m2)
-                            .map_err(|_| e)
-                    }
-                };
-                let t_arrangement = t.elapsed();
-                let t = Instant::now();
-                let labelling = graph.map(|graph| {
-                    let cfg = select::SelectConfig { open, ..sel_cfg };
-                    label_cells(
-                        &graph,
-                        &pl.planes,
-                        &pts,
-                        yard,
-                        &ground,
-                        &cfg,
-                        roof_lines.len(),
-                    )
-                });
-                (labelling, [t_arrangement, t.elapsed()])
-            };
-            let add_times = |elapsed: &mut Elapsed, times: [Duration; 2]| {
-                elapsed.arrangement += times[0];
-                elapsed.selection += times[1];
-            };
-            // With ground evidence and yard edges, the yard edges cut the footprint too
-            // and the cells may go without roof. When none does, or the open cells
-            // cannot be left out, the building is done as without ground evidence:
-            // the same lines, cells and roofs, so ground returns change nothing but
-            // open yards.
-            let open_cfg = open_cfg.filter(|_| !yard_lines.is_empty());
-            let yard: &[[f64; 3]] = if open_cfg.is_some() {
-                ground_evidence
-            } else {
-                &[]
-            };
-            let (mut labelling, times) = arrange_and_select(yard, open_cfg);
-            add_times(&mut elapsed, times);
-            let mut part: Option<RoofedPart> = None;
-            if let Ok(l) = &labelling {
-                if l.selection.iter().any(Option::is_none) {
-                    match roofed_part(&l.graph, &l.selection) {
-                        Ok(p) => part = Some(p),
-                        Err(why) => open_roofed_reason = Some(why),
-                    }
-                }
-            }
-            if part.is_none() && open_cfg.is_some() {
-                let (l, times) = arrange_and_select(&[], None);
-                add_times(&mut elapsed, times);
-                labelling = l;
-            }
-            match labelling {
-                Err(e) => reasons.push(e.to_string()),
-                Ok(mut labelling) => {
-                    let mut part = part.unwrap_or_else(|| {
-                        RoofedPart::whole(&labelling.graph, &labelling.selection)
-                    });
-                    let t = Instant::now();
-                    let mut outcome = extrude_with_repairs(&mut part, &pl.planes, &ground, origin);
-                    if let (Err(why), true) = (&outcome, part.open_area > 0.0) {
-                        open_roofed_reason = Some(format!(
-                            "no roof: the solid without the {:.1} m2 open failed ({why}); roofed",
-                            part.open_area
-                        ));
-                        let (l, times) = arrange_and_select(&[], None);
-                        add_times(&mut elapsed, times);
-                        match l {
-                            Ok(l) => {
-                                labelling = l;
-                                part = RoofedPart::whole(&labelling.graph, &labelling.selection);
-                                outcome =
-                                    extrude_with_repairs(&mut part, &pl.planes, &ground, origin);
-                            }
-                            Err(e) => outcome = Err(e.to_string()),
-                        }
-                    }
-                    n_lines = labelling.lines;
-                    n_cells = labelling.graph.cells.len();
-                    solver = match labelling.how {
-                        select::Solver::Trivial => "trivial",
-                        select::Solver::Highs => "highs",
-                        select::Solver::Greedy => "greedy",
-                    };
-                    if let Some(why) = &open_roofed_reason {
-                        reasons.push(why.clone());
-                    }
-                    match outcome {
-                        Ok(s) => {
-                            lod22 = Some(s);
-                            open_area = part.open_area;
-                        }
-                        Err(first) => reasons.push(first),
-                    }
-                    let RoofedPart {
-                        graph,
-                        labels,
-                        cells: kept,
-                        ..
-                    } = part;
-                    let cells_pts: Vec<Vec<usize>> = kept
-                        .iter()
-                        .map(|&c| labelling.cells_pts[c].clone())
-                        .collect();
-                    // Roof type from the planes in use, superstructures (dormers,
-                    // chimneys: planes inside one other plane) left out.
-                    let mut shapes: Vec<attributes::PlaneShape> = Vec::new();
-                    let mut used: Vec<usize> = labels.clone();
-                    used.sort_unstable();
-                    used.dedup();
-                    let islands = superstructures(&graph, &labels);
-                    for &l in used.iter().filter(|l| !islands.contains(l)) {
-                        let a: f64 = (0..graph.cells.len())
-                            .filter(|&c| labels[c] == l)
-                            .map(|c| graph.cell_area(c))
-                            .sum();
-                        let p = &pl.planes[l];
-                        let az = (-p.g[0]).atan2(-p.g[1]).to_degrees().rem_euclid(360.0);
-                        shapes.push(attributes::PlaneShape {
-                            area: a,
-                            slope_deg: p.slope_deg(),
-                            azimuth_deg: az,
-                        });
-                    }
-                    roof_planes = used.len();
-                    if let Some(s) = &lod22 {
-                        roof_type = attributes::roof_type(&shapes, s, params.flat_slope_deg);
-                    }
-                    // LoD1.3: one flat height per cluster of plane heights.
-                    let mut per_label: Vec<Vec<f64>> = vec![Vec::new(); pl.planes.len()];
-                    for (c, ids) in cells_pts.iter().enumerate() {
-                        per_label[labels[c]].extend(ids.iter().map(|&i| pts[i][2]));
-                    }
-                    let mut hs: Vec<(f64, usize)> = used
-                        .iter()
-                        .map(|&l| {
-                            (
-                                points::quantile(&per_label[l], params.flat_roof_quantile)
-                                    .unwrap_or(z12),
-                                l,
-                            )
-                        })
-                        .collect();
-                    hs.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-                    let mut group_of = vec![0usize; pl.planes.len()];
-                    let mut flats: Vec<RoofPlane> = Vec::new();
-                    let mut members: Vec<f64> = Vec::new();
-                    let mut last = f64::MIN;
-                    // The last group always needs its flat, even when its planes hold
-                    // no points (then `members` is empty and it takes the LoD1.2 height).
-                    let any_label = !hs.is_empty();
-                    for (h, l) in hs {
-                        if h - last > params.lod13_step_m && !members.is_empty() {
-                            flats.push(RoofPlane::flat(
-                                points::quantile(&members, params.flat_roof_quantile).unwrap_or(h),
-                            ));
-                            members.clear();
-                        }
-                        group_of[l] = flats.len();
-                        members.extend_from_slice(&per_label[l]);
-                        last = h;
-                    }
-                    if any_label {
-                        flats.push(RoofPlane::flat(
-                            points::quantile(&members, params.flat_roof_quantile).unwrap_or(z12),
-                        ));
-                    }
-                    for f in &mut flats {
-                        f.c[2] = f.c[2].max(ground_max + 0.5);
-                    }
-                    let labels13: Vec<usize> = labels.iter().map(|&l| group_of[l]).collect();
-                    match solid::extrude(&graph, &labels13, &flats, &ground) {
-                        Ok(s) => {
-                            let errs = validate(&s);
-                            if errs.is_empty() {
-                                lod13 = Some(s);
-                            } else {
-                                reasons.push(format!("lod1.3 invalid: {}", errs[0]));
-                            }
-                        }
-                        Err(e) => reasons.push(format!("lod1.3: {e}")),
-                    }
-                    elapsed.solids += t.elapsed();
-                }
-            }
-        }
-    }
-
-    let t = Instant::now();
-    let lod12_errs = validate(&lod12);
-    let (best, best_solid, errs) = if let Some(s) = &lod22 {
-        (Lod::Lod22, s, Vec::new())
-    } else if let Some(s) = &lod13 {
-        (Lod::Lod13, s, Vec::new())
-    } else {
-        (Lod::Lod12, &lod12, lod12_errs.clone())
-    };
-    let lod_reason = (best != Lod::Lod22).then(|| reasons.join("; "));
-    let inside_p: Vec<Point3<f64>> = inside
-        .iter()
-        .map(|p| Point3::new(p[0], p[1], p[2]))
-        .collect();
-    let rmse = attributes::rms(&attributes::distances(best_solid, &inside_p));
-    let volume = crate::geom::validate::signed_volume(best_solid);
-    let faces: Vec<FaceAttributes> = best_solid
-        .faces
-        .iter()
-        .map(attributes::face_attributes)
-        .collect();
-    let roof_area = faces
-        .iter()
-        .filter(|f| f.kind == SurfaceKind::Roof)
-        .map(|f| f.area)
-        .sum();
-    let gz: Vec<f64> = fp_graph.verts.iter().map(|v| ground.height(*v)).collect();
-    let ground_height_min = gz.iter().cloned().fold(f64::MAX, f64::min);
-    let ground_height_mean = gz.iter().sum::<f64>() / gz.len().max(1) as f64;
-    if best != Lod::Lod22 && roof_planes == 0 {
-        roof_type = RoofType::Flat;
-    }
-    let mut error_codes: Vec<u16> = errs.iter().map(|e| e.code).collect();
-    error_codes.sort_unstable();
-    error_codes.dedup();
-    elapsed.attributes = t.elapsed();
-    elapsed.total = t0.elapsed();
-    let attributes = Attributes {
-        roof_type,
-        roof_planes,
-        ground_height_min,
-        ground_height_mean,
-        h_min,
-        h_50p,
-        h_70p,
-        h_max,
-        volume,
-        roof_area,
-        rmse,
-        point_count: n_inside,
-        density,
-        valid: error_codes.is_empty(),
-        error_codes,
-        solver,
-        planes_detected,
-        roof_lines: n_lines,
-        cells: n_cells,
-        inlier_fraction,
-        open_area: if best == Lod::Lod22 { open_area } else { 0.0 },
-        open_roofed_reason,
-        elapsed,
-        faces,
-    };
-    tracing::debug!(
-        lod = best.as_str(),
-        rmse,
-        reason = lod_reason.as_deref().unwrap_or(""),
-        "reconstructed"
-    );
-    Ok(Reconstruction {
-        best,
-        lod12: to_world(lod12, origin),
-        lod13: lod13.map(|s| to_world(s, origin)),
-        lod22: lod22.map(|s| to_world(s, origin)),
-        lod_reason,
-        attributes,
-    })
 }
 
 #[cfg(test)]

@@ -53,16 +53,33 @@ impl RoofPlane {
     }
 }
 
-/// Settings of the plane stage.
+/// Settings of the plane stage (made from [`super::Params`] by `from_params` in
+/// `recon/mod.rs`, which scales `min_points` with the density).
 #[derive(Debug, Clone, Copy)]
 pub struct PlaneConfig {
+    /// Neighbours per point for normals and region growing.
     pub k: usize,
+    /// Largest point-to-plane distance in region growing, m.
     pub epsilon_m: f64,
+    /// Largest normal deviation in region growing, degrees.
     pub normal_angle_deg: f64,
+    /// Fewest inliers of a plane, points.
     pub min_points: usize,
+    /// Neighbouring planes closer than this in orientation are merged, degrees.
     pub merge_angle_deg: f64,
+    /// Planes flatter than this become horizontal, degrees.
     pub flat_slope_deg: f64,
+    /// Plane directions within this of a footprint direction snap to it, degrees.
     pub snap_angle_deg: f64,
+}
+
+/// Why stage 2 found no roof plane.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PlaneError {
+    #[error("planes: {points} roof points, fewer than the {min_points} a plane needs")]
+    TooFewPoints { points: usize, min_points: usize },
+    #[error("planes: no roof plane found")]
+    NoPlane,
 }
 
 /// The detected planes, a plane label per point (`usize::MAX` for none) and the 2D
@@ -75,6 +92,13 @@ pub struct Planes {
 }
 
 pub const NONE: usize = usize::MAX;
+
+impl Planes {
+    /// Share of the points that lie on a plane, 0 to 1 (0 without points).
+    pub fn inlier_fraction(&self) -> f64 {
+        self.label.iter().filter(|&&l| l != NONE).count() as f64 / self.label.len().max(1) as f64
+    }
+}
 
 /// k nearest neighbours in the xy plane (the point itself excluded), nearest first,
 /// ties by index.
@@ -210,6 +234,26 @@ fn refit(pts: &[[f64; 3]], inl: &[usize]) -> Option<(RoofPlane, Vector3<f64>)> {
     let mut p = explicit(c, n)?;
     p.inliers = inl.to_vec();
     Some((p, n))
+}
+
+/// Stage 2: the roof planes of `pts` ([`detect`]), or why there are none: fewer points
+/// than a plane needs (at least 3), or no plane found.
+pub fn detect_roof(
+    pts: &[[f64; 3]],
+    cfg: &PlaneConfig,
+    directions: &[f64],
+) -> Result<Planes, PlaneError> {
+    if pts.len() < cfg.min_points.max(3) {
+        return Err(PlaneError::TooFewPoints {
+            points: pts.len(),
+            min_points: cfg.min_points,
+        });
+    }
+    let pl = detect(pts, cfg, directions);
+    if pl.planes.is_empty() {
+        return Err(PlaneError::NoPlane);
+    }
+    Ok(pl)
 }
 
 /// Detects roof planes by region growing on the k-nearest-neighbour graph.
@@ -409,7 +453,7 @@ fn regularize(pts: &[[f64; 3]], pl: &mut Planes, cfg: &PlaneConfig, directions: 
             continue;
         }
         let theta = p.g[1].atan2(p.g[0]);
-        if let Some(dir) = super::lines::snap_angle(theta, directions, snap) {
+        if let Some(dir) = super::directions::snap_angle(theta, directions, snap) {
             // z = c + s * (u . (x - cx)): least squares in s with the centroid fixed.
             let u = [dir.cos(), dir.sin()];
             let (mut num, mut den) = (0.0, 0.0);

@@ -17,13 +17,102 @@
 
 use std::collections::BTreeMap;
 
+use geo::{Contains, Coord, MultiPolygon};
+
 use crate::geom::{class, LidarPoint};
 
-/// Settings of the selection.
+/// Settings of the selection (made from [`super::Params`] by `from_params` in
+/// `recon/mod.rs`).
 #[derive(Debug, Clone, Copy)]
-pub struct SelectPoints {
+pub struct PointsConfig {
+    /// Unclassified returns count as roof only this far above the ground, m.
     pub min_height_m: f64,
+    /// Clouds denser than this are thinned to it, points per m2.
     pub thin_above_density: f64,
+    /// At most about this many points: larger buildings are thinned further, points.
+    pub max_points: usize,
+}
+
+/// The evidence of stage 1, in local coordinates (metres; world = local + origin).
+#[derive(Debug, Clone)]
+pub struct Evidence {
+    /// Roof evidence, thinned: inside the footprint and in the crop's buffer.
+    pub roof: Vec<[f64; 3]>,
+    /// The roof evidence inside the footprint.
+    pub inside: Vec<[f64; 3]>,
+    /// Ground evidence inside the footprint, thinned like the roof evidence.
+    pub ground: Vec<[f64; 3]>,
+    /// Roof returns inside the footprint before thinning.
+    pub count_inside: usize,
+    /// `count_inside` per m2 of footprint.
+    pub density: f64,
+    /// [`Self::inside`] per m2 of footprint (at least 1e-6): the density the
+    /// point-count thresholds of the later stages scale with.
+    pub roof_density: f64,
+    /// Roof and ground evidence inside the footprint per m2 of footprint.
+    pub return_density: f64,
+}
+
+/// Stage 1: the roof and ground evidence of `points` (world coordinates) for a
+/// footprint of `area_m2` given in local coordinates (world minus `origin`);
+/// `height_above` gives the height over the ground of a point. Both are thinned to
+/// `thin_above_density`, or further to keep about `max_points`. `None` when no roof
+/// evidence lies inside the footprint.
+pub fn gather(
+    points: &[LidarPoint],
+    footprint: &MultiPolygon<f64>,
+    origin: [f64; 2],
+    area_m2: f64,
+    height_above: impl Fn(&LidarPoint) -> f64,
+    cfg: &PointsConfig,
+) -> Option<Evidence> {
+    let in_footprint = |i: usize| {
+        let p = &points[i];
+        footprint.contains(&Coord {
+            x: p.x - origin[0],
+            y: p.y - origin[1],
+        })
+    };
+    let local = |&i: &usize| {
+        let p = &points[i];
+        [p.x - origin[0], p.y - origin[1], p.z]
+    };
+    let ids = select(points, cfg, &height_above);
+    let count_inside = ids.iter().filter(|&&i| in_footprint(i)).count();
+    if count_inside == 0 {
+        return None;
+    }
+    let density = count_inside as f64 / area_m2;
+    let thin_to = cfg.thin_above_density.min(cfg.max_points as f64 / area_m2);
+    let roof: Vec<[f64; 3]> = thin(points, ids, density, thin_to)
+        .iter()
+        .map(local)
+        .collect();
+    let inside: Vec<[f64; 3]> = roof
+        .iter()
+        .copied()
+        .filter(|p| footprint.contains(&Coord { x: p[0], y: p[1] }))
+        .collect();
+    let roof_density = (inside.len() as f64 / area_m2).max(1e-6);
+    let ground_ids: Vec<usize> = ground_evidence(points, cfg, &height_above)
+        .into_iter()
+        .filter(|&i| in_footprint(i))
+        .collect();
+    let ground_density = ground_ids.len() as f64 / area_m2;
+    let ground: Vec<[f64; 3]> = thin(points, ground_ids, ground_density, thin_to)
+        .iter()
+        .map(local)
+        .collect();
+    let return_density = (inside.len() + ground.len()) as f64 / area_m2;
+    Some(Evidence {
+        roof,
+        inside,
+        ground,
+        count_inside,
+        density,
+        roof_density,
+        return_density,
+    })
 }
 
 /// Whether the cloud carries a classification at all.
@@ -36,7 +125,7 @@ pub fn is_classified(points: &[LidarPoint]) -> bool {
 /// Keeps roof evidence; `height_above` gives the height over the ground of a point.
 pub fn select(
     points: &[LidarPoint],
-    cfg: &SelectPoints,
+    cfg: &PointsConfig,
     height_above: impl Fn(&LidarPoint) -> f64,
 ) -> Vec<usize> {
     let classified = is_classified(points);
@@ -66,7 +155,7 @@ pub fn select(
 /// [`select`]'s height test, so no return is both roof and ground evidence.
 pub fn ground_evidence(
     points: &[LidarPoint],
-    cfg: &SelectPoints,
+    cfg: &PointsConfig,
     height_above: impl Fn(&LidarPoint) -> f64,
 ) -> Vec<usize> {
     let classified = is_classified(points);
@@ -140,9 +229,10 @@ mod tests {
             pt(1, 4.0, 1, 1),
             pt(7, 9.0, 1, 1),
         ];
-        let cfg = SelectPoints {
+        let cfg = PointsConfig {
             min_height_m: 1.0,
             thin_above_density: 20.0,
+            max_points: 300_000,
         };
         assert_eq!(select(&pts, &cfg, |p| p.z), vec![0, 4]);
     }
@@ -155,9 +245,10 @@ mod tests {
             pt(1, 4.0, 3, 3),
             pt(1, 0.3, 1, 1),
         ];
-        let cfg = SelectPoints {
+        let cfg = PointsConfig {
             min_height_m: 1.0,
             thin_above_density: 20.0,
+            max_points: 300_000,
         };
         assert_eq!(select(&pts, &cfg, |p| p.z), vec![0, 2]);
         assert_eq!(ground_evidence(&pts, &cfg, |p| p.z), vec![3]);
@@ -171,9 +262,10 @@ mod tests {
             pt(1, 0.5, 1, 1),
             pt(2, 0.1, 2, 2),
         ];
-        let cfg = SelectPoints {
+        let cfg = PointsConfig {
             min_height_m: 1.0,
             thin_above_density: 20.0,
+            max_points: 300_000,
         };
         assert_eq!(ground_evidence(&pts, &cfg, |p| p.z), vec![1, 3]);
     }
