@@ -339,8 +339,6 @@ pub enum ReconError {
     InvalidFootprint { reason: String },
 }
 
-/// Dominant directions of the footprint edges (radians, in [0, pi/2)), strongest first.
-
 /// Roof evidence density, points per m2, that the stage configs' `Default` assume: an
 /// AHN3-like cloud.
 pub const DEFAULT_DENSITY: f64 = 10.0;
