@@ -269,4 +269,42 @@ mod tests {
         };
         assert_eq!(ground_evidence(&pts, &cfg, |p| p.z), vec![1, 3]);
     }
+
+    #[test]
+    fn gather_keeps_the_evidence_inside_in_local_coordinates_or_none() {
+        use geo::{LineString, Polygon};
+        let ring = vec![(0.0, 0.0), (4.0, 0.0), (4.0, 4.0), (0.0, 4.0), (0.0, 0.0)];
+        let fp = MultiPolygon(vec![Polygon::new(LineString::from(ring), vec![])]);
+        let at = |x: f64, y: f64, class: u8, z: f64| LidarPoint {
+            x: x + 100.0,
+            y: y + 200.0,
+            ..pt(class, z, 1, 1)
+        };
+        // Two roof returns inside, one in the buffer, one ground return inside and one
+        // outside.
+        let pts = [
+            at(1.0, 1.0, 6, 5.0),
+            at(3.0, 3.0, 6, 6.0),
+            at(4.25, 1.0, 6, 5.5),
+            at(2.0, 2.0, 2, 0.0),
+            at(4.25, 2.0, 2, 0.0),
+        ];
+        let cfg = PointsConfig {
+            min_height_m: 1.0,
+            thin_above_density: 20.0,
+            max_points: 300_000,
+        };
+        let ev = gather(&pts, &fp, [100.0, 200.0], 16.0, |p| p.z, &cfg).expect("evidence");
+        assert_eq!(
+            ev.roof,
+            vec![[1.0, 1.0, 5.0], [3.0, 3.0, 6.0], [4.25, 1.0, 5.5]]
+        );
+        assert_eq!(ev.inside, vec![[1.0, 1.0, 5.0], [3.0, 3.0, 6.0]]);
+        assert_eq!(ev.ground, vec![[2.0, 2.0, 0.0]]);
+        assert_eq!(ev.count_inside, 2);
+        assert_eq!(ev.density, 2.0 / 16.0);
+        assert_eq!(ev.return_density, 3.0 / 16.0);
+        let outside = [at(4.25, 1.0, 6, 5.5), at(2.0, 2.0, 2, 0.0)];
+        assert!(gather(&outside, &fp, [100.0, 200.0], 16.0, |p| p.z, &cfg).is_none());
+    }
 }

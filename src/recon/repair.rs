@@ -224,3 +224,51 @@ fn repair_labels(
         None => false,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::recon::arrangement::reconcile;
+    use geo::{LineString, Polygon};
+
+    /// Three 4 x 4 m cells in a row along x.
+    fn row() -> PlanarGraph {
+        let cell = |x0: f64| {
+            let ring = vec![
+                (x0, 0.0),
+                (x0 + 4.0, 0.0),
+                (x0 + 4.0, 4.0),
+                (x0, 4.0),
+                (x0, 0.0),
+            ];
+            Polygon::new(LineString::from(ring), vec![])
+        };
+        reconcile(&[cell(0.0), cell(4.0), cell(8.0)]).expect("three cells")
+    }
+
+    #[test]
+    fn an_open_end_cell_leaves_the_roofed_cells_as_one_part() {
+        let g = row();
+        let part = roofed_part(&g, &[Some(1), Some(0), None]).expect("connected");
+        assert_eq!(part.cells, vec![0, 1]);
+        assert_eq!(part.labels, vec![1, 0]);
+        assert!((part.open_area - 16.0).abs() < 1e-9, "{}", part.open_area);
+    }
+
+    #[test]
+    fn an_open_middle_cell_or_no_roof_at_all_is_refused_with_the_reason() {
+        let g = row();
+        let split = roofed_part(&g, &[Some(0), None, Some(0)]).expect_err("two parts");
+        assert!(split.contains("not one connected part"), "{split}");
+        let none = roofed_part(&g, &[None, None, None]).expect_err("nothing roofed");
+        assert!(none.contains("every cell (48.0 m2)"), "{none}");
+    }
+
+    #[test]
+    fn a_fully_roofed_selection_is_the_whole_arrangement() {
+        let g = row();
+        let part = roofed_part(&g, &[Some(0), Some(1), Some(0)]).expect("whole");
+        assert_eq!(part.cells, vec![0, 1, 2]);
+        assert_eq!(part.open_area, 0.0);
+    }
+}
