@@ -1,63 +1,99 @@
 //! Evaluates `recon::reconstruct` on a synthetic town with exact truth.
 //!
 //! ```text
-//! cargo run --release --example recon_synth_eval -- [buildings] [seed] [pts_per_m2] [noise_m]
+//! cargo run --release --example recon_synth_eval -- [buildings] [seed] [pts_per_m2] [noise_m] [--stock real|legacy]
 //! ```
 //!
 //! Generates a town with `tetto::synth` (default 150 buildings, seed 1, 8 pts/m2,
-//! 4 cm noise, trees, gaps, wall points), takes its DTM as the ground, crops the points
-//! per footprint (0.5 m buffer) and reconstructs single-threaded. Prints the LoD
-//! counts, validity, the roof-height RMSE against the truth roof (0.25 m grid inside
-//! the footprint; chimneys and dormers are not part of the truth), the share of
-//! buildings under 0.30 m, roof type accuracy for single-wing buildings and the time
-//! per building. Open yards (a footprint that includes open ground) count their yard
-//! in the RMSE with the terrain as the truth (a roof over it is an error, no roof is
-//! none) and take their built part as the footprint IoU's truth; their open area is
-//! printed against the reconstruction's.
+//! 4 cm noise, trees, gaps, wall points; the real building stock unless
+//! `--stock legacy` asks for the original mix, which `TownParams::default()` still
+//! draws), takes its DTM as the ground, crops the points per footprint (0.5 m buffer)
+//! and reconstructs single-threaded. Prints the LoD counts, validity, the roof-height
+//! RMSE against the truth roof (0.25 m grid inside the footprint; chimneys, dormers
+//! and roof boxes are not part of the truth), the share of buildings under 0.30 m,
+//! roof type accuracy for single-wing buildings, a table per kind, per 3D BAG roof
+//! class and per wing combination (count, median, mean, share under 0.30 m), and the
+//! time per building. Open yards (a footprint that includes open ground) count their
+//! yard in the RMSE with the terrain as the truth (a roof over it is an error, no
+//! roof is none) and take their built part as the footprint IoU's truth; their open
+//! area is printed against the reconstruction's.
 
+use std::collections::BTreeMap;
 use std::time::Instant;
 
-use anyhow::Result;
+use anyhow::{bail, Result};
 use geo::BoundingRect;
 use tetto::geom::{validate::validate, SurfaceKind};
 use tetto::recon::{reconstruct, BuildingInput, Lod, Params};
-use tetto::synth::score::{footprint_iou, model_roof_height, score_roof, TownPoints};
-use tetto::synth::{generate_town, TownParams};
+use tetto::synth::score::{
+    by_combination, by_label, footprint_iou, model_roof_height, quantile, score_roof, summarize,
+    Summary, TownPoints,
+};
+use tetto::synth::{generate_town, Stock, SynthBuilding, TownParams};
 use tetto::terrain::DtmMosaic;
 
-fn quantile(v: &[f64], q: f64) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
+/// The positional arguments and the stock (`--stock NAME`, anywhere).
+fn parse_args() -> Result<(Vec<String>, Stock)> {
+    let mut positional = Vec::new();
+    let mut stock = Stock::Real;
+    let mut args = std::env::args().skip(1);
+    while let Some(a) = args.next() {
+        if a == "--stock" {
+            let name = args.next().unwrap_or_default();
+            match Stock::parse(&name) {
+                Some(s) => stock = s,
+                None => bail!("--stock {name:?}: expected real or legacy"),
+            }
+        } else {
+            positional.push(a);
+        }
     }
-    let mut s = v.to_vec();
-    s.sort_by(f64::total_cmp);
-    s[((q * (s.len() - 1) as f64).round() as usize).min(s.len() - 1)]
+    Ok((positional, stock))
+}
+
+fn print_table(title: &str, rows: &BTreeMap<String, Summary>) {
+    let width = rows
+        .keys()
+        .map(String::len)
+        .max()
+        .unwrap_or(0)
+        .max(title.len());
+    println!("  {title:<width$}  count  median m   mean m    max m   under 0.30 m");
+    for (label, s) in rows {
+        println!(
+            "  {label:<width$}  {:>5}  {:>8.4}  {:>7.4}  {:>7.3}  {:>6.1}%",
+            s.count,
+            s.median,
+            s.mean,
+            s.max,
+            100.0 * s.under
+        );
+    }
 }
 
 fn main() -> Result<()> {
-    let n: usize = std::env::args()
-        .nth(1)
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(150);
-    let seed: u64 = std::env::args()
-        .nth(2)
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(1);
+    let (args, stock) = parse_args()?;
+    let n: usize = args.first().and_then(|s| s.parse().ok()).unwrap_or(150);
+    let seed: u64 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(1);
     let defaults = TownParams::default();
-    let density: f64 = std::env::args()
-        .nth(3)
+    let density: f64 = args
+        .get(2)
         .and_then(|s| s.parse().ok())
         .unwrap_or(defaults.density_pts_m2);
-    let noise: f64 = std::env::args()
-        .nth(4)
+    let noise: f64 = args
+        .get(3)
         .and_then(|s| s.parse().ok())
         .unwrap_or(defaults.noise_m);
-    println!("town: {n} buildings, seed {seed}, {density} pts/m2, noise {noise} m");
+    println!(
+        "town: {n} buildings, seed {seed}, {density} pts/m2, noise {noise} m, stock {}",
+        stock.as_str()
+    );
     let town = generate_town(&TownParams {
         buildings: n,
         seed,
         density_pts_m2: density,
         noise_m: noise,
+        stock,
         ..defaults
     });
     let ground = DtmMosaic::new(vec![town.dtm.clone()])?;
@@ -71,6 +107,7 @@ fn main() -> Result<()> {
     let mut times = Vec::new();
     let mut surface_rmses: Vec<f64> = Vec::new();
     let mut ious: Vec<f64> = Vec::new();
+    let mut scored: Vec<(&SynthBuilding, f64)> = Vec::new();
     for b in &town.buildings {
         let Some(r) = b.footprint.bounding_rect() else {
             continue;
@@ -184,6 +221,7 @@ fn main() -> Result<()> {
         }
         let score = score_roof(b, s, &|x, y| town.terrain_height(x, y));
         let rmse = score.rmse;
+        scored.push((b, rmse));
         surface_rmses.push(score.surface_rmse);
         let got = rec.attributes.roof_type.as_str();
         let want = b.roof_type.as_str();
@@ -225,20 +263,34 @@ fn main() -> Result<()> {
         counts[1],
         counts[2]
     );
+    let all = summarize(&v);
     println!(
         "roof height rmse vs truth: median {:.4} m  mean {:.4} m  p90 {:.4} m  under 0.30 m {:.1}%",
-        quantile(&v, 0.5),
-        v.iter().sum::<f64>() / v.len().max(1) as f64,
-        quantile(&v, 0.9),
-        100.0 * v.iter().filter(|&&x| x < 0.30).count() as f64 / v.len().max(1) as f64
+        all.median,
+        all.mean,
+        all.p90,
+        100.0 * all.under
     );
-    let w = &surface_rmses;
+    let w = summarize(&surface_rmses);
     println!(
-        "surface (roof with chimneys and dormers) rmse: median {:.4} m  mean {:.4} m  p90 {:.4} m  under 0.30 m {:.1}%",
-        quantile(w, 0.5),
-        w.iter().sum::<f64>() / w.len().max(1) as f64,
-        quantile(w, 0.9),
-        100.0 * w.iter().filter(|&&x| x < 0.30).count() as f64 / w.len().max(1) as f64
+        "surface (roof with chimneys, dormers and roof boxes) rmse: median {:.4} m  mean {:.4} m  p90 {:.4} m  under 0.30 m {:.1}%",
+        w.median,
+        w.mean,
+        w.p90,
+        100.0 * w.under
+    );
+    let mixed: Vec<f64> = scored
+        .iter()
+        .filter(|(b, _)| b.has_mixed_wings())
+        .map(|s| s.1)
+        .collect();
+    let m = summarize(&mixed);
+    println!(
+        "mixed wings (roof type or eave height differ): {} buildings, median {:.4} m  mean {:.4} m  under 0.30 m {:.1}%",
+        m.count,
+        m.median,
+        m.mean,
+        100.0 * m.under
     );
     println!(
         "roof type right: single-wing {single_right}/{single} ({:.1}%), all {all_right}/{}",
@@ -251,20 +303,16 @@ fn main() -> Result<()> {
         ious.iter().cloned().fold(f64::INFINITY, f64::min)
     );
     // Per kind: a terrace unit that took its neighbour's roof shows as a large RMSE.
-    let mut kinds: std::collections::BTreeMap<String, Vec<f64>> = Default::default();
-    for (r, _, truth, _) in &rmses {
-        let kind = truth.split(' ').next().unwrap_or("").to_string();
-        kinds.entry(kind).or_default().push(*r);
-    }
-    for (kind, v) in &kinds {
-        println!(
-            "  {kind}: {} buildings, rmse median {:.4} m  max {:.4} m  over 0.30 m {}",
-            v.len(),
-            quantile(v, 0.5),
-            v.iter().cloned().fold(0.0, f64::max),
-            v.iter().filter(|&&x| x >= 0.30).count()
-        );
-    }
+    let kinds = by_label(scored.iter().copied(), |b| b.kind.as_str().to_string());
+    println!("per kind:");
+    print_table("kind", &kinds);
+    let classes = by_label(scored.iter().copied(), |b| {
+        b.roof_class().as_str().to_string()
+    });
+    println!("per 3D BAG roof class:");
+    print_table("class", &classes);
+    println!("per wing combination:");
+    print_table("wings", &by_combination(scored.iter().copied()));
     rmses.sort_by(|a, b| b.0.total_cmp(&a.0));
     println!("worst ten:");
     for (r, id, truth, got) in rmses.iter().take(10) {

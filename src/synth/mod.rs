@@ -29,6 +29,7 @@
 
 mod model;
 mod plan;
+mod real;
 mod sample;
 pub mod score;
 mod terrain;
@@ -41,8 +42,8 @@ use rayon::prelude::*;
 use crate::geom::{LidarPoint, Raster};
 
 pub use model::{
-    BuildingKind, Detail, DetailKind, Gap, OrientedRect, RoofType, SynthBuilding, Tree, Wing,
-    WingRoof,
+    BuildingKind, Detail, DetailKind, Gap, OrientedRect, RoofClass, RoofType, SynthBuilding, Tree,
+    Wing, WingRoof,
 };
 pub use terrain::{Terrain, TerrainKind, TERRAIN_BASE_M};
 pub use write::{LazSink, TownFiles};
@@ -77,6 +78,40 @@ pub struct TownParams {
     pub epsg: u32,
     /// DTM cell size, metres, 0.1 to 100.
     pub dtm_cell_m: f64,
+    /// Which building stock the town is drawn from.
+    pub stock: Stock,
+}
+
+/// The building stock a town is drawn from.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash)]
+pub enum Stock {
+    /// The original mix (every roof type and shape, wings of one building meeting at
+    /// one eave height, lower annexes tucked under the main roof). The default, so
+    /// every town drawn before the real stock existed stays the same, bit for bit.
+    #[default]
+    Legacy,
+    /// Buildings as Dutch and French towns have them, in their real shares: most of
+    /// several parts whose roof types and heights differ (see the `real` module).
+    Real,
+}
+
+impl Stock {
+    /// `legacy` or `real`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Stock::Legacy => "legacy",
+            Stock::Real => "real",
+        }
+    }
+
+    /// The stock named by [`Stock::as_str`], if any.
+    pub fn parse(name: &str) -> Option<Stock> {
+        match name {
+            "legacy" => Some(Stock::Legacy),
+            "real" => Some(Stock::Real),
+            _ => None,
+        }
+    }
 }
 
 impl Default for TownParams {
@@ -93,6 +128,7 @@ impl Default for TownParams {
             origin: (85000.0, 447000.0),
             epsg: 28992,
             dtm_cell_m: 0.5,
+            stock: Stock::default(),
         }
     }
 }
@@ -141,6 +177,7 @@ impl TownParams {
             ),
             epsg: self.epsg,
             dtm_cell_m: clamp(self.dtm_cell_m, 0.1, 100.0, d.dtm_cell_m),
+            stock: self.stock,
         }
     }
 }

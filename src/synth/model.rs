@@ -2,9 +2,14 @@
 //! wing roof shapes, chimneys and dormers, and the height fields they define.
 //!
 //! Everything is in world coordinates (CRS units, metres). A building's roof is the
-//! maximum over its wings, so cross gables meet in proper valleys and stepped flat
-//! blocks get their steps without special cases. The sampler in `sample` evaluates
-//! exactly these functions, which is what makes the truth exact.
+//! maximum over the wings covering a point, so cross gables meet in proper valleys
+//! and stepped flat blocks get their steps without special cases. Which wing owns a
+//! point is therefore exact: the highest of the wings whose closed rectangle holds
+//! it. The real stock draws its lower annexes (extensions, garages, lean-to sheds)
+//! beside the wing they lean on, sharing only an edge, so each annex owns its own
+//! rectangle and a wall stands at every height step; only pitched cross wings reach
+//! into the main wing's rectangle, where the roofs meet in valleys. The sampler in
+//! `sample` evaluates exactly these functions, which is what makes the truth exact.
 
 use geo::MultiPolygon;
 
@@ -133,6 +138,8 @@ pub enum DetailKind {
     Chimney,
     /// A box dormer on a roof slope; its flat top meets the slope on the upslope side.
     Dormer,
+    /// A plant room, lift shaft or skylight box on a flat roof, 1 to 2 m a side.
+    RoofBox,
 }
 
 impl DetailKind {
@@ -141,6 +148,7 @@ impl DetailKind {
         match self {
             DetailKind::Chimney => "chimney",
             DetailKind::Dormer => "dormer",
+            DetailKind::RoofBox => "roof_box",
         }
     }
 }
@@ -190,6 +198,11 @@ pub enum BuildingKind {
     /// footprint does not cut out: the footprint is the whole rectangle, the yard is
     /// ground ([`SynthBuilding::open`]).
     OpenYard,
+    /// A main wing with lower wings against its walls that do not reach into its
+    /// roof: rear extensions, garages, lean-to sheds ([`super::Stock::Real`]).
+    Annexed,
+    /// A main wing crossed by wings on both sides ([`super::Stock::Real`]).
+    XShape,
 }
 
 impl BuildingKind {
@@ -204,6 +217,31 @@ impl BuildingKind {
             BuildingKind::Terrace => "terrace",
             BuildingKind::Courtyard => "courtyard",
             BuildingKind::OpenYard => "open_yard",
+            BuildingKind::Annexed => "annexed",
+            BuildingKind::XShape => "x_shape",
+        }
+    }
+}
+
+/// A building's roof as the 3D BAG classifies it (its `b3_dak_type`), which is where
+/// the real stock takes its shares from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum RoofClass {
+    /// At least one wing has a pitched roof.
+    Slanted,
+    /// Flat, at one height.
+    Horizontal,
+    /// Flat, at two or more heights.
+    MultipleHorizontal,
+}
+
+impl RoofClass {
+    /// `slanted`, `horizontal` or `multiple horizontal`, as the 3D BAG writes them.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            RoofClass::Slanted => "slanted",
+            RoofClass::Horizontal => "horizontal",
+            RoofClass::MultipleHorizontal => "multiple horizontal",
         }
     }
 }
@@ -305,6 +343,38 @@ impl SynthBuilding {
             .iter()
             .map(|w| w.ridge_z)
             .fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    /// The wings' roof names, sorted and joined by `+`: `gable` for one wing,
+    /// `flat+gable+shed` for a gable with a flat and a shed annex.
+    pub fn wing_combination(&self) -> String {
+        let mut names: Vec<&str> = self.wings.iter().map(|w| w.roof.as_str()).collect();
+        names.sort_unstable();
+        names.join("+")
+    }
+
+    /// Whether the building has wings that differ in roof type or in eave height:
+    /// the buildings issue 20 found the reconstruction failing on.
+    pub fn has_mixed_wings(&self) -> bool {
+        self.wings.iter().any(|w| {
+            self.wings
+                .first()
+                .is_some_and(|f| w.roof != f.roof || w.eave_z != f.eave_z)
+        })
+    }
+
+    /// The roof as the 3D BAG classifies it: slanted when any wing is pitched, else
+    /// horizontal or, with flat wings at different heights, multiple horizontal.
+    pub fn roof_class(&self) -> RoofClass {
+        if self.wings.iter().any(|w| w.roof != WingRoof::Flat) {
+            return RoofClass::Slanted;
+        }
+        let first = self.wings.first().map_or(0.0, |w| w.eave_z);
+        if self.wings.iter().all(|w| w.eave_z == first) {
+            RoofClass::Horizontal
+        } else {
+            RoofClass::MultipleHorizontal
+        }
     }
 }
 

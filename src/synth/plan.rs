@@ -17,8 +17,9 @@ use super::model::{
     BuildingKind, Detail, DetailKind, Gap, OrientedRect, RoofType, SynthBuilding, Tree, Wing,
     WingRoof,
 };
+use super::real;
 use super::terrain::Terrain;
-use super::TownParams;
+use super::{Stock, TownParams};
 
 /// Ground is sampled this far around the buildings of a lot, metres.
 pub(crate) const GROUND_MARGIN_M: f64 = 3.0;
@@ -68,9 +69,15 @@ pub(crate) fn plan_town(p: &TownParams) -> TownPlan {
     let mut rng = ChaCha8Rng::seed_from_u64(p.seed);
     let mut groups = Vec::new();
     let mut count = 0;
+    let mut mix = real::Mix::default();
     while count < p.buildings {
-        let yard = open_yard_form(p.seed, groups.len());
-        let g = draw_group(&mut rng, groups.len(), p.buildings - count, p.gaps, yard);
+        let g = match p.stock {
+            Stock::Legacy => {
+                let yard = open_yard_form(p.seed, groups.len());
+                draw_group(&mut rng, groups.len(), p.buildings - count, p.gaps, yard)
+            }
+            Stock::Real => real::draw_group(&mut rng, &mut mix, p.buildings - count, p.gaps),
+        };
         count += g.buildings.len();
         groups.push(g);
     }
@@ -157,11 +164,11 @@ pub(crate) fn plan_town(p: &TownParams) -> TownPlan {
 
 /// An axis-aligned rectangle in the group frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct LRect {
-    x0: f64,
-    y0: f64,
-    x1: f64,
-    y1: f64,
+pub(super) struct LRect {
+    pub x0: f64,
+    pub y0: f64,
+    pub x1: f64,
+    pub y1: f64,
 }
 
 impl LRect {
@@ -171,21 +178,25 @@ impl LRect {
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct LWing {
-    r: LRect,
+pub(super) struct LWing {
+    pub r: LRect,
     /// Ridge (length axis) along the group's x axis, else along y.
-    along_x: bool,
-    roof: WingRoof,
+    pub along_x: bool,
+    /// The length axis points down the group's x (or y) axis instead of up it: a
+    /// shed's high edge (left of the axis) then lies on the other long side.
+    pub flip: bool,
+    pub roof: WingRoof,
     /// Heights above the building's ground.
-    eave: f64,
-    ridge: f64,
+    pub eave: f64,
+    pub ridge: f64,
 }
 
 impl LWing {
-    fn new(r: LRect, along_x: bool, roof: WingRoof, eave: f64, ridge: f64) -> Self {
+    pub(super) fn new(r: LRect, along_x: bool, roof: WingRoof, eave: f64, ridge: f64) -> Self {
         LWing {
             r,
             along_x,
+            flip: false,
             roof,
             eave,
             ridge,
@@ -193,7 +204,7 @@ impl LWing {
     }
 
     /// Half extents along and across the ridge.
-    fn halves(&self) -> (f64, f64) {
+    pub(super) fn halves(&self) -> (f64, f64) {
         let (hx, hy) = (0.5 * (self.r.x1 - self.r.x0), 0.5 * (self.r.y1 - self.r.y0));
         if self.along_x {
             (hx, hy)
@@ -225,28 +236,28 @@ impl LWing {
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct LDetail {
-    kind: DetailKind,
-    r: LRect,
-    top: f64,
+pub(super) struct LDetail {
+    pub kind: DetailKind,
+    pub r: LRect,
+    pub top: f64,
 }
 
 #[derive(Debug, Clone, PartialEq)]
-struct LBuilding {
-    kind: BuildingKind,
-    roof_type: RoofType,
-    wings: Vec<LWing>,
-    details: Vec<LDetail>,
-    gap: Option<([f64; 2], f64)>,
+pub(super) struct LBuilding {
+    pub kind: BuildingKind,
+    pub roof_type: RoofType,
+    pub wings: Vec<LWing>,
+    pub details: Vec<LDetail>,
+    pub gap: Option<([f64; 2], f64)>,
     /// The open part of the footprint (the footprint is then the wings' bounding box).
-    open: Option<LRect>,
+    pub open: Option<LRect>,
 }
 
 #[derive(Debug, Clone, PartialEq)]
-struct Group {
-    buildings: Vec<LBuilding>,
+pub(super) struct Group {
+    pub buildings: Vec<LBuilding>,
     /// Counter-clockwise, radians.
-    rotation: f64,
+    pub rotation: f64,
 }
 
 impl Group {
@@ -266,7 +277,7 @@ impl Group {
 }
 
 /// A dimension in `lo..hi` on the 0.1 m grid.
-fn dim(rng: &mut ChaCha8Rng, lo: f64, hi: f64) -> f64 {
+pub(super) fn dim(rng: &mut ChaCha8Rng, lo: f64, hi: f64) -> f64 {
     let v = if hi > lo {
         rng.random_range(lo..hi)
     } else {
@@ -275,7 +286,7 @@ fn dim(rng: &mut ChaCha8Rng, lo: f64, hi: f64) -> f64 {
     (v * 10.0).round() / 10.0
 }
 
-fn uniform(rng: &mut ChaCha8Rng, lo: f64, hi: f64) -> f64 {
+pub(super) fn uniform(rng: &mut ChaCha8Rng, lo: f64, hi: f64) -> f64 {
     if hi > lo {
         rng.random_range(lo..hi)
     } else {
@@ -283,11 +294,11 @@ fn uniform(rng: &mut ChaCha8Rng, lo: f64, hi: f64) -> f64 {
     }
 }
 
-fn pitch_rise(rng: &mut ChaCha8Rng, half_width: f64, lo_deg: f64, hi_deg: f64) -> f64 {
+pub(super) fn pitch_rise(rng: &mut ChaCha8Rng, half_width: f64, lo_deg: f64, hi_deg: f64) -> f64 {
     half_width * uniform(rng, lo_deg, hi_deg).to_radians().tan()
 }
 
-fn centred(l: f64, w: f64) -> LRect {
+pub(super) fn centred(l: f64, w: f64) -> LRect {
     LRect {
         x0: -0.5 * l,
         y0: -0.5 * w,
@@ -396,7 +407,17 @@ fn draw_group(
             }
         }
     }
-    let rotation = if matches!(kind, GroupKind::Terrace) {
+    let rotation = draw_rotation(rng, matches!(kind, GroupKind::Terrace));
+    Group {
+        buildings,
+        rotation,
+    }
+}
+
+/// A group's rotation: a terrace lies straight or up to 20 degrees off; anything
+/// else on the grid (either way) or up to 35 degrees off.
+pub(super) fn draw_rotation(rng: &mut ChaCha8Rng, terrace: bool) -> f64 {
+    if terrace {
         if rng.random_bool(0.5) {
             0.0
         } else {
@@ -410,14 +431,10 @@ fn draw_group(
         }
     } else {
         uniform(rng, -35.0, 35.0).to_radians()
-    };
-    Group {
-        buildings,
-        rotation,
     }
 }
 
-fn roof_type_of(roof: WingRoof) -> RoofType {
+pub(super) fn roof_type_of(roof: WingRoof) -> RoofType {
     match roof {
         WingRoof::Flat => RoofType::Flat,
         WingRoof::Shed => RoofType::Shed,
@@ -427,7 +444,7 @@ fn roof_type_of(roof: WingRoof) -> RoofType {
     }
 }
 
-fn detached(rng: &mut ChaCha8Rng, roof: WingRoof) -> LBuilding {
+pub(super) fn detached(rng: &mut ChaCha8Rng, roof: WingRoof) -> LBuilding {
     let wing = match roof {
         WingRoof::Flat => {
             let (l, w) = (dim(rng, 8.0, 16.0), dim(rng, 7.0, 12.0));
@@ -724,7 +741,7 @@ fn terrace(rng: &mut ChaCha8Rng, n: usize) -> Vec<LBuilding> {
 /// A chimney (with probability `p_chimney`) near the ridge and a box dormer (with
 /// probability `p_dormer`, gable wings only) on the slope on side `side` (+1: left
 /// of the ridge direction).
-fn add_details(
+pub(super) fn add_details(
     rng: &mut ChaCha8Rng,
     wing: &LWing,
     p_chimney: f64,
@@ -767,7 +784,7 @@ fn add_details(
 }
 
 /// A gap disc inside the building's largest wing.
-fn draw_gap(rng: &mut ChaCha8Rng, b: &LBuilding) -> Option<([f64; 2], f64)> {
+pub(super) fn draw_gap(rng: &mut ChaCha8Rng, b: &LBuilding) -> Option<([f64; 2], f64)> {
     let w = b.wings.iter().max_by(|p, q| {
         let area = |w: &LWing| (w.r.x1 - w.r.x0) * (w.r.y1 - w.r.y0);
         area(p).total_cmp(&area(q))
@@ -794,11 +811,12 @@ fn realize(
         |[x, y]: [f64; 2]| [anchor[0] + cos * x - sin * y, anchor[1] + sin * x + cos * y];
     let axis_x = [cos, sin];
     let axis_y = [-sin, cos];
-    let rect = |r: &LRect, along_x: bool| {
+    let rect = |r: &LRect, along_x: bool, flip: bool| {
         let (lx, ly) = (r.x1 - r.x0, r.y1 - r.y0);
+        let [ax, ay] = if along_x { axis_x } else { axis_y };
         OrientedRect {
             center: to_world(r.centre()),
-            axis: if along_x { axis_x } else { axis_y },
+            axis: if flip { [-ax, -ay] } else { [ax, ay] },
             length_m: if along_x { lx } else { ly },
             width_m: if along_x { ly } else { lx },
         }
@@ -819,7 +837,7 @@ fn realize(
         .wings
         .iter()
         .map(|w| Wing {
-            rect: rect(&w.r, w.along_x),
+            rect: rect(&w.r, w.along_x, w.flip),
             roof: w.roof,
             eave_z: ground_z + w.eave,
             ridge_z: ground_z + w.ridge,
@@ -830,7 +848,7 @@ fn realize(
         .iter()
         .map(|d| Detail {
             kind: d.kind,
-            rect: rect(&d.r, true),
+            rect: rect(&d.r, true, false),
             top_z: ground_z + d.top,
         })
         .collect();
@@ -867,7 +885,7 @@ fn realize(
         wings,
         details,
         gap,
-        open: lb.open.map(|r| rect(&r, true)),
+        open: lb.open.map(|r| rect(&r, true, false)),
         ground_z,
     }
 }

@@ -2,7 +2,11 @@
 //! height field on a 0.25 m grid, and the footprint the solid stands on.
 //!
 //! Used by the acceptance test (`tests/recon_synth_acceptance.rs`) and by
-//! `examples/recon_synth_eval.rs`, so both report the same numbers.
+//! `examples/recon_synth_eval.rs`, so both report the same numbers: per building
+//! ([`score_roof`]), and per group of buildings ([`summarize`]), such as the wing
+//! combinations ([`by_combination`], labelled by [`SynthBuilding::wing_combination`]).
+
+use std::collections::BTreeMap;
 
 use geo::{Area, BooleanOps, BoundingRect, Contains, LineString, MultiPolygon, Point, Polygon};
 use rstar::{primitives::GeomWithData, RTree, AABB};
@@ -16,6 +20,10 @@ const GRID_M: f64 = 0.25;
 
 /// A model this far off its truth at a sample has the wrong roof there, m.
 pub const WRONG_ROOF_M: f64 = 0.5;
+
+/// A building whose roof RMSE is under this is right, m (the issue 4 and 20 goals
+/// count the share of buildings under it).
+pub const PASS_RMSE_M: f64 = 0.30;
 
 /// How far a solid's roof is from the truth.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -111,6 +119,65 @@ pub fn score_roof(b: &SynthBuilding, s: &Solid, terrain: &dyn Fn(f64, f64) -> f6
         wrong_share: wrong as f64 / n,
         samples: k,
     }
+}
+
+/// The `q` quantile of `v` (nearest rank; NaN when empty).
+pub fn quantile(v: &[f64], q: f64) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    s[((q * (s.len() - 1) as f64).round() as usize).min(s.len() - 1)]
+}
+
+/// Roof RMSEs of a group of buildings, summed up.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Summary {
+    pub count: usize,
+    pub median: f64,
+    pub mean: f64,
+    pub p90: f64,
+    pub max: f64,
+    /// Share of the buildings under [`PASS_RMSE_M`], 0 to 1.
+    pub under: f64,
+}
+
+/// Median, mean, p90, maximum and share under [`PASS_RMSE_M`] of `rmses` (NaN for
+/// none).
+pub fn summarize(rmses: &[f64]) -> Summary {
+    let n = rmses.len();
+    let per = |x: f64| if n == 0 { f64::NAN } else { x / n as f64 };
+    Summary {
+        count: n,
+        median: quantile(rmses, 0.5),
+        mean: per(rmses.iter().sum()),
+        p90: quantile(rmses, 0.9),
+        max: rmses.iter().copied().reduce(f64::max).unwrap_or(f64::NAN),
+        under: per(rmses.iter().filter(|&&r| r < PASS_RMSE_M).count() as f64),
+    }
+}
+
+/// Summaries of the roof RMSEs grouped by `label`, in label order.
+pub fn by_label<'a, L: Ord>(
+    scored: impl IntoIterator<Item = (&'a SynthBuilding, f64)>,
+    label: impl Fn(&SynthBuilding) -> L,
+) -> BTreeMap<L, Summary> {
+    let mut groups: BTreeMap<L, Vec<f64>> = BTreeMap::new();
+    for (b, rmse) in scored {
+        groups.entry(label(b)).or_default().push(rmse);
+    }
+    groups
+        .into_iter()
+        .map(|(l, v)| (l, summarize(&v)))
+        .collect()
+}
+
+/// Summaries of the roof RMSEs per wing combination (`flat+gable+shed`, ...).
+pub fn by_combination<'a>(
+    scored: impl IntoIterator<Item = (&'a SynthBuilding, f64)>,
+) -> BTreeMap<String, Summary> {
+    by_label(scored, SynthBuilding::wing_combination)
 }
 
 /// Intersection over union of the solid's ground faces (projected) and `footprint`.

@@ -467,3 +467,277 @@ fn open_yards_are_a_small_share_with_ground_in_the_yard_and_a_full_footprint() {
     );
     eprintln!("{} open yards ({passages} with a passage)", yards.len());
 }
+
+fn real(seed: u64, buildings: usize) -> TownParams {
+    TownParams {
+        seed,
+        buildings,
+        stock: Stock::Real,
+        ..TownParams::default()
+    }
+}
+
+/// Share of `buildings` for which `f` holds, percent.
+fn share(buildings: &[SynthBuilding], f: impl Fn(&SynthBuilding) -> bool) -> f64 {
+    100.0 * buildings.iter().filter(|b| f(b)).count() as f64 / buildings.len() as f64
+}
+
+#[test]
+fn real_stock_has_the_3d_bag_roof_shares_and_mostly_several_wings() {
+    for seed in [1, 2] {
+        let plan = plan_town(&real(seed, 300).sanitized());
+        let b = &plan.buildings;
+        assert_eq!(b.len(), 300);
+        let class = |c: RoofClass| share(b, |x| x.roof_class() == c);
+        let (slanted, horizontal, multiple) = (
+            class(RoofClass::Slanted),
+            class(RoofClass::Horizontal),
+            class(RoofClass::MultipleHorizontal),
+        );
+        let multi = share(b, |x| x.wings.len() >= 2);
+        let mixed = share(b, |x| x.has_mixed_wings());
+        eprintln!(
+            "seed {seed}: slanted {slanted:.1}%, horizontal {horizontal:.1}%, multiple {multiple:.1}%, multi-wing {multi:.1}%, mixed {mixed:.1}%"
+        );
+        // the module doc's shares: 52 / 30 / 18 % and 62 % with several wings
+        assert!((slanted - 52.0).abs() <= 3.0, "slanted {slanted:.1}%");
+        assert!(
+            (horizontal - 30.0).abs() <= 3.0,
+            "horizontal {horizontal:.1}%"
+        );
+        assert!((multiple - 18.0).abs() <= 3.0, "multiple {multiple:.1}%");
+        assert!((multi - 62.0).abs() <= 4.0, "multi-wing {multi:.1}%");
+        assert!(mixed >= 40.0, "mixed wings {mixed:.1}%");
+        let details = |k: DetailKind| share(b, |x| x.details.iter().any(|d| d.kind == k));
+        assert!(details(DetailKind::Dormer) >= 5.0);
+        assert!(details(DetailKind::Chimney) + details(DetailKind::RoofBox) >= 25.0);
+    }
+}
+
+#[test]
+fn real_stock_draws_the_mixed_combinations_junctions_and_steps_of_issue_20() {
+    let plan = plan_town(&real(3, 2000).sanitized());
+    let combos: BTreeSet<String> = plan
+        .buildings
+        .iter()
+        .map(|b| b.wing_combination())
+        .collect();
+    for c in [
+        "hip+shed",
+        "flat+gable+shed",
+        "flat+hip+shed",
+        "hip+hip+shed",
+        "flat+shed+shed",
+        "flat+hip",
+        "hip+hip+hip",
+        "flat+gable+gable",
+        "flat+gable",
+        "gable+shed",
+        "gable+hip",
+    ] {
+        assert!(combos.contains(c), "no {c} in {combos:?}");
+    }
+    let kinds: BTreeSet<BuildingKind> = plan.buildings.iter().map(|b| b.kind).collect();
+    for k in [
+        BuildingKind::LShape,
+        BuildingKind::TShape,
+        BuildingKind::XShape,
+        BuildingKind::Annexed,
+        BuildingKind::Block,
+        BuildingKind::Terrace,
+    ] {
+        assert!(kinds.contains(&k), "no {k:?}");
+    }
+    // steps from a main eave down to a flat or shed annex's top, 0.3 to 6 m
+    let steps: Vec<f64> = plan
+        .buildings
+        .iter()
+        .flat_map(|b| {
+            let main = b.wings[0];
+            b.wings[1..]
+                .iter()
+                .filter(|w| matches!(w.roof, WingRoof::Flat | WingRoof::Shed))
+                .filter(|w| w.ridge_z < main.eave_z)
+                .map(move |w| main.eave_z - w.ridge_z)
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    let lo = steps.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = steps.iter().copied().fold(0.0, f64::max);
+    assert!(lo >= 0.3 - 1e-9 && lo <= 0.5, "smallest step {lo}");
+    assert!((5.0..=6.0 + 1e-9).contains(&hi), "largest step {hi}");
+    let garage_like = steps.iter().filter(|s| (2.0..=4.0).contains(*s)).count();
+    assert!(
+        garage_like * 3 >= steps.len(),
+        "{garage_like} of {} steps 2-4 m",
+        steps.len()
+    );
+}
+
+/// Points 0.1 m inside `w`'s rectangle on a 1 m grid, with its centre.
+fn inside(w: &Wing) -> Vec<(f64, f64)> {
+    let r = w.rect;
+    let mut out = vec![(r.center[0], r.center[1])];
+    let (a, b) = (0.5 * r.length_m - 0.1, 0.5 * r.width_m - 0.1);
+    let [ax, ay] = r.axis;
+    let mut s = -a;
+    while s <= a {
+        let mut t = -b;
+        while t <= b {
+            out.push((r.center[0] + s * ax - t * ay, r.center[1] + s * ay + t * ax));
+            t += 1.0;
+        }
+        s += 1.0;
+    }
+    out
+}
+
+#[test]
+fn every_annex_is_its_own_roof_over_its_own_rectangle() {
+    let plan = plan_town(&real(4, 300).sanitized());
+    let mut annexes = 0;
+    for b in &plan.buildings {
+        let main = b.wings[0];
+        for (i, w) in b.wings.iter().enumerate().skip(1) {
+            // a flat or shed part below the main eave: an extension, garage or lean-to
+            let annex =
+                matches!(w.roof, WingRoof::Flat | WingRoof::Shed) && w.ridge_z < main.eave_z;
+            annexes += usize::from(annex);
+            for (x, y) in inside(w) {
+                let others = b
+                    .wings
+                    .iter()
+                    .enumerate()
+                    .any(|(j, o)| j != i && o.rect.contains(x, y));
+                // an annex shares no area with another wing
+                assert!(
+                    !(annex && others),
+                    "{}: annex {i} overlaps at ({x}, {y})",
+                    b.reference
+                );
+                if !others {
+                    assert_eq!(
+                        b.roof_height(x, y),
+                        w.height(x, y),
+                        "{} wing {i} ({}) at ({x}, {y})",
+                        b.reference,
+                        w.roof.as_str()
+                    );
+                }
+            }
+        }
+    }
+    assert!(annexes >= 80, "{annexes} annexes");
+    // and the sampler agrees: noiseless roof points in an annex are on its roof
+    let p = TownParams {
+        noise_m: 0.0,
+        ..real(4, 40)
+    }
+    .sanitized();
+    let plan = plan_town(&p);
+    let mut on_annex = 0;
+    for lot in &plan.lots {
+        for s in sample_lot(&plan, lot) {
+            let Source::Roof(i) = s.source else { continue };
+            let b = &plan.buildings[i];
+            let (x, y) = (s.point.x, s.point.y);
+            let owners: Vec<&Wing> = b.wings.iter().filter(|w| w.rect.contains(x, y)).collect();
+            if let [w] = owners.as_slice() {
+                assert_eq!(Some(s.point.z), w.height(x, y), "{}", b.reference);
+                on_annex += usize::from(!std::ptr::eq(*w, &b.wings[0]));
+            }
+        }
+    }
+    assert!(on_annex > 5000, "{on_annex} points on annexes and wings");
+}
+
+#[test]
+fn real_footprints_are_the_valid_union_of_the_wings_and_do_not_overlap() {
+    use geo::{Coord, LineString, Polygon};
+    let plan = plan_town(&real(5, 300).sanitized());
+    let mut touching = 0;
+    for (i, a) in plan.buildings.iter().enumerate() {
+        assert!(
+            a.footprint.is_valid(),
+            "{}: {:?}",
+            a.reference,
+            a.footprint.validation_errors()
+        );
+        assert_eq!(a.footprint.0.len(), 1, "{} is in pieces", a.reference);
+        let wings: Vec<Polygon<f64>> = a
+            .wings
+            .iter()
+            .map(|w| {
+                let ring: Vec<Coord<f64>> = w
+                    .rect
+                    .corners()
+                    .iter()
+                    .map(|&[x, y]| Coord { x, y })
+                    .collect();
+                Polygon::new(LineString::new(ring), vec![])
+            })
+            .collect();
+        let union = geo::unary_union(&wings);
+        let diff = union.xor(&a.footprint).unsigned_area();
+        assert!(
+            diff < 1e-6,
+            "{}: footprint differs from the wings by {diff} m2",
+            a.reference
+        );
+        // no vertex closer than 0.2 m to the next: no slivers at the annex corners
+        for poly in &a.footprint.0 {
+            for e in poly.exterior().0.windows(2) {
+                let d = (e[1].x - e[0].x).hypot(e[1].y - e[0].y);
+                assert!(d >= 0.2, "{}: edge of {d} m", a.reference);
+            }
+        }
+        for b in &plan.buildings[i + 1..] {
+            let (ra, rb) = (
+                a.footprint.bounding_rect().unwrap(),
+                b.footprint.bounding_rect().unwrap(),
+            );
+            if !ra.intersects(&rb) {
+                continue;
+            }
+            let overlap = a.footprint.intersection(&b.footprint).unsigned_area();
+            assert!(overlap < 1e-6, "{} overlaps {}", a.reference, b.reference);
+            if a.footprint.intersects(&b.footprint) {
+                assert_eq!(
+                    (a.kind, b.kind),
+                    (BuildingKind::Terrace, BuildingKind::Terrace)
+                );
+                touching += 1;
+            }
+        }
+    }
+    assert!(touching >= 10, "only {touching} party walls");
+}
+
+#[test]
+fn real_stock_is_deterministic_and_the_legacy_stock_is_the_default() {
+    let a = generate_town(&real(7, 40));
+    let b = generate_town(&real(7, 40));
+    assert_eq!(a.points, b.points);
+    assert_eq!(a.buildings, b.buildings);
+    let c = generate_town(&real(8, 40));
+    assert_ne!(a.buildings, c.buildings);
+    assert_eq!(TownParams::default().stock, Stock::Legacy);
+    let legacy = plan_town(&small(7).sanitized());
+    assert_ne!(legacy.buildings, a.buildings);
+    // streaming writes the same files for the real stock too
+    let (d1, d2) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let mem = write_town(&a, d1.path()).unwrap();
+    let streamed = write_town_streaming(&real(7, 40), d2.path()).unwrap();
+    for (x, y) in [
+        (&mem.points, &streamed.points),
+        (&mem.truth, &streamed.truth),
+    ] {
+        assert!(
+            std::fs::read(x).unwrap() == std::fs::read(y).unwrap(),
+            "{x:?}"
+        );
+    }
+    let truth: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&mem.truth).unwrap()).unwrap();
+    assert_eq!(truth["stock"], "real");
+}

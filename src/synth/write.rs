@@ -252,7 +252,7 @@ pub(crate) fn write_truth(path: &Path, t: &TruthInput<'_>) -> Result<(), SynthEr
         }
     };
     let mut w = create(path)?;
-    let head = json!({
+    let mut head = json!({
         "generator": "tetto synth",
         "seed": p.seed,
         "epsg": p.epsg,
@@ -267,6 +267,10 @@ pub(crate) fn write_truth(path: &Path, t: &TruthInput<'_>) -> Result<(), SynthEr
             "crown_depth_m": tr.crown_depth_m,
         })).collect::<Value>(),
     });
+    // Only the real stock says so: legacy towns keep the bytes they always had.
+    if let (super::Stock::Real, Some(o)) = (p.stock, head.as_object_mut()) {
+        o.insert("stock".into(), json!(p.stock.as_str()));
+    }
     let head = serde_json::to_string(&head).map_err(json_err(path))?;
     // reopen the object to append the (possibly long) building list in a stream
     let head = head.strip_suffix('}').unwrap_or(&head);
