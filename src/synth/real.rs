@@ -42,6 +42,14 @@
 //! start on the main ridge line and meet the main roof in valleys; their eave is the
 //! main eave or up to 2.5 m lower and their slope the main wing's, so their ridge is
 //! lower.
+//!
+//! # Sizes
+//!
+//! Pitched main wings are 7-13 m wide and 2-10 m longer than wide; flat blocks up
+//! to 30 x 18 m. Annexes against a long side are 2.5-5 m deep (rear extensions),
+//! against an end 3-4.5 m (garages, sheds); one in three is a larger low wing (a
+//! shop, workshop or hall) 4.5-10 m deep. Terrace units are 5-7.5 m wide and
+//! 8.5-11 m deep, with 2.5-4.5 m deep rear extensions.
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -285,8 +293,8 @@ fn shed(rng: &mut ChaCha8Rng, r: LRect, side: Side, top: f64) -> LWing {
 
 /// A gable or hip main wing along x at the origin with its eave at `eave`.
 fn pitched_main(rng: &mut ChaCha8Rng, roof: WingRoof, eave: f64) -> LWing {
-    let w = dim(rng, 7.0, 10.5);
-    let l = w + dim(rng, 2.0, 8.0);
+    let w = dim(rng, 7.0, 13.0);
+    let l = w + dim(rng, 2.0, 10.0);
     let (lo, hi) = if roof == WingRoof::Hip {
         (25.0, 40.0)
     } else {
@@ -410,7 +418,7 @@ fn flat_step(rng: &mut ChaCha8Rng) -> LBuilding {
     let side = sides(rng, 1, &SIDES)[0];
     let span = dim(rng, 4.0, l.max(w));
     let place = any_place(rng);
-    let depth = dim(rng, 3.0, 8.0);
+    let depth = dim(rng, 3.0, 10.0);
     let r = against(rng, &main.r, side, depth, span, place);
     let annex = flat(r, below(h, step(rng), ANNEX_MIN_M));
     let mut details = Vec::new();
@@ -443,7 +451,7 @@ fn flat_levels(rng: &mut ChaCha8Rng) -> LBuilding {
     for side in sides(rng, annexes, &SIDES) {
         let span = dim(rng, 4.0, 0.8 * l.max(w));
         let place = any_place(rng);
-        let depth = dim(rng, 3.0, 7.0);
+        let depth = dim(rng, 3.0, 9.0);
         let r = against(rng, &main.r, side, depth, span, place);
         wings.push(flat(r, below(h, step(rng), ANNEX_MIN_M)));
     }
@@ -526,10 +534,14 @@ fn annexes(
     let chosen = sides(rng, roofs.len(), free);
     for (roof, side) in roofs.iter().zip(chosen) {
         let (l, w) = (main.r.x1 - main.r.x0, main.r.y1 - main.r.y0);
-        // a rear extension along a long side, a garage or shed against an end
-        let (depth, span) = match side {
-            Side::Rear | Side::Front => (dim(rng, 2.5, 5.0), dim(rng, 3.0, l)),
-            Side::East | Side::West => (dim(rng, 3.0, 4.5), dim(rng, 4.0, w)),
+        // a rear extension along a long side, a garage or shed against an end; one
+        // in three is a larger low wing (a shop, workshop or hall) up to 10 m deep
+        let large = rng.random_bool(1.0 / 3.0);
+        let (depth, span) = match (side, large) {
+            (Side::Rear | Side::Front, false) => (dim(rng, 2.5, 5.0), dim(rng, 3.0, l)),
+            (Side::East | Side::West, false) => (dim(rng, 3.0, 4.5), dim(rng, 4.0, w)),
+            (Side::Rear | Side::Front, true) => (dim(rng, 5.0, 10.0), dim(rng, 6.0, l)),
+            (Side::East | Side::West, true) => (dim(rng, 4.5, 10.0), dim(rng, 6.0, w)),
         };
         let place = any_place(rng);
         let r = against(rng, &main.r, side, depth, span, place);
