@@ -8,8 +8,14 @@
 //! street grid, axis-aligned or rotated, on flat, sloping or undulating terrain.
 //! The same seed gives the same town, bit for bit, whatever the thread count.
 //!
+//! That is the legacy stock ([`Stock::Legacy`], the default). The real stock
+//! ([`Stock::Real`], module `real`) draws buildings as towns have them, in the 3D
+//! BAG's shares: most of several wings whose roof types and heights differ (flat
+//! and shed annexes below the main eave, lean-to sheds, L, T and X junctions, flat
+//! blocks at several levels), with dormers, chimneys and roof boxes.
+//!
 //! The truth is exact: [`SynthBuilding::roof_height`] is the roof the points were
-//! sampled from (chimneys and dormers excluded; [`SynthBuilding::surface_height`]
+//! sampled from (chimneys, dormers and roof boxes excluded; [`SynthBuilding::surface_height`]
 //! includes them), and [`Town::terrain_height`] is the terrain the ground points and
 //! the DTM cells sample; in the open part of a footprint ([`SynthBuilding::open`]) the
 //! truth is the terrain.
@@ -185,9 +191,9 @@ impl TownParams {
 /// Returns sampled from one building, by what they hit.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct PointCounts {
-    /// Roof returns (class 6), chimneys and dormers excluded.
+    /// Roof returns (class 6), chimneys, dormers and roof boxes excluded.
     pub roof: u64,
-    /// Returns from chimneys and dormers (class 6).
+    /// Returns from chimneys, dormers and roof boxes (class 6).
     pub detail: u64,
     /// Wall returns (class 6 or 1).
     pub wall: u64,

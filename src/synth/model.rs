@@ -1,5 +1,5 @@
 //! The exact geometry of synthetic buildings and trees: oriented rectangles, the five
-//! wing roof shapes, chimneys and dormers, and the height fields they define.
+//! wing roof shapes, chimneys, dormers and roof boxes, and the height fields they define.
 //!
 //! Everything is in world coordinates (CRS units, metres). A building's roof is the
 //! maximum over the wings covering a point, so cross gables meet in proper valleys
@@ -275,7 +275,7 @@ pub struct SynthBuilding {
 
 impl SynthBuilding {
     /// The exact roof height at `(x, y)`: the maximum over the wings covering the
-    /// point, chimneys and dormers excluded. `None` outside the footprint.
+    /// point, chimneys, dormers and roof boxes excluded. `None` outside the footprint.
     pub fn roof_height(&self, x: f64, y: f64) -> Option<f64> {
         self.wings
             .iter()

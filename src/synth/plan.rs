@@ -3,7 +3,7 @@
 //!
 //! A group is what stands on one lot: one building, or a terrace of 3 to 5 units.
 //! Groups are drawn from one seeded stream in order, so the plan is the same for a
-//! seed whatever else happens. Wing rectangles are axis-aligned in the group frame
+//! seed whatever else happens; the legacy stock's here, the real stock's in `real`. Wing rectangles are axis-aligned in the group frame
 //! with sides on a 0.1 m grid; the group is rotated as a whole. Lots sit in rows
 //! along east-west streets, with a cross street about every 100 m.
 

@@ -28,11 +28,11 @@ pub const PASS_RMSE_M: f64 = 0.30;
 /// How far a solid's roof is from the truth.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RoofScore {
-    /// RMS of model minus truth roof height (chimneys and dormers are not truth); a
+    /// RMS of model minus truth roof height (chimneys, dormers and roof boxes are not truth); a
     /// sample without a model roof counts 10 m; in the open part of the footprint
     /// the truth is the terrain and no roof is right.
     pub rmse: f64,
-    /// The same against the surface with chimneys and dormers.
+    /// The same against the surface with chimneys, dormers and roof boxes.
     pub surface_rmse: f64,
     /// Share of the samples where the model is off the truth roof by more than
     /// [`WRONG_ROOF_M`].
@@ -181,28 +181,29 @@ pub fn by_combination<'a>(
 }
 
 /// Intersection over union of the solid's ground faces (projected) and `footprint`.
+///
+/// The ground faces tile the base without overlapping, so their areas and their
+/// intersections with the footprint add up face by face; unioning them first (many
+/// small faces sharing edges) is both slower and what the boolean operations
+/// stumble over.
 pub fn footprint_iou(s: &Solid, footprint: &MultiPolygon<f64>) -> f64 {
     let ring = |r: &[nalgebra::Point3<f64>]| {
         LineString::from(r.iter().map(|p| (p.x, p.y)).collect::<Vec<_>>())
     };
-    let base = s
-        .faces
-        .iter()
-        .filter(|f| f.kind == SurfaceKind::Ground)
-        .map(|f| {
-            Polygon::new(
-                ring(&f.exterior),
-                f.interiors.iter().map(|r| ring(r)).collect(),
-            )
-        })
-        .fold(MultiPolygon::new(vec![]), |acc, g| {
-            acc.union(&MultiPolygon::new(vec![g]))
-        });
-    let union = base.union(footprint).unsigned_area();
+    let (mut base, mut inter) = (0.0, 0.0);
+    for f in s.faces.iter().filter(|f| f.kind == SurfaceKind::Ground) {
+        let g = MultiPolygon::new(vec![Polygon::new(
+            ring(&f.exterior),
+            f.interiors.iter().map(|r| ring(r)).collect(),
+        )]);
+        base += g.unsigned_area();
+        inter += g.intersection(footprint).unsigned_area();
+    }
+    let union = base + footprint.unsigned_area() - inter;
     if union <= 0.0 {
         return 0.0;
     }
-    base.intersection(footprint).unsigned_area() / union
+    inter / union
 }
 
 /// A town's points, indexed to crop them per footprint as the importer does.

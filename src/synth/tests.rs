@@ -564,7 +564,7 @@ fn real_stock_draws_the_mixed_combinations_junctions_and_steps_of_issue_20() {
         .collect();
     let lo = steps.iter().copied().fold(f64::INFINITY, f64::min);
     let hi = steps.iter().copied().fold(0.0, f64::max);
-    assert!(lo >= 0.3 - 1e-9 && lo <= 0.5, "smallest step {lo}");
+    assert!((0.3 - 1e-9..=0.5).contains(&lo), "smallest step {lo}");
     assert!((5.0..=6.0 + 1e-9).contains(&hi), "largest step {hi}");
     let garage_like = steps.iter().filter(|s| (2.0..=4.0).contains(*s)).count();
     assert!(

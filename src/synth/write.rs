@@ -270,6 +270,10 @@ pub(crate) fn write_truth(path: &Path, t: &TruthInput<'_>) -> Result<(), SynthEr
     // Only the real stock says so: legacy towns keep the bytes they always had.
     if let (super::Stock::Real, Some(o)) = (p.stock, head.as_object_mut()) {
         o.insert("stock".into(), json!(p.stock.as_str()));
+        o.insert(
+            "roof_height".into(),
+            json!("maximum over the wings covering a point; chimneys, dormers and roof boxes excluded"),
+        );
     }
     let head = serde_json::to_string(&head).map_err(json_err(path))?;
     // reopen the object to append the (possibly long) building list in a stream
