@@ -8,8 +8,14 @@
 //! street grid, axis-aligned or rotated, on flat, sloping or undulating terrain.
 //! The same seed gives the same town, bit for bit, whatever the thread count.
 //!
+//! That is the legacy stock ([`Stock::Legacy`], the default). The real stock
+//! ([`Stock::Real`], module `real`) draws buildings as towns have them, in the 3D
+//! BAG's shares: most of several wings whose roof types and heights differ (flat
+//! and shed annexes below the main eave, lean-to sheds, L, T and X junctions, flat
+//! blocks at several levels), with dormers, chimneys and roof boxes.
+//!
 //! The truth is exact: [`SynthBuilding::roof_height`] is the roof the points were
-//! sampled from (chimneys and dormers excluded; [`SynthBuilding::surface_height`]
+//! sampled from (chimneys, dormers and roof boxes excluded; [`SynthBuilding::surface_height`]
 //! includes them), and [`Town::terrain_height`] is the terrain the ground points and
 //! the DTM cells sample; in the open part of a footprint ([`SynthBuilding::open`]) the
 //! truth is the terrain.
@@ -29,6 +35,7 @@
 
 mod model;
 mod plan;
+mod real;
 mod sample;
 pub mod score;
 mod terrain;
@@ -41,8 +48,8 @@ use rayon::prelude::*;
 use crate::geom::{LidarPoint, Raster};
 
 pub use model::{
-    BuildingKind, Detail, DetailKind, Gap, OrientedRect, RoofType, SynthBuilding, Tree, Wing,
-    WingRoof,
+    BuildingKind, Detail, DetailKind, Gap, OrientedRect, RoofClass, RoofType, SynthBuilding, Tree,
+    Wing, WingRoof,
 };
 pub use terrain::{Terrain, TerrainKind, TERRAIN_BASE_M};
 pub use write::{LazSink, TownFiles};
@@ -77,6 +84,40 @@ pub struct TownParams {
     pub epsg: u32,
     /// DTM cell size, metres, 0.1 to 100.
     pub dtm_cell_m: f64,
+    /// Which building stock the town is drawn from.
+    pub stock: Stock,
+}
+
+/// The building stock a town is drawn from.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash)]
+pub enum Stock {
+    /// The original mix (every roof type and shape, wings of one building meeting at
+    /// one eave height, lower annexes tucked under the main roof). The default, so
+    /// every town drawn before the real stock existed stays the same, bit for bit.
+    #[default]
+    Legacy,
+    /// Buildings as Dutch and French towns have them, in their real shares: most of
+    /// several parts whose roof types and heights differ (see the `real` module).
+    Real,
+}
+
+impl Stock {
+    /// `legacy` or `real`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Stock::Legacy => "legacy",
+            Stock::Real => "real",
+        }
+    }
+
+    /// The stock named by [`Stock::as_str`], if any.
+    pub fn parse(name: &str) -> Option<Stock> {
+        match name {
+            "legacy" => Some(Stock::Legacy),
+            "real" => Some(Stock::Real),
+            _ => None,
+        }
+    }
 }
 
 impl Default for TownParams {
@@ -93,6 +134,7 @@ impl Default for TownParams {
             origin: (85000.0, 447000.0),
             epsg: 28992,
             dtm_cell_m: 0.5,
+            stock: Stock::default(),
         }
     }
 }
@@ -141,6 +183,7 @@ impl TownParams {
             ),
             epsg: self.epsg,
             dtm_cell_m: clamp(self.dtm_cell_m, 0.1, 100.0, d.dtm_cell_m),
+            stock: self.stock,
         }
     }
 }
@@ -148,9 +191,9 @@ impl TownParams {
 /// Returns sampled from one building, by what they hit.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct PointCounts {
-    /// Roof returns (class 6), chimneys and dormers excluded.
+    /// Roof returns (class 6), chimneys, dormers and roof boxes excluded.
     pub roof: u64,
-    /// Returns from chimneys and dormers (class 6).
+    /// Returns from chimneys, dormers and roof boxes (class 6).
     pub detail: u64,
     /// Wall returns (class 6 or 1).
     pub wall: u64,
