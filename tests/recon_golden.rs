@@ -27,7 +27,7 @@ use rstar::{primitives::GeomWithData, RTree, AABB};
 use sha2::{Digest, Sha256};
 use tetto::geom::{class, FlatGround, Ground, LidarPoint, Solid};
 use tetto::recon::{reconstruct, BuildingInput, Params, ReconError, Reconstruction};
-use tetto::synth::{generate_town, TerrainKind, TownParams};
+use tetto::synth::{generate_town, Stock, TerrainKind, TownParams};
 use tetto::terrain::DtmMosaic;
 
 /// The town of `tests/recon_determinism.rs`, every field named.
@@ -47,6 +47,7 @@ fn town_params() -> TownParams {
         origin: (85000.0, 447000.0),
         epsg: 28992,
         dtm_cell_m: 0.5,
+        stock: Stock::Legacy,
     }
 }
 

@@ -146,8 +146,42 @@ fn reach_of(footprint: &MultiPolygon<f64>) -> f64 {
         * 2.0
 }
 
-/// Splits every cell `line` runs through (over at least `min(0.8 m, half its length)`)
-/// unless a side would be smaller than `min_cell_area_m2`.
+/// Length of the chord that `line`'s supporting line cuts through `cell` (within its
+/// bounding box), m.
+fn chord_inside(cell: &Polygon<f64>, line: &Line2) -> f64 {
+    use geo::BoundingRect;
+    let Some(r) = cell.bounding_rect() else {
+        return 0.0;
+    };
+    let (p, d) = (line.a, line.dir());
+    let (mut t0, mut t1) = (f64::NEG_INFINITY, f64::INFINITY);
+    for (k, (lo, hi)) in [(r.min().x, r.max().x), (r.min().y, r.max().y)]
+        .into_iter()
+        .enumerate()
+    {
+        if d[k].abs() < 1e-12 {
+            if p[k] < lo || p[k] > hi {
+                return 0.0;
+            }
+            continue;
+        }
+        let (a, b) = ((lo - p[k]) / d[k], (hi - p[k]) / d[k]);
+        t0 = t0.max(a.min(b));
+        t1 = t1.min(a.max(b));
+    }
+    if t1 <= t0 {
+        return 0.0;
+    }
+    let chord = Line2 {
+        a: [p[0] + d[0] * t0, p[1] + d[1] * t0],
+        b: [p[0] + d[0] * t1, p[1] + d[1] * t1],
+    };
+    length_inside(cell, &chord)
+}
+
+/// Splits every cell `line` runs through (over at least `min(0.8 m, half its length)`,
+/// or across the whole cell: a thin strip that a line crosses from side to side is
+/// cut however narrow) unless a side would be smaller than `min_cell_area_m2`.
 fn cut(
     cells: Vec<Polygon<f64>>,
     line: &Line2,
@@ -157,7 +191,11 @@ fn cut(
     let mut next = Vec::with_capacity(cells.len() + 2);
     for cell in cells {
         let inside = length_inside(&cell, line);
-        if inside < (0.5 * line.len()).min(0.8) {
+        let crosses = |inside: f64| {
+            let chord = chord_inside(&cell, line);
+            chord > 0.0 && inside >= 0.9 * chord
+        };
+        if inside < (0.5 * line.len()).min(0.8) && !(inside > 0.0 && crosses(inside)) {
             next.push(cell);
             continue;
         }

@@ -73,10 +73,13 @@ pub mod arrangement;
 pub mod attributes;
 pub mod directions;
 pub mod fallback;
+pub mod footprint_lines;
 pub mod grid;
 pub mod lines;
+pub mod plane_split;
 pub mod planes;
 pub mod points;
+pub mod refine;
 pub mod repair;
 pub mod select;
 pub mod solid;
@@ -542,9 +545,14 @@ pub fn reconstruct(input: &BuildingInput, params: &Params) -> Result<Reconstruct
         let detected = timed(&mut timings.planes, || {
             planes::detect_roof(&evidence.roof, &plane_cfg, &directions)
         });
-        let Ok(pl) = detected.inspect_err(|e| report.reasons.push(e.to_string())) else {
+        let Ok(mut pl) = detected.inspect_err(|e| report.reasons.push(e.to_string())) else {
             break 'lod22;
         };
+        // 2b. A plane grown over a small step is the two roofs it spans.
+        let split_cfg = plane_split::PlaneSplitConfig::from_params(params, plane_cfg.min_points);
+        timed(&mut timings.planes, || {
+            plane_split::split_stepped_planes(&evidence.roof, &mut pl, &split_cfg)
+        });
         report.planes_detected = pl.planes.len();
         report.inlier_fraction = pl.inlier_fraction();
 
@@ -552,7 +560,7 @@ pub fn reconstruct(input: &BuildingInput, params: &Params) -> Result<Reconstruct
         let line_cfg = lines::LineConfig::from_params(params, density);
         let (fp, anchors, roof) = (&site.footprint, &fp_graph.verts, &evidence.roof);
         let found = timed(&mut timings.lines, || {
-            lines::detect_with_yard(
+            let mut found = lines::detect_with_yard(
                 roof,
                 &pl,
                 ground_evidence,
@@ -560,7 +568,16 @@ pub fn reconstruct(input: &BuildingInput, params: &Params) -> Result<Reconstruct
                 anchors,
                 &directions,
                 &line_cfg,
-            )
+            );
+            // The footprint's concave corners extended inward cut first: where they
+            // mark a junction they are exact, and a rotated or short step edge cut
+            // before them would leave wedges too small to cut again.
+            let corner_cfg = footprint_lines::FootprintLineConfig::default();
+            let corners =
+                footprint_lines::concave_corner_lines(&site.rings(), &found.planes, &corner_cfg);
+            let room = params.max_lines.saturating_sub(found.planes.len());
+            found.planes.splice(0..0, corners.into_iter().take(room));
+            found
         });
 
         // 4-5. Arrangement and selection, with the yard edges when there are any.
@@ -670,6 +687,20 @@ impl<'a> Site<'a> {
         )
     }
 
+    /// The footprint's rings as coordinate lists, polygon by polygon, exterior first.
+    fn rings(&self) -> Vec<Vec<Vec<[f64; 2]>>> {
+        self.footprint
+            .0
+            .iter()
+            .map(|poly| {
+                std::iter::once(poly.exterior())
+                    .chain(poly.interiors())
+                    .map(|r| r.0.iter().map(|c| [c.x, c.y]).collect())
+                    .collect()
+            })
+            .collect()
+    }
+
     /// The footprint as a planar graph, or why it is unusable (overlapping rings).
     fn graph(&self) -> Result<PlanarGraph, ReconError> {
         arrangement::reconcile(&self.footprint.0).map_err(|e| ReconError::InvalidFootprint {
@@ -750,6 +781,9 @@ struct Roofs<'a> {
     max_lines: usize,
     arrangement: ArrangementConfig,
     select: SelectConfig,
+    /// The footprint's dominant directions (radians), for the refinement's lines.
+    directions: Vec<f64>,
+    refine: refine::RefineConfig,
 }
 
 /// One labelled arrangement.
@@ -783,6 +817,8 @@ impl<'a> Roofs<'a> {
             max_lines: params.max_lines,
             arrangement: ArrangementConfig::from_params(params),
             select: SelectConfig::from_params(params, density),
+            directions: directions::dominant_directions(&site.footprint),
+            refine: refine::RefineConfig::from_params(params),
         }
     }
 
@@ -805,8 +841,48 @@ impl<'a> Roofs<'a> {
             ..self.select
         };
         let (planes, ground) = (&self.planes.planes, &self.site.ground);
-        timed(&mut timings.select, || {
+        let first = timed(&mut timings.select, || {
             graph.map(|g| label_cells(g, planes, self.pts, yard, ground, &cfg, cutting.len()))
+        })?;
+        // Cells straddling two wings get the line between their two groups of points;
+        // the labelling with those lines is kept when it costs less.
+        let extra = refine::split_lines(
+            self.planes,
+            self.pts,
+            &first.cells_pts,
+            &first.selection,
+            &self.directions,
+            &self.refine,
+        );
+        if extra.is_empty() {
+            return Ok(first);
+        }
+        let mut more = cutting;
+        more.extend(extra);
+        let segs: Vec<lines::Line2> = more.iter().map(|l| l.line).collect();
+        let Ok(graph) = timed(&mut timings.arrangement, || {
+            arrange(&self.site.footprint, &segs, &self.arrangement)
+        }) else {
+            return Ok(first);
+        };
+        let second = timed(&mut timings.select, || {
+            label_cells(graph, planes, self.pts, yard, ground, &cfg, more.len())
+        });
+        let cost = |l: &Labelling| {
+            refine::labelling_cost(
+                &l.graph,
+                planes,
+                self.pts,
+                &l.cells_pts,
+                &l.selection,
+                cfg.residual_cap_m,
+                cfg.lambda,
+            )
+        };
+        Ok(if cost(&second) < cost(&first) {
+            second
+        } else {
+            first
         })
     }
 }

@@ -1,0 +1,253 @@
+//! Candidate lines from the footprint itself (stage 3, third source): the edges at
+//! each concave corner, extended inward to the far side of the footprint.
+//!
+//! Where two wings of a building meet, the footprint turns inward, and the wall
+//! between the wings (where the roof type or height changes) usually continues one of
+//! the footprint edges at that corner. City3D and roofer both use the footprint this
+//! way. The point evidence finds such a junction too, but at a short or weak boundary
+//! (a shed against a gable end, a narrow annex) its step edge can come out rotated or
+//! end short, leaving a sliver of one wing at the other's height. The extensions only
+//! offer cuts: the selection decides whether the two sides take different roofs,
+//! and where they do not, the cells merge again into one face.
+
+use super::lines::{Line2, RoofLine};
+
+/// Settings of the footprint lines.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FootprintLineConfig {
+    /// A corner is concave when the boundary turns inward by more than this, degrees:
+    /// smaller turns are digitising noise, not junctions.
+    pub min_turn_deg: f64,
+    /// Edges shorter than this are not extended (jags of a digitised outline), m.
+    pub min_edge_m: f64,
+    /// An extension shorter than this cuts nothing worth a cell, m.
+    pub min_length_m: f64,
+    /// An extension this close to a line already offered, and parallel to it, is
+    /// that line, m.
+    pub duplicate_m: f64,
+}
+
+impl Default for FootprintLineConfig {
+    fn default() -> Self {
+        FootprintLineConfig {
+            min_turn_deg: 30.0,
+            min_edge_m: 1.0,
+            min_length_m: 1.0,
+            duplicate_m: 0.3,
+        }
+    }
+}
+
+/// The inward extensions of the edges at the concave corners of `rings` (local
+/// coordinates; the first ring of each polygon is its exterior, any orientation),
+/// without those that repeat a line of `existing`. Each comes with support 0, so
+/// ranked after every line the points gave.
+pub fn concave_corner_lines(
+    polygons: &[Vec<Vec<[f64; 2]>>],
+    existing: &[RoofLine],
+    cfg: &FootprintLineConfig,
+) -> Vec<RoofLine> {
+    let edges: Vec<([f64; 2], [f64; 2])> = polygons
+        .iter()
+        .flatten()
+        .flat_map(|r| (0..r.len()).map(move |i| (r[i], r[(i + 1) % r.len()])))
+        .filter(|(a, b)| (b[0] - a[0]).hypot(b[1] - a[1]) > 1e-9)
+        .collect();
+    let min_turn = cfg.min_turn_deg.to_radians();
+    let mut out: Vec<RoofLine> = Vec::new();
+    for poly in polygons {
+        for (k, ring) in poly.iter().enumerate() {
+            let ring = interior_on_left(ring, k == 0);
+            let n = ring.len();
+            if n < 3 {
+                continue;
+            }
+            for i in 0..n {
+                let (p, v, q) = (ring[(i + n - 1) % n], ring[i], ring[(i + 1) % n]);
+                let (din, lin) = unit(p, v);
+                let (dout, lout) = unit(v, q);
+                // Interior on the left: a right turn is concave.
+                let turn = (din[0] * dout[1] - din[1] * dout[0])
+                    .atan2(din[0] * dout[0] + din[1] * dout[1]);
+                if turn > -min_turn {
+                    continue;
+                }
+                // The incoming edge continues forward, the outgoing one backward.
+                for (dir, edge_len) in [(din, lin), ([-dout[0], -dout[1]], lout)] {
+                    if edge_len < cfg.min_edge_m {
+                        continue;
+                    }
+                    let Some(t) = first_hit(v, dir, &edges) else {
+                        continue;
+                    };
+                    if t < cfg.min_length_m {
+                        continue;
+                    }
+                    let line = Line2 {
+                        a: v,
+                        b: [v[0] + dir[0] * t, v[1] + dir[1] * t],
+                    };
+                    let repeats = |l: &RoofLine| duplicates(&l.line, &line, cfg.duplicate_m);
+                    if existing.iter().chain(out.iter()).any(repeats) {
+                        continue;
+                    }
+                    out.push(RoofLine {
+                        line,
+                        support: 0,
+                        intersection: false,
+                    });
+                }
+            }
+        }
+    }
+    out
+}
+
+/// The ring with the polygon's interior on its left: exteriors counter-clockwise,
+/// holes clockwise; the closing vertex dropped.
+fn interior_on_left(ring: &[[f64; 2]], exterior: bool) -> Vec<[f64; 2]> {
+    let mut r: Vec<[f64; 2]> = ring.to_vec();
+    if r.len() > 1 && r.first() == r.last() {
+        r.pop();
+    }
+    let twice_area: f64 = (0..r.len())
+        .map(|i| {
+            let (a, b) = (r[i], r[(i + 1) % r.len()]);
+            a[0] * b[1] - b[0] * a[1]
+        })
+        .sum();
+    let ccw = twice_area > 0.0;
+    if ccw != exterior {
+        r.reverse();
+    }
+    r
+}
+
+fn unit(a: [f64; 2], b: [f64; 2]) -> ([f64; 2], f64) {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let l = dx.hypot(dy);
+    if l < 1e-12 {
+        ([0.0, 0.0], 0.0)
+    } else {
+        ([dx / l, dy / l], l)
+    }
+}
+
+/// Distance along the ray `o + t d` to the first footprint edge it crosses beyond a
+/// millimetre (edges through `o` itself are skipped that way).
+fn first_hit(o: [f64; 2], d: [f64; 2], edges: &[([f64; 2], [f64; 2])]) -> Option<f64> {
+    const EPS: f64 = 1e-3;
+    let mut best: Option<f64> = None;
+    for &(a, b) in edges {
+        let e = [b[0] - a[0], b[1] - a[1]];
+        let den = d[0] * e[1] - d[1] * e[0];
+        if den.abs() < 1e-12 {
+            continue;
+        }
+        let w = [a[0] - o[0], a[1] - o[1]];
+        let t = (w[0] * e[1] - w[1] * e[0]) / den;
+        let s = (w[0] * d[1] - w[1] * d[0]) / den;
+        if t > EPS && (-1e-9..=1.0 + 1e-9).contains(&s) && best.is_none_or(|b| t < b) {
+            best = Some(t);
+        }
+    }
+    best
+}
+
+/// Whether `a` repeats `b`: parallel (within about 3 degrees), `b`'s ends within
+/// `tol` of `a`'s supporting line, and `a` covering at least 90 % of `b`.
+fn duplicates(a: &Line2, b: &Line2, tol: f64) -> bool {
+    let (da, db) = (a.dir(), b.dir());
+    if (da[0] * db[1] - da[1] * db[0]).abs() > 0.05 {
+        return false;
+    }
+    let off = |p: [f64; 2]| ((p[0] - a.a[0]) * da[1] - (p[1] - a.a[1]) * da[0]).abs();
+    if off(b.a) > tol || off(b.b) > tol {
+        return false;
+    }
+    let along = |p: [f64; 2]| (p[0] - a.a[0]) * da[0] + (p[1] - a.a[1]) * da[1];
+    let (lo, hi) = (along(b.a).min(along(b.b)), along(b.a).max(along(b.b)));
+    let covered = hi.min(a.len()) - lo.max(0.0);
+    covered >= 0.9 * (hi - lo)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn l_shape() -> Vec<Vec<Vec<[f64; 2]>>> {
+        // 0..10 x 0..4 plus 0..4 x 4..10, counter-clockwise; concave corner at (4, 4).
+        vec![vec![vec![
+            [0.0, 0.0],
+            [10.0, 0.0],
+            [10.0, 4.0],
+            [4.0, 4.0],
+            [4.0, 10.0],
+            [0.0, 10.0],
+        ]]]
+    }
+
+    #[test]
+    fn the_concave_corner_of_an_l_extends_both_edges_to_the_far_side() {
+        let lines = concave_corner_lines(&l_shape(), &[], &FootprintLineConfig::default());
+        assert_eq!(lines.len(), 2, "{lines:?}");
+        let ends: Vec<[f64; 2]> = lines.iter().map(|l| l.line.b).collect();
+        assert!(ends
+            .iter()
+            .any(|e| (e[0] - 0.0).abs() < 1e-9 && (e[1] - 4.0).abs() < 1e-9));
+        assert!(ends
+            .iter()
+            .any(|e| (e[0] - 4.0).abs() < 1e-9 && (e[1] - 0.0).abs() < 1e-9));
+        assert!(lines
+            .iter()
+            .all(|l| l.line.a == [4.0, 4.0] && l.support == 0));
+    }
+
+    #[test]
+    fn orientation_does_not_matter_and_a_rectangle_has_no_lines() {
+        let mut cw = l_shape();
+        cw[0][0].reverse();
+        assert_eq!(
+            concave_corner_lines(&cw, &[], &FootprintLineConfig::default()).len(),
+            2
+        );
+        let rect = vec![vec![vec![[0.0, 0.0], [5.0, 0.0], [5.0, 3.0], [0.0, 3.0]]]];
+        assert!(concave_corner_lines(&rect, &[], &FootprintLineConfig::default()).is_empty());
+    }
+
+    #[test]
+    fn a_line_the_points_already_gave_is_not_offered_twice() {
+        let existing = [RoofLine {
+            line: Line2 {
+                a: [4.1, -0.5],
+                b: [4.1, 4.2],
+            },
+            support: 40,
+            intersection: false,
+        }];
+        let lines = concave_corner_lines(&l_shape(), &existing, &FootprintLineConfig::default());
+        assert_eq!(lines.len(), 1, "{lines:?}");
+        assert!((lines[0].line.b[1] - 4.0).abs() < 1e-9);
+        // A line covering only part of the extension does not stand for it.
+        let short = [RoofLine {
+            line: Line2 {
+                a: [4.0, 0.0],
+                b: [4.0, 2.5],
+            },
+            ..existing[0]
+        }];
+        let lines = concave_corner_lines(&l_shape(), &short, &FootprintLineConfig::default());
+        assert_eq!(lines.len(), 2, "{lines:?}");
+    }
+
+    #[test]
+    fn a_hole_s_corners_point_into_the_building() {
+        // A square courtyard: its corners are concave for the building around it.
+        let outer = vec![[0.0, 0.0], [20.0, 0.0], [20.0, 20.0], [0.0, 20.0]];
+        let hole = vec![[8.0, 8.0], [12.0, 8.0], [12.0, 12.0], [8.0, 12.0]];
+        let lines =
+            concave_corner_lines(&[vec![outer, hole]], &[], &FootprintLineConfig::default());
+        assert_eq!(lines.len(), 8, "{lines:?}");
+        assert!(lines.iter().all(|l| (l.line.len() - 8.0).abs() < 1e-9));
+    }
+}
