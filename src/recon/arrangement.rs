@@ -97,16 +97,23 @@ fn length_inside(cell: &Polygon<f64>, line: &Line2) -> f64 {
     inside
 }
 
+/// How lines cut cells.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CutRules {
+    /// No split leaves a cell smaller than this, m2.
+    pub min_cell_area_m2: f64,
+    /// A line crossing a cell from side to side cuts it however short the crossing
+    /// (a thin strip between two parallel lines); otherwise a line must run through a
+    /// cell over `min(0.8 m, half its length)`.
+    pub cross_strips: bool,
+}
+
 /// Cuts `footprint` (local coordinates) with `lines`, most important first.
-pub fn partition(
-    footprint: &MultiPolygon<f64>,
-    lines: &[Line2],
-    min_cell_area_m2: f64,
-) -> Vec<Polygon<f64>> {
+pub fn partition(footprint: &MultiPolygon<f64>, lines: &[Line2], rules: &CutRules) -> Vec<Polygon<f64>> {
     let reach = reach_of(footprint);
     let mut cells: Vec<Polygon<f64>> = footprint.0.clone();
     for line in lines {
-        cells = cut(cells, line, reach, min_cell_area_m2);
+        cells = cut(cells, line, reach, rules);
     }
     cells
 }
@@ -118,13 +125,13 @@ pub fn partition(
 pub fn partition_line_by_line(
     footprint: &MultiPolygon<f64>,
     lines: &[Line2],
-    min_cell_area_m2: f64,
+    rules: &CutRules,
 ) -> Result<PlanarGraph, ArrangementError> {
     let reach = reach_of(footprint);
     let mut cells: Vec<Polygon<f64>> = footprint.0.clone();
     let mut graph = reconcile(&cells)?;
     for line in lines {
-        let next = cut(cells.clone(), line, reach, min_cell_area_m2);
+        let next = cut(cells.clone(), line, reach, rules);
         if next.len() == cells.len() {
             continue;
         }
@@ -182,12 +189,8 @@ fn chord_inside(cell: &Polygon<f64>, line: &Line2) -> f64 {
 /// Splits every cell `line` runs through (over at least `min(0.8 m, half its length)`,
 /// or across the whole cell: a thin strip that a line crosses from side to side is
 /// cut however narrow) unless a side would be smaller than `min_cell_area_m2`.
-fn cut(
-    cells: Vec<Polygon<f64>>,
-    line: &Line2,
-    reach: f64,
-    min_cell_area_m2: f64,
-) -> Vec<Polygon<f64>> {
+fn cut(cells: Vec<Polygon<f64>>, line: &Line2, reach: f64, rules: &CutRules) -> Vec<Polygon<f64>> {
+    let min_cell_area_m2 = rules.min_cell_area_m2;
     let mut next = Vec::with_capacity(cells.len() + 2);
     for cell in cells {
         let inside = length_inside(&cell, line);
@@ -195,7 +198,8 @@ fn cut(
             let chord = chord_inside(&cell, line);
             chord > 0.0 && inside >= 0.9 * chord
         };
-        if inside < (0.5 * line.len()).min(0.8) && !(inside > 0.0 && crosses(inside)) {
+        let strip = rules.cross_strips && inside > 0.0 && crosses(inside);
+        if inside < (0.5 * line.len()).min(0.8) && !strip {
             next.push(cell);
             continue;
         }
@@ -374,8 +378,12 @@ mod tests {
                 b: [4.0, 7.0],
             },
         ];
-        let plain = reconcile(&partition(&fp, &lines, 0.3)).expect("plain partition");
-        let stepwise = partition_line_by_line(&fp, &lines, 0.3).expect("stepwise partition");
+        let rules = CutRules {
+            min_cell_area_m2: 0.3,
+            cross_strips: true,
+        };
+        let plain = reconcile(&partition(&fp, &lines, &rules)).expect("plain partition");
+        let stepwise = partition_line_by_line(&fp, &lines, &rules).expect("stepwise partition");
         assert_eq!(plain.cells.len(), 4);
         assert_eq!(plain, stepwise);
     }

@@ -413,15 +413,19 @@ impl Default for lines::LineConfig {
 /// Settings of the arrangement (stage 4).
 #[derive(Debug, Clone, Copy)]
 pub struct ArrangementConfig {
-    /// No split leaves a cell smaller than this, m2.
-    pub min_cell_area_m2: f64,
+    /// No split leaves a cell smaller than this, m2; thin strips a line crosses are
+    /// cut ([`arrangement::CutRules`]).
+    pub rules: arrangement::CutRules,
 }
 
 impl ArrangementConfig {
     /// Stage 4 settings of `params`.
     pub fn from_params(params: &Params) -> Self {
         ArrangementConfig {
-            min_cell_area_m2: params.min_cell_area_m2,
+            rules: arrangement::CutRules {
+                min_cell_area_m2: params.min_cell_area_m2,
+                cross_strips: true,
+            },
         }
     }
 }
@@ -559,8 +563,8 @@ pub fn reconstruct(input: &BuildingInput, params: &Params) -> Result<Reconstruct
         // 3. Lines.
         let line_cfg = lines::LineConfig::from_params(params, density);
         let (fp, anchors, roof) = (&site.footprint, &fp_graph.verts, &evidence.roof);
-        let found = timed(&mut timings.lines, || {
-            let mut found = lines::detect_with_yard(
+        let plain_lines = timed(&mut timings.lines, || {
+            lines::detect_with_yard(
                 roof,
                 &pl,
                 ground_evidence,
@@ -568,33 +572,19 @@ pub fn reconstruct(input: &BuildingInput, params: &Params) -> Result<Reconstruct
                 anchors,
                 &directions,
                 &line_cfg,
-            );
-            // The footprint's concave corners extended inward cut first: where they
-            // mark a junction they are exact, and a rotated or short step edge cut
-            // before them would leave wedges too small to cut again.
-            let corner_cfg = footprint_lines::FootprintLineConfig::default();
-            let corners =
-                footprint_lines::concave_corner_lines(&site.rings(), &found.planes, &corner_cfg);
-            let room = params.max_lines.saturating_sub(found.planes.len());
-            found.planes.splice(0..0, corners.into_iter().take(room));
-            found
+            )
         });
+        let found = with_corner_lines(&site, plain_lines.clone(), params.max_lines);
 
-        // 4-5. Arrangement and selection, with the yard edges when there are any.
+        // 4-6. Arrangement, selection and repair: the LoD2.2 solid.
         let roofs = Roofs::new(&site, &evidence.roof, &pl, &found, params, density);
         let open = open.filter(|_| !found.yard.is_empty());
-        let selected = select_roofs(&roofs, ground_evidence, open, &mut timings);
-        report.open_roofed_reason = selected.open_roofed_reason;
-        let Ok(labelling) = selected
-            .labelling
-            .inspect_err(|e| report.reasons.push(e.to_string()))
+        let plain = roofs.plain(&plain_lines);
+        let Some((labelling, part, outcome)) =
+            lod22_solid(&roofs, &plain, ground_evidence, open, &mut report, &mut timings)
         else {
             break 'lod22;
         };
-
-        // 6. Repair: the LoD2.2 solid, relabelled at faults.
-        let (labelling, part, outcome) =
-            repair_roofs(&roofs, labelling, selected.part, &mut report, &mut timings);
         match outcome {
             Ok(s) => {
                 report.open_area = part.open_area;
@@ -621,6 +611,66 @@ pub fn reconstruct(input: &BuildingInput, params: &Params) -> Result<Reconstruct
     let mut rec = finish(&site, &fp_graph, &evidence, solids, report, timings);
     rec.attributes.timings.total = t0.elapsed();
     Ok(rec)
+}
+
+/// `found` with the footprint's concave corners extended inward in front: where
+/// they mark a junction they are exact, and a rotated or short step edge cut before
+/// them would leave wedges too small to cut again.
+fn with_corner_lines(site: &Site, mut found: lines::RoofLines, max_lines: usize) -> lines::RoofLines {
+    let cfg = footprint_lines::FootprintLineConfig::default();
+    let corners = footprint_lines::concave_corner_lines(&site.rings(), &found.planes, &cfg);
+    let room = max_lines.saturating_sub(found.planes.len());
+    found.planes.splice(0..0, corners.into_iter().take(room));
+    found
+}
+
+/// Stages 4 to 6 with `roofs`; when that gives no valid solid, again with `plain`
+/// (the point lines alone, no strip cuts, no refinement: the pipeline before the
+/// mixed-wing stages), whose solid is kept when it is valid. `None` when no
+/// arrangement could be made (the reason is in `report`).
+fn lod22_solid(
+    roofs: &Roofs,
+    plain: &Roofs,
+    ground_evidence: &[[f64; 3]],
+    open: Option<OpenConfig>,
+    report: &mut Report,
+    timings: &mut Timings,
+) -> Option<(Labelling, RoofedPart, Result<Solid, String>)> {
+    let attempt = |roofs: &Roofs, report: &mut Report, timings: &mut Timings| {
+        let selected = select_roofs(roofs, ground_evidence, open, timings);
+        report.open_roofed_reason = selected.open_roofed_reason;
+        match selected.labelling {
+            Ok(l) => Some(repair_roofs(roofs, l, selected.part, report, timings)),
+            Err(e) => {
+                report.reasons.push(e.to_string());
+                None
+            }
+        }
+    };
+    let reasons = report.reasons.len();
+    let first = attempt(roofs, report, timings);
+    if matches!(&first, Some((_, _, Ok(_)))) {
+        return first;
+    }
+    let (kept_reason, kept_lines, kept_cells, kept_solver) = (
+        report.open_roofed_reason.clone(),
+        report.roof_lines,
+        report.cells,
+        report.solver,
+    );
+    let second = attempt(plain, report, timings);
+    if matches!(&second, Some((_, _, Ok(_)))) {
+        report.reasons.truncate(reasons);
+        return second;
+    }
+    report.reasons.truncate(reasons);
+    (
+        report.open_roofed_reason,
+        report.roof_lines,
+        report.cells,
+        report.solver,
+    ) = (kept_reason, kept_lines, kept_cells, kept_solver);
+    first
 }
 
 /// The building in local coordinates: world = local + `origin`, the footprint's first
@@ -783,7 +833,8 @@ struct Roofs<'a> {
     select: SelectConfig,
     /// The footprint's dominant directions (radians), for the refinement's lines.
     directions: Vec<f64>,
-    refine: refine::RefineConfig,
+    /// Cells straddling two wings split; `None` leaves the labelling as it is.
+    refine: Option<refine::RefineConfig>,
 }
 
 /// One labelled arrangement.
@@ -818,7 +869,20 @@ impl<'a> Roofs<'a> {
             arrangement: ArrangementConfig::from_params(params),
             select: SelectConfig::from_params(params, density),
             directions: directions::dominant_directions(&site.footprint),
-            refine: refine::RefineConfig::from_params(params),
+            refine: Some(refine::RefineConfig::from_params(params)),
+        }
+    }
+
+    /// The same stages with `lines` alone, without strip cuts and refinement.
+    fn plain(&self, lines: &'a lines::RoofLines) -> Roofs<'a> {
+        let mut arrangement = self.arrangement;
+        arrangement.rules.cross_strips = false;
+        Roofs {
+            lines,
+            arrangement,
+            refine: None,
+            directions: self.directions.clone(),
+            ..*self
         }
     }
 
@@ -846,13 +910,16 @@ impl<'a> Roofs<'a> {
         })?;
         // Cells straddling two wings get the line between their two groups of points;
         // the labelling with those lines is kept when it costs less.
+        let Some(refine_cfg) = &self.refine else {
+            return Ok(first);
+        };
         let extra = refine::split_lines(
             self.planes,
             self.pts,
             &first.cells_pts,
             &first.selection,
             &self.directions,
-            &self.refine,
+            refine_cfg,
         );
         if extra.is_empty() {
             return Ok(first);
@@ -896,12 +963,12 @@ fn arrange(
     lines: &[lines::Line2],
     cfg: &ArrangementConfig,
 ) -> Result<PlanarGraph, ArrangementError> {
-    let cells = arrangement::partition(footprint, lines, cfg.min_cell_area_m2);
+    let cells = arrangement::partition(footprint, lines, &cfg.rules);
     match arrangement::reconcile(&cells) {
         Ok(g) => Ok(g),
         Err(e) => {
             tracing::debug!(error = %e, "arrangement rebuilt line by line");
-            arrangement::partition_line_by_line(footprint, lines, cfg.min_cell_area_m2)
+            arrangement::partition_line_by_line(footprint, lines, &cfg.rules)
                 .map_err(|_| e)
         }
     }
