@@ -109,7 +109,11 @@ pub struct CutRules {
 }
 
 /// Cuts `footprint` (local coordinates) with `lines`, most important first.
-pub fn partition(footprint: &MultiPolygon<f64>, lines: &[Line2], rules: &CutRules) -> Vec<Polygon<f64>> {
+pub fn partition(
+    footprint: &MultiPolygon<f64>,
+    lines: &[Line2],
+    rules: &CutRules,
+) -> Vec<Polygon<f64>> {
     let reach = reach_of(footprint);
     let mut cells: Vec<Polygon<f64>> = footprint.0.clone();
     for line in lines {
@@ -198,8 +202,8 @@ fn cut(cells: Vec<Polygon<f64>>, line: &Line2, reach: f64, rules: &CutRules) -> 
             let chord = chord_inside(&cell, line);
             chord > 0.0 && inside >= 0.9 * chord
         };
-        let strip = rules.cross_strips && inside > 0.0 && crosses(inside);
-        if inside < (0.5 * line.len()).min(0.8) && !strip {
+        let short = inside < (0.5 * line.len()).min(0.8);
+        if short && !(rules.cross_strips && inside > 0.0 && crosses(inside)) {
             next.push(cell);
             continue;
         }

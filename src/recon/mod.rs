@@ -580,9 +580,14 @@ pub fn reconstruct(input: &BuildingInput, params: &Params) -> Result<Reconstruct
         let roofs = Roofs::new(&site, &evidence.roof, &pl, &found, params, density);
         let open = open.filter(|_| !found.yard.is_empty());
         let plain = roofs.plain(&plain_lines);
-        let Some((labelling, part, outcome)) =
-            lod22_solid(&roofs, &plain, ground_evidence, open, &mut report, &mut timings)
-        else {
+        let Some((labelling, part, outcome)) = lod22_solid(
+            &roofs,
+            &plain,
+            ground_evidence,
+            open,
+            &mut report,
+            &mut timings,
+        ) else {
             break 'lod22;
         };
         match outcome {
@@ -616,7 +621,11 @@ pub fn reconstruct(input: &BuildingInput, params: &Params) -> Result<Reconstruct
 /// `found` with the footprint's concave corners extended inward in front: where
 /// they mark a junction they are exact, and a rotated or short step edge cut before
 /// them would leave wedges too small to cut again.
-fn with_corner_lines(site: &Site, mut found: lines::RoofLines, max_lines: usize) -> lines::RoofLines {
+fn with_corner_lines(
+    site: &Site,
+    mut found: lines::RoofLines,
+    max_lines: usize,
+) -> lines::RoofLines {
     let cfg = footprint_lines::FootprintLineConfig::default();
     let corners = footprint_lines::concave_corner_lines(&site.rings(), &found.planes, &cfg);
     let room = max_lines.saturating_sub(found.planes.len());
@@ -968,8 +977,7 @@ fn arrange(
         Ok(g) => Ok(g),
         Err(e) => {
             tracing::debug!(error = %e, "arrangement rebuilt line by line");
-            arrangement::partition_line_by_line(footprint, lines, &cfg.rules)
-                .map_err(|_| e)
+            arrangement::partition_line_by_line(footprint, lines, &cfg.rules).map_err(|_| e)
         }
     }
 }

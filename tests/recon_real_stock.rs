@@ -1,0 +1,109 @@
+//! Issue 20's acceptance on the real building stock (`Stock::Real`: wings that differ
+//! in roof type and height, annexes, sheds against taller walls, L/T/X junctions,
+//! dormers, chimneys and roof boxes in the 3D BAG's shares): 300 buildings, seed 1,
+//! reconstructed against their exact truth at 8 pts/m2 with 4 cm noise and at 2 and
+//! 4 pts/m2 with 6 cm noise. Pure: no database. The limits are the figures the README
+//! publishes (`recon_synth_eval 300 1 [pts/m2 noise]`) with a stated margin; they are
+//! measured on tetto's own generator, which is not the world.
+
+use tetto::geom::validate::validate;
+use tetto::recon::{reconstruct, BuildingInput, Lod, Params};
+use tetto::synth::score::{score_roof, summarize, Summary, TownPoints};
+use tetto::synth::{generate_town, Stock, TownParams};
+use tetto::terrain::DtmMosaic;
+
+/// Roof-height RMSE summaries over every building and over the mixed-wing ones, after
+/// asserting that every building is a valid LoD2.2.
+fn run(density: f64, noise: f64) -> (Summary, Summary) {
+    let town = generate_town(&TownParams {
+        buildings: 300,
+        seed: 1,
+        density_pts_m2: density,
+        noise_m: noise,
+        stock: Stock::Real,
+        ..TownParams::default()
+    });
+    let ground = DtmMosaic::new(vec![town.dtm.clone()]).expect("the town's DTM");
+    let points = TownPoints::new(&town);
+    let params = Params::default();
+    let (mut all, mut mixed) = (Vec::new(), Vec::new());
+    for b in &town.buildings {
+        let crop = points.crop(b, 0.5);
+        let input = BuildingInput {
+            footprint: &b.footprint,
+            points: &crop,
+            ground: &ground,
+        };
+        let r = reconstruct(&input, &params)
+            .unwrap_or_else(|e| panic!("{}: no model: {e}", b.reference));
+        let s = r.best_solid();
+        assert_eq!(
+            r.best,
+            Lod::Lod22,
+            "{}: fell back: {:?}",
+            b.reference,
+            r.lod_reason
+        );
+        assert!(validate(s).is_empty(), "{}: invalid solid", b.reference);
+        let rmse = score_roof(b, s, &|x, y| town.terrain_height(x, y)).rmse;
+        all.push(rmse);
+        if b.has_mixed_wings() {
+            mixed.push(rmse);
+        }
+    }
+    let (all, mixed) = (summarize(&all), summarize(&mixed));
+    eprintln!(
+        "{density} pts/m2, {noise} m: median {:.4} mean {:.4} under 0.30 m {:.1}%; mixed wings ({}) {:.1}%",
+        all.median,
+        all.mean,
+        100.0 * all.under,
+        mixed.count,
+        100.0 * mixed.under
+    );
+    (all, mixed)
+}
+
+#[test]
+fn at_8_pts_per_m2_mixed_wing_buildings_keep_their_own_roofs() {
+    // Published: median 5.9 mm, mean 44 mm, 97.7 % under 0.30 m; mixed wings 96.6 %.
+    let (all, mixed) = run(8.0, 0.04);
+    assert!(
+        all.median <= 0.008,
+        "median {:.4} m (published 0.0059)",
+        all.median
+    );
+    assert!(
+        all.mean <= 0.050,
+        "mean {:.4} m (published 0.0441)",
+        all.mean
+    );
+    assert!(
+        all.under >= 0.970,
+        "{:.1}% under 0.30 m (published 97.7)",
+        100.0 * all.under
+    );
+    assert!(mixed.count >= 140, "{} mixed-wing buildings", mixed.count);
+    assert!(
+        mixed.under >= 0.955,
+        "mixed {:.1}% (published 96.6)",
+        100.0 * mixed.under
+    );
+}
+
+#[test]
+fn at_4_and_2_pts_per_m2_every_building_is_valid_and_most_hold() {
+    // Published: 4 pts/m2 97.0 % (mixed 95.3 %), 2 pts/m2 97.7 % (mixed 95.3 %).
+    for density in [4.0, 2.0] {
+        let (all, mixed) = run(density, 0.06);
+        assert!(
+            all.under >= 0.96,
+            "{density} pts/m2: {:.1}% under 0.30 m",
+            100.0 * all.under
+        );
+        assert!(
+            mixed.under >= 0.94,
+            "{density} pts/m2: mixed {:.1}%",
+            100.0 * mixed.under
+        );
+    }
+}
