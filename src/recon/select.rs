@@ -381,6 +381,29 @@ fn label_cells(
             *l = 0;
         }
     }
+    icm(&data, &nbrs, &mut label);
+
+    // Candidates: labels within reach of each cell's evidence or the greedy label.
+    let cands = candidates(&data, &nbrs, &label, &evidence, cfg.residual_cap_m);
+    let nvars: usize = cands.iter().map(|v| v.len()).sum::<usize>() + adj.len() * 2;
+    if cands.iter().all(|v| v.len() == 1) || nvars > cfg.max_vars {
+        return (label, Solver::Greedy);
+    }
+    // The LP relaxation is usually integral (always for two labels); only when it is
+    // not does the branch-and-bound run.
+    match solve_ilp(&data, &cands, adj, cfg, false) {
+        Some((l, true)) => (l, Solver::Highs),
+        _ => match solve_ilp(&data, &cands, adj, cfg, true) {
+            Some((l, _)) => (l, Solver::Highs),
+            None => (label, Solver::Greedy),
+        },
+    }
+}
+
+/// Iterated conditional modes: each cell in turn takes the label of least data plus
+/// boundary cost given its neighbours', until no cell changes (at most 30 sweeps).
+fn icm(data: &[Vec<f64>], nbrs: &[Vec<(usize, f64)>], label: &mut [usize]) {
+    let (nc, nl) = (data.len(), data.first().map_or(0, Vec::len));
     for _ in 0..30 {
         let mut changed = false;
         for c in 0..nc {
@@ -409,17 +432,27 @@ fn label_cells(
             break;
         }
     }
+}
 
-    // Candidates: labels within reach of each cell's evidence or the greedy label.
-    let cands: Vec<Vec<usize>> = (0..nc)
+/// The labels the program considers per cell: the greedy label, those within half the
+/// cap per point of the cell's best fit, and the neighbours' labels; labels under the
+/// ground (or a forbidden no-roof) only when the cell has nothing else.
+fn candidates(
+    data: &[Vec<f64>],
+    nbrs: &[Vec<(usize, f64)>],
+    label: &[usize],
+    evidence: &dyn Fn(usize) -> usize,
+    residual_cap_m: f64,
+) -> Vec<Vec<usize>> {
+    let (nc, nl) = (data.len(), data.first().map_or(0, Vec::len));
+    (0..nc)
         .map(|c| {
             let mut v: Vec<usize> = (0..nl)
                 .filter(|&l| {
                     l == label[c]
                         || (evidence(c) > 0
                             && data[c][l]
-                                <= data[c][label[c]]
-                                    + cfg.residual_cap_m * evidence(c) as f64 * 0.5)
+                                <= data[c][label[c]] + residual_cap_m * evidence(c) as f64 * 0.5)
                 })
                 .collect();
             for &(b, _) in &nbrs[c] {
@@ -435,20 +468,7 @@ fn label_cells(
             }
             v
         })
-        .collect();
-    let nvars: usize = cands.iter().map(|v| v.len()).sum::<usize>() + adj.len() * 2;
-    if cands.iter().all(|v| v.len() == 1) || nvars > cfg.max_vars {
-        return (label, Solver::Greedy);
-    }
-    // The LP relaxation is usually integral (always for two labels); only when it is
-    // not does the branch-and-bound run.
-    match solve_ilp(&data, &cands, adj, cfg, false) {
-        Some((l, true)) => (l, Solver::Highs),
-        _ => match solve_ilp(&data, &cands, adj, cfg, true) {
-            Some((l, _)) => (l, Solver::Highs),
-            None => (label, Solver::Greedy),
-        },
-    }
+        .collect()
 }
 
 fn solve_ilp(
