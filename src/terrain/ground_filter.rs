@@ -12,7 +12,7 @@
 //! Known limits: low large objects (below `max_distance_m`) stay ground, and on slopes
 //! steeper than `slope` ground near breaks is lost; use a larger `slope` there.
 
-use super::fill::fill_from_neighbours;
+use super::neighbours::fill_from_neighbours;
 use super::tin::{empty_grid, Extent};
 use super::TerrainError;
 use crate::geom::{class, LidarPoint};

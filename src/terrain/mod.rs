@@ -20,6 +20,7 @@ mod building_ground;
 mod fill;
 mod ground_filter;
 mod mosaic;
+mod neighbours;
 mod points;
 mod tin;
 

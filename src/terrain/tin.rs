@@ -9,7 +9,7 @@
 
 use spade::{DelaunayTriangulation, HasPosition, HierarchyHintGenerator, Point2, Triangulation};
 
-use super::{fill, TerrainError};
+use super::{neighbours, TerrainError};
 use crate::geom::{class, LidarPoint, Raster};
 
 /// The grid extent to rasterise, in CRS units; snapped outwards to multiples of the cell
@@ -75,7 +75,7 @@ pub fn dtm_from_points(
     let mut grid = empty_grid(&extent, cell_m)?;
     tin.rasterise(&mut grid);
     if opts.outside_hull == OutsideHull::Extend {
-        fill::fill_from_neighbours(&mut grid);
+        neighbours::fill_from_neighbours(&mut grid);
     }
     grid.nodata = grid.values.iter().any(|v| v.is_nan()).then_some(NODATA);
     Ok(grid)
