@@ -7,6 +7,8 @@
 //! never skips.
 #![allow(dead_code)]
 
+pub mod recon_bytes;
+
 use std::path::PathBuf;
 use std::process::{Command, Output};
 use std::sync::atomic::{AtomicUsize, Ordering};
