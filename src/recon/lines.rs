@@ -243,7 +243,7 @@ fn snap_dir(dir: [f64; 2], directions: &[f64], snap: f64) -> [f64; 2] {
 
 /// The intersection of two planes as a 2D line (point, unit direction), when they are
 /// not parallel.
-fn intersection(pa: &RoofPlane, pb: &RoofPlane) -> Option<([f64; 2], [f64; 2])> {
+pub(super) fn intersection(pa: &RoofPlane, pb: &RoofPlane) -> Option<([f64; 2], [f64; 2])> {
     // za - zb = k + m . p
     let m = [pa.g[0] - pb.g[0], pa.g[1] - pb.g[1]];
     let k = pa.c[2]

@@ -577,7 +577,15 @@ pub fn reconstruct(input: &BuildingInput, params: &Params) -> Result<Reconstruct
         let found = with_corner_lines(&site, plain_lines.clone(), params.max_lines);
 
         // 4-6. Arrangement, selection and repair: the LoD2.2 solid.
-        let roofs = Roofs::new(&site, &evidence.roof, &pl, &found, params, density);
+        let roofs = Roofs::new(
+            &site,
+            &evidence.roof,
+            &pl,
+            &found,
+            &directions,
+            params,
+            density,
+        );
         let open = open.filter(|_| !found.yard.is_empty());
         let plain = roofs.plain(&plain_lines);
         let Some((labelling, part, outcome)) = lod22_solid(
@@ -656,29 +664,19 @@ fn lod22_solid(
             }
         }
     };
-    let reasons = report.reasons.len();
+    let before = report.clone();
     let first = attempt(roofs, report, timings);
     if matches!(&first, Some((_, _, Ok(_)))) {
         return first;
     }
-    let (kept_reason, kept_lines, kept_cells, kept_solver) = (
-        report.open_roofed_reason.clone(),
-        report.roof_lines,
-        report.cells,
-        report.solver,
-    );
-    let second = attempt(plain, report, timings);
+    // The retry reports from where the first attempt started; when it fails too, the
+    // first attempt's report stands.
+    let mut retry = before;
+    let second = attempt(plain, &mut retry, timings);
     if matches!(&second, Some((_, _, Ok(_)))) {
-        report.reasons.truncate(reasons);
+        *report = retry;
         return second;
     }
-    report.reasons.truncate(reasons);
-    (
-        report.open_roofed_reason,
-        report.roof_lines,
-        report.cells,
-        report.solver,
-    ) = (kept_reason, kept_lines, kept_cells, kept_solver);
     first
 }
 
@@ -779,6 +777,7 @@ fn open_config(params: &Params, evidence: &Evidence) -> Option<OpenConfig> {
 
 /// What the stages tell the attributes besides the solids; zero where a stage did not
 /// run.
+#[derive(Clone)]
 struct Report {
     /// Why a LoD was not made or not valid, in stage order.
     reasons: Vec<String>,
@@ -841,7 +840,7 @@ struct Roofs<'a> {
     arrangement: ArrangementConfig,
     select: SelectConfig,
     /// The footprint's dominant directions (radians), for the refinement's lines.
-    directions: Vec<f64>,
+    directions: &'a [f64],
     /// Cells straddling two wings split; `None` leaves the labelling as it is.
     refine: Option<refine::RefineConfig>,
 }
@@ -860,12 +859,13 @@ struct Labelling {
 
 impl<'a> Roofs<'a> {
     /// Stages 4 to 6 on the roof evidence `pts` with its planes and lines, for
-    /// `density` roof points per m2.
+    /// `density` roof points per m2; `directions` are the footprint's dominant ones.
     fn new(
         site: &'a Site<'a>,
         pts: &'a [[f64; 3]],
         planes: &'a planes::Planes,
         lines: &'a lines::RoofLines,
+        directions: &'a [f64],
         params: &Params,
         density: f64,
     ) -> Self {
@@ -877,7 +877,7 @@ impl<'a> Roofs<'a> {
             max_lines: params.max_lines,
             arrangement: ArrangementConfig::from_params(params),
             select: SelectConfig::from_params(params, density),
-            directions: directions::dominant_directions(&site.footprint),
+            directions,
             refine: Some(refine::RefineConfig::from_params(params)),
         }
     }
@@ -890,7 +890,6 @@ impl<'a> Roofs<'a> {
             lines,
             arrangement,
             refine: None,
-            directions: self.directions.clone(),
             ..*self
         }
     }
@@ -927,7 +926,7 @@ impl<'a> Roofs<'a> {
             self.pts,
             &first.cells_pts,
             &first.selection,
-            &self.directions,
+            self.directions,
             refine_cfg,
         );
         if extra.is_empty() {

@@ -9,7 +9,7 @@
 //! the step. Such a plane is replaced by the two halves' own fits when each half has
 //! the support of a plane and their heights differ by more than their noise.
 
-use super::planes::{Planes, RoofPlane, NONE};
+use super::planes::{Planes, RoofPlane};
 
 /// Settings of the split test.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -63,16 +63,17 @@ pub fn split_stepped_planes(pts: &[[f64; 3]], pl: &mut Planes, cfg: &PlaneSplitC
         if hi.len() < cfg.min_points || lo.len() < cfg.min_points {
             continue;
         }
-        let mut side = std::collections::BTreeMap::new();
+        // Side of each inlier: 1 above the plane, 2 below, 0 not in this plane.
+        let mut side = vec![0u8; pts.len()];
         for (&i, &a) in plane.inliers.iter().zip(&above) {
-            side.insert(i, a);
+            side[i] = if a { 1 } else { 2 };
         }
         let (mut links, mut across) = (0usize, 0usize);
         for &i in &plane.inliers {
-            for j in &pl.neighbours[i] {
-                if let Some(&b) = side.get(j) {
+            for &j in &pl.neighbours[i] {
+                if side[j] != 0 {
                     links += 1;
-                    if b != side[&i] {
+                    if side[j] != side[i] {
                         across += 1;
                     }
                 }
@@ -92,7 +93,6 @@ pub fn split_stepped_planes(pts: &[[f64; 3]], pl: &mut Planes, cfg: &PlaneSplitC
                 / p.inliers.len() as f64)
                 .sqrt()
         };
-        let mean_z = |ids: &[usize]| ids.iter().map(|&i| pts[i][2]).sum::<f64>() / ids.len() as f64;
         // Heights compared where each half is: the gap between the two fits at
         // their centroids.
         let (ch, cl) = (centroid(pts, &hi), centroid(pts, &lo));
@@ -100,7 +100,7 @@ pub fn split_stepped_planes(pts: &[[f64; 3]], pl: &mut Planes, cfg: &PlaneSplitC
             + (p_hi.z(ch[0], ch[1]) - p_lo.z(ch[0], ch[1])).abs())
             / 2.0;
         let noise = rms(&p_hi).max(rms(&p_lo)).max(1e-3);
-        if gap < cfg.min_separation * noise || (mean_z(&hi) - mean_z(&lo)).abs() < 1e-6 {
+        if gap < cfg.min_separation * noise {
             continue;
         }
         let new_id = pl.planes.len();
@@ -109,7 +109,6 @@ pub fn split_stepped_planes(pts: &[[f64; 3]], pl: &mut Planes, cfg: &PlaneSplitC
         }
         pl.planes[l] = p_hi;
         pl.planes.push(p_lo);
-        debug_assert!(pl.label.iter().all(|&x| x == NONE || x < pl.planes.len()));
         split += 1;
     }
     split

@@ -9,7 +9,7 @@
 //! length), so a cut that does not pay for itself changes nothing.
 
 use super::arrangement::PlanarGraph;
-use super::lines::{Line2, RoofLine};
+use super::lines::{intersection, Line2, RoofLine};
 use super::planes::{Planes, RoofPlane, NONE};
 use super::select::cell_adjacency;
 
@@ -91,7 +91,7 @@ pub fn split_lines(
             dirs.push([d.cos(), d.sin()]);
             dirs.push([-d.sin(), d.cos()]);
         }
-        if let Some(d) = intersection_dir(&pl.planes[l], &pl.planes[m]) {
+        if let Some((_, d)) = intersection(&pl.planes[l], &pl.planes[m]) {
             dirs.push(d);
         }
         if let Some(line) = best_separator(&a, &b, &dirs, cfg.max_error_share) {
@@ -103,14 +103,6 @@ pub fn split_lines(
         }
     }
     out
-}
-
-/// Direction of the line where two planes are equally high, when they are not
-/// parallel.
-fn intersection_dir(pa: &RoofPlane, pb: &RoofPlane) -> Option<[f64; 2]> {
-    let m = [pa.g[0] - pb.g[0], pa.g[1] - pb.g[1]];
-    let l = m[0].hypot(m[1]);
-    (l > 0.05).then(|| [-m[1] / l, m[0] / l])
 }
 
 /// The line in one of `dirs` that separates `a` from `b` with the fewest points on
