@@ -115,42 +115,19 @@ pub fn extrude_with_repairs(
     let mut first_failure: Option<String> = None;
     let mut repaired = BTreeSet::new();
     for attempt in 0..=MAX_REPAIRS {
-        let outcome = match solid::extrude(&part.graph, &part.labels, planes, ground) {
-            Err(e) => {
-                let spots = match &e {
-                    SolidError::RoofBelowGround { x, y, .. } => {
-                        vec![[x - origin[0], y - origin[1]]]
-                    }
-                    _ => Vec::new(),
-                };
-                Err((format!("lod2.2: {e}"), spots))
-            }
-            Ok(s) => {
-                let errs = validate(&s);
-                if errs.is_empty() {
-                    Ok(s)
-                } else {
-                    // An edge error names its place (a vertex where four cells meet in
-                    // a checkerboard of heights, say); elsewhere the whole face is the
-                    // place to repair.
-                    let spots: Vec<[f64; 2]> = match errs[0].at {
-                        Some(at) => vec![at],
-                        None => errs[0]
-                            .face
-                            .and_then(|f| s.faces.get(f))
-                            .map(|f| f.exterior.iter().map(|p| [p.x, p.y]).collect())
-                            .unwrap_or_default(),
-                    };
-                    let msg = errs
-                        .iter()
-                        .take(3)
-                        .map(|e| e.to_string())
-                        .collect::<Vec<_>>()
-                        .join("; ");
-                    Err((format!("lod2.2 invalid: {msg}"), spots))
-                }
-            }
-        };
+        // Merging close vertices ([`solid::MERGE_TOL`]) can pinch two cells at a
+        // vertex; the same labels extruded without it come before a relabelling.
+        let outcome = checked(
+            solid::extrude(&part.graph, &part.labels, planes, ground),
+            origin,
+        )
+        .or_else(|merged| {
+            checked(
+                solid::extrude_unmerged(&part.graph, &part.labels, planes, ground),
+                origin,
+            )
+            .map_err(|_| merged)
+        });
         match outcome {
             Ok(s) => return Ok(s),
             Err((msg, spots)) => {
@@ -164,6 +141,46 @@ pub fn extrude_with_repairs(
         }
     }
     Err(first_failure.unwrap_or_default())
+}
+
+/// The extruded solid if it is valid, else the failure and the places to repair.
+fn checked(
+    extruded: Result<Solid, SolidError>,
+    origin: [f64; 2],
+) -> Result<Solid, (String, Vec<[f64; 2]>)> {
+    match extruded {
+        Err(e) => {
+            let spots = match &e {
+                SolidError::RoofBelowGround { x, y, .. } => vec![[x - origin[0], y - origin[1]]],
+                _ => Vec::new(),
+            };
+            Err((format!("lod2.2: {e}"), spots))
+        }
+        Ok(s) => {
+            let errs = validate(&s);
+            if errs.is_empty() {
+                return Ok(s);
+            }
+            // An edge error names its place (a vertex where four cells meet in a
+            // checkerboard of heights, say); elsewhere the whole face is the place to
+            // repair.
+            let spots: Vec<[f64; 2]> = match errs[0].at {
+                Some(at) => vec![at],
+                None => errs[0]
+                    .face
+                    .and_then(|f| s.faces.get(f))
+                    .map(|f| f.exterior.iter().map(|p| [p.x, p.y]).collect())
+                    .unwrap_or_default(),
+            };
+            let msg = errs
+                .iter()
+                .take(3)
+                .map(|e| e.to_string())
+                .collect::<Vec<_>>()
+                .join("; ");
+            Err((format!("lod2.2 invalid: {msg}"), spots))
+        }
+    }
 }
 
 /// Gives the smallest cell touching one of `spots` (local xy) and not in `repaired`

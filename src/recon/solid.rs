@@ -36,6 +36,9 @@ pub const MIN_ROOF_ABOVE_GROUND: f64 = 0.05;
 /// A vertex with two neighbours closer than this to the segment between them is
 /// dropped before extrusion, in metres (see [`drop_straight_vertices`]).
 pub const STRAIGHT_TOL: f64 = 5e-3;
+/// Graph vertices joined by an edge shorter than this become one vertex before
+/// extrusion, in metres (see [`merge_close_vertices`]).
+pub const MERGE_TOL: f64 = 0.1;
 
 /// Why a labelled partition could not be extruded.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -174,6 +177,205 @@ pub fn drop_straight_vertices(graph: &mut PlanarGraph, tol: f64) {
     }
 }
 
+/// Joins the two ends of every edge shorter than `tol` into one vertex, in every ring
+/// that uses either, so the cells stay a partition and the solid stays closed.
+///
+/// Why: where three or more lines cross almost at one point, or meet the outline a few
+/// centimetres apart, the arrangement leaves vertices that close together, corners of
+/// several cells, which [`drop_straight_vertices`] must keep. On a sloped roof ring or
+/// a wall such a cluster makes triangles a few millimetres wide, and once a file rounds
+/// them to the millimetre their normals swing past val3dity's 20 degrees (error 204;
+/// two Delft buildings, one generated one with lines meeting the outline 7 and 10 cm
+/// apart).
+///
+/// The survivor keeps its place: a vertex on the footprint outline survives an inner
+/// one, and along the outline only a vertex the outline runs straight through (where a
+/// line meets it) goes, so the outline stays where it was; between inner vertices the
+/// one with more neighbours survives, else the lower id. A cell of one ring that
+/// shrinks to an edge (a sliver between two such lines) disappears into it. A merge
+/// is skipped when it would leave any other ring with fewer than three vertices or a
+/// vertex twice, flip or flatten a ring, put a directed edge in two rings, join two
+/// outline vertices across the inside or two footprint corners, or sweep an edge over
+/// another vertex.
+pub fn merge_close_vertices(graph: &mut PlanarGraph, tol: f64) {
+    let directed = directed_edges(graph);
+    let outline: BTreeSet<usize> = directed
+        .iter()
+        .filter(|(u, v)| !directed.contains(&(*v, *u)))
+        .flat_map(|&(u, v)| [u, v])
+        .collect();
+    let undirected: BTreeSet<(usize, usize)> = directed
+        .iter()
+        .map(|&(u, v)| (u.min(v), u.max(v)))
+        .collect();
+    let mut short: Vec<(usize, usize)> = undirected
+        .into_iter()
+        .filter(|&(u, v)| dist2(graph.verts[u], graph.verts[v]) < tol * tol)
+        .collect();
+    if short.is_empty() {
+        return;
+    }
+    short.sort_by(|a, b| {
+        let la = dist2(graph.verts[a.0], graph.verts[a.1]);
+        let lb = dist2(graph.verts[b.0], graph.verts[b.1]);
+        la.total_cmp(&lb).then(a.cmp(b))
+    });
+    let mut gone = vec![false; graph.verts.len()];
+    for (a, b) in short {
+        if gone[a] || gone[b] {
+            continue;
+        }
+        let now = directed_edges(graph);
+        if !now.contains(&(a, b)) && !now.contains(&(b, a)) {
+            continue;
+        }
+        let (on_a, on_b) = (outline.contains(&a), outline.contains(&b));
+        let degree = |v: usize| now.iter().filter(|&&(p, q)| p == v || q == v).count();
+        let keep_a = match (on_a, on_b) {
+            (true, false) => true,
+            (false, true) => false,
+            (false, false) => (degree(a), b) >= (degree(b), a),
+            // Along the outline only a vertex the outline runs straight through (where
+            // a line meets it) may go: the footprint's own corners stay.
+            (true, true) if straight_on_outline(graph, &directed, b) => true,
+            (true, true) if straight_on_outline(graph, &directed, a) => false,
+            (true, true) => continue,
+        };
+        let (keep, drop) = if keep_a { (a, b) } else { (b, a) };
+        if let Some(merged) = merged_cells(graph, &now, &gone, keep, drop) {
+            for (cell, rings) in graph.cells.iter_mut().zip(merged) {
+                cell.rings = rings;
+            }
+            gone[drop] = true;
+        }
+    }
+}
+
+/// Whether moving vertex `v` to `to` swings one of its edges over another vertex (one
+/// not `gone`, not `v`, not `joining`, the vertex `v` merges into).
+fn sweeps_a_vertex(
+    graph: &PlanarGraph,
+    edges: &BTreeSet<(usize, usize)>,
+    gone: &[bool],
+    v: usize,
+    to: [f64; 2],
+    joining: Option<usize>,
+) -> bool {
+    let from = graph.verts[v];
+    let far_ends: BTreeSet<usize> = edges
+        .iter()
+        .filter_map(|&(a, b)| (a == v).then_some(b).or((b == v).then_some(a)))
+        .filter(|&w| Some(w) != joining)
+        .collect();
+    far_ends.iter().any(|&w| {
+        let pw = graph.verts[w];
+        (0..graph.verts.len()).any(|x| {
+            !gone[x]
+                && x != v
+                && x != w
+                && Some(x) != joining
+                && in_triangle(graph.verts[x], to, from, pw)
+        })
+    })
+}
+
+fn directed_edges(graph: &PlanarGraph) -> BTreeSet<(usize, usize)> {
+    let mut out = BTreeSet::new();
+    for ring in graph.cells.iter().flat_map(|c| c.rings.iter()) {
+        for i in 0..ring.len() {
+            out.insert((ring[i], ring[(i + 1) % ring.len()]));
+        }
+    }
+    out
+}
+
+/// Whether the outline passes straight through outline vertex `v` (within
+/// [`STRAIGHT_TOL`] of the segment between its outline neighbours), so that dropping
+/// it leaves the outline where it was; `directed` holds the graph's directed edges.
+fn straight_on_outline(graph: &PlanarGraph, directed: &BTreeSet<(usize, usize)>, v: usize) -> bool {
+    let outline = |&&(p, q): &&(usize, usize)| !directed.contains(&(q, p));
+    let into: Vec<usize> = directed
+        .iter()
+        .filter(outline)
+        .filter(|e| e.1 == v)
+        .map(|e| e.0)
+        .collect();
+    let out: Vec<usize> = directed
+        .iter()
+        .filter(outline)
+        .filter(|e| e.0 == v)
+        .map(|e| e.1)
+        .collect();
+    match (into.as_slice(), out.as_slice()) {
+        ([p], [n]) => {
+            seg_point_dist(graph.verts[v], graph.verts[*p], graph.verts[*n]) < STRAIGHT_TOL
+        }
+        _ => false,
+    }
+}
+
+fn dist2(a: [f64; 2], b: [f64; 2]) -> f64 {
+    (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)
+}
+
+/// Every cell's rings with `drop` replaced by `keep`, or `None` when the merge would
+/// break the partition (see [`merge_close_vertices`]).
+fn merged_cells(
+    graph: &PlanarGraph,
+    edges: &BTreeSet<(usize, usize)>,
+    gone: &[bool],
+    keep: usize,
+    drop: usize,
+) -> Option<Vec<Vec<Vec<usize>>>> {
+    if sweeps_a_vertex(graph, edges, gone, drop, graph.verts[keep], Some(keep)) {
+        return None;
+    }
+    let mut out = Vec::with_capacity(graph.cells.len());
+    let mut seen: BTreeSet<(usize, usize)> = BTreeSet::new();
+    for cell in &graph.cells {
+        let mut rings = Vec::with_capacity(cell.rings.len());
+        for (k, ring) in cell.rings.iter().enumerate() {
+            if !ring.contains(&drop) {
+                rings.push(ring.clone());
+                continue;
+            }
+            let mut r: Vec<usize> = Vec::with_capacity(ring.len());
+            for &v in ring {
+                let v = if v == drop { keep } else { v };
+                if r.last() != Some(&v) {
+                    r.push(v);
+                }
+            }
+            while r.len() > 1 && r.first() == r.last() {
+                r.pop();
+            }
+            let distinct: BTreeSet<usize> = r.iter().copied().collect();
+            if r.len() < 3 && k == 0 && cell.rings.len() == 1 {
+                // A sliver cell between two lines that meet the outline (or each
+                // other) within `tol`: it becomes the edge its neighbours now share.
+                break;
+            }
+            if r.len() < 3 || distinct.len() != r.len() {
+                return None;
+            }
+            let (before, after) = (ring_area(ring, &graph.verts), ring_area(&r, &graph.verts));
+            if before.signum() != after.signum() || after.abs() < 1e-9 {
+                return None;
+            }
+            rings.push(r);
+        }
+        for ring in &rings {
+            for i in 0..ring.len() {
+                if !seen.insert((ring[i], ring[(i + 1) % ring.len()])) {
+                    return None;
+                }
+            }
+        }
+        out.push(rings);
+    }
+    Some(out)
+}
+
 /// Whether `p` lies in the closed triangle `a b c` (either orientation; a flat
 /// triangle is the segment it covers).
 fn in_triangle(p: [f64; 2], a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> bool {
@@ -212,7 +414,9 @@ fn split_crossings(
     graph: &mut PlanarGraph,
     labels: &[usize],
     planes: &[RoofPlane],
+    near_end: f64,
 ) -> Result<(), SolidError> {
+    move_ends_onto_near_crossings(graph, labels, planes, near_end)?;
     let he = half_edges(graph)?;
     let mut splits: BTreeMap<(usize, usize), usize> = BTreeMap::new();
     for (&(u, v), &cl) in &he {
@@ -256,6 +460,76 @@ fn split_crossings(
                 }
             }
             *ring = out;
+        }
+    }
+    Ok(())
+}
+
+/// Where two planes cross along an edge less than `tol` from one of its ends, moves
+/// that end onto the crossing, so the planes meet at the vertex instead of at a second
+/// vertex millimetres away (the short edge and sliver triangles that
+/// [`merge_close_vertices`] removes elsewhere; one Delft building had one 5 mm long).
+/// Outline vertices stay, and so does a vertex whose move would flip or flatten a ring
+/// or swing an edge over another vertex; each vertex moves once.
+fn move_ends_onto_near_crossings(
+    graph: &mut PlanarGraph,
+    labels: &[usize],
+    planes: &[RoofPlane],
+    tol: f64,
+) -> Result<(), SolidError> {
+    let he = half_edges(graph)?;
+    let outline: BTreeSet<usize> = he
+        .keys()
+        .filter(|(u, v)| !he.contains_key(&(*v, *u)))
+        .flat_map(|&(u, v)| [u, v])
+        .collect();
+    let edges: BTreeSet<(usize, usize)> = he.keys().copied().collect();
+    let none_gone = vec![false; graph.verts.len()];
+    let mut moved = vec![false; graph.verts.len()];
+    for (&(u, v), &cl) in &he {
+        let Some(&cr) = he.get(&(v, u)) else { continue };
+        if u > v || labels[cl] == labels[cr] || moved[u] || moved[v] {
+            continue;
+        }
+        let (pl, pr) = (&planes[labels[cl]], &planes[labels[cr]]);
+        let (a, b) = (graph.verts[u], graph.verts[v]);
+        let du = pl.z(a[0], a[1]) - pr.z(a[0], a[1]);
+        let dv = pl.z(b[0], b[1]) - pr.z(b[0], b[1]);
+        if !((du > HEIGHT_TOL && dv < -HEIGHT_TOL) || (du < -HEIGHT_TOL && dv > HEIGHT_TOL)) {
+            continue;
+        }
+        let t = du / (du - dv);
+        let len = dist2(a, b).sqrt();
+        let x = [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])];
+        let end = if t * len < tol {
+            u
+        } else if (1.0 - t) * len < tol {
+            v
+        } else {
+            continue;
+        };
+        if outline.contains(&end) || sweeps_a_vertex(graph, &edges, &none_gone, end, x, None) {
+            continue;
+        }
+        let before = graph.verts[end];
+        let rings_of_end = |g: &PlanarGraph| -> Vec<f64> {
+            g.cells
+                .iter()
+                .flat_map(|c| c.rings.iter())
+                .filter(|r| r.contains(&end))
+                .map(|r| ring_area(r, &g.verts))
+                .collect()
+        };
+        let areas = rings_of_end(graph);
+        graph.verts[end] = x;
+        let kept_sides = areas
+            .iter()
+            .zip(rings_of_end(graph))
+            .all(|(a0, a1)| a0.signum() == a1.signum() && a1.abs() > 1e-9);
+        if kept_sides {
+            moved[end] = true;
+        } else {
+            graph.verts[end] = before;
         }
     }
     Ok(())
@@ -413,20 +687,34 @@ pub fn extrude(
     planes: &[RoofPlane],
     ground: &LocalGround,
 ) -> Result<Solid, SolidError> {
-    extrude_with(graph, labels, planes, ground, STRAIGHT_TOL)
+    extrude_with(graph, labels, planes, ground, MERGE_TOL, STRAIGHT_TOL)
 }
 
-/// [`extrude`] dropping the vertices within `straight_tol` of straight.
+/// [`extrude`] without [`merge_close_vertices`]: for the labellings where a merge
+/// pinches two cells at a vertex and the merged solid is not valid.
+pub fn extrude_unmerged(
+    graph: &PlanarGraph,
+    labels: &[usize],
+    planes: &[RoofPlane],
+    ground: &LocalGround,
+) -> Result<Solid, SolidError> {
+    extrude_with(graph, labels, planes, ground, 0.0, STRAIGHT_TOL)
+}
+
+/// [`extrude`] merging the vertices closer than `merge_tol` and dropping those within
+/// `straight_tol` of straight.
 fn extrude_with(
     graph: &PlanarGraph,
     labels: &[usize],
     planes: &[RoofPlane],
     ground: &LocalGround,
+    merge_tol: f64,
     straight_tol: f64,
 ) -> Result<Solid, SolidError> {
     let mut graph = graph.clone();
+    merge_close_vertices(&mut graph, merge_tol);
     drop_straight_vertices(&mut graph, straight_tol);
-    split_crossings(&mut graph, labels, planes)?;
+    split_crossings(&mut graph, labels, planes, merge_tol)?;
     let ex = Extrusion::new(&graph, labels, planes, ground)?;
     let mut faces = ex.roofs();
     faces.extend(ex.inner_walls());
@@ -989,8 +1277,105 @@ mod tests {
         let mut kept = graph.clone();
         drop_straight_vertices(&mut kept, 0.0);
         assert_eq!(kept, graph);
-        let s = extrude_with(&graph, &[0, 1], &planes, &flat_ground(), 0.0).expect("extrudes");
+        let s = extrude_with(&graph, &[0, 1], &planes, &flat_ground(), 0.0, 0.0).expect("extrudes");
         assert!(codes(&s).is_empty(), "{:?}", validate(&s));
         assert!(codes(&quantized(&s, 1e-3)).contains(&204));
+    }
+
+    /// A 10 x 6 m hip-like roof whose four cells meet at two vertices 1 cm apart
+    /// (`P` and `Q`), as three nearly concurrent lines leave them.
+    fn near_concurrent() -> (PlanarGraph, [RoofPlane; 4]) {
+        let verts = vec![
+            [0., 0.],
+            [10., 0.],
+            [10., 6.],
+            [0., 6.],
+            [5.0, 3.0],
+            [5.01, 3.0],
+        ];
+        let ring = |r: &[usize]| Cell {
+            rings: vec![r.to_vec()],
+        };
+        let graph = PlanarGraph {
+            verts,
+            cells: vec![
+                ring(&[0, 1, 5, 4]),
+                ring(&[1, 2, 5]),
+                ring(&[2, 3, 4, 5]),
+                ring(&[3, 0, 4]),
+            ],
+        };
+        let plane = |g: [f64; 2]| RoofPlane {
+            c: [5.0, 3.0, 6.0],
+            g,
+            inliers: Vec::new(),
+        };
+        let planes = [
+            plane([0.0, 0.8]),
+            plane([-0.8, 0.0]),
+            plane([0.0, -0.8]),
+            plane([0.8, 0.0]),
+        ];
+        (graph, planes)
+    }
+
+    #[test]
+    fn vertices_a_centimetre_apart_become_one_and_the_cells_still_tile_the_footprint() {
+        let (mut graph, _) = near_concurrent();
+        merge_close_vertices(&mut graph, MERGE_TOL);
+        let used: BTreeSet<usize> = graph
+            .cells
+            .iter()
+            .flat_map(|c| c.rings.iter().flatten().copied())
+            .collect();
+        assert_eq!(used.len(), 5, "P and Q are one vertex: {graph:?}");
+        let area: f64 = (0..graph.cells.len()).map(|c| graph.cell_area(c)).sum();
+        assert!(
+            (area - 60.0).abs() < 1e-9,
+            "the cells cover the footprint: {area}"
+        );
+        assert!(graph.cells.iter().all(|c| c.rings[0].len() >= 3));
+    }
+
+    #[test]
+    fn the_merged_roof_is_closed_and_valid_at_millimetre_coordinates() {
+        let (graph, planes) = near_concurrent();
+        let s = extrude(&graph, &[0, 1, 2, 3], &planes, &flat_ground()).expect("extrudes");
+        assert!(codes(&s).is_empty(), "{:?}", validate(&s));
+        assert!(codes(&quantized(&s, 1e-3)).is_empty());
+        let near_centre = |p: &Point3<f64>| (p.x - 5.005).abs() < 0.02 && (p.y - 3.0).abs() < 0.02;
+        let centre: BTreeSet<[u64; 2]> = s
+            .faces
+            .iter()
+            .flat_map(|f| f.exterior.iter())
+            .filter(|p| near_centre(p))
+            .map(|p| [p.x.to_bits(), p.y.to_bits()])
+            .collect();
+        assert_eq!(centre.len(), 1, "one apex, not two");
+    }
+
+    #[test]
+    fn an_outline_vertex_keeps_its_place_when_an_inner_one_joins_it() {
+        // The inner end of a line stopping 1 cm short of a footprint corner.
+        let verts = vec![[0., 0.], [10., 0.], [10., 6.], [0., 6.], [0.01, 0.005]];
+        let mut graph = PlanarGraph {
+            verts,
+            cells: vec![
+                Cell {
+                    rings: vec![vec![0, 1, 2, 4]],
+                },
+                Cell {
+                    rings: vec![vec![4, 2, 3, 0]],
+                },
+            ],
+        };
+        merge_close_vertices(&mut graph, MERGE_TOL);
+        assert_eq!(
+            graph.cells[0].rings[0],
+            vec![0, 1, 2],
+            "the inner vertex went: {graph:?}"
+        );
+        assert_eq!(graph.cells[1].rings[0], vec![0, 2, 3]);
+        assert_eq!(graph.verts[0], [0.0, 0.0]);
     }
 }

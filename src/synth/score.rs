@@ -12,8 +12,9 @@ use geo::{Area, BooleanOps, BoundingRect, Contains, LineString, MultiPolygon, Po
 use rstar::{primitives::GeomWithData, RTree, AABB};
 
 use super::{SynthBuilding, Town};
+use crate::geom::predicates::seg_point_dist;
 use crate::geom::validate::area_vector;
-use crate::geom::{LidarPoint, Solid, SurfaceKind};
+use crate::geom::{Face, LidarPoint, Solid, SurfaceKind};
 
 /// Sample spacing of the roof comparison, m.
 const GRID_M: f64 = 0.25;
@@ -41,27 +42,55 @@ pub struct RoofScore {
     pub samples: usize,
 }
 
-/// The model's roof height at `(x, y)`: the highest roof face above it.
+/// A sample this close to a roof face's outline counts as on that face, in metres.
+pub const ON_EDGE_M: f64 = 1e-3;
+
+/// The model's roof height at `(x, y)`: the highest roof face above it, or, where no
+/// face covers the point, the highest face whose outline passes within [`ON_EDGE_M`].
+///
+/// Why the second rule: a grid sample can fall on an eave or a junction, where the
+/// model's outline is a float rounding away from the truth's; missed, it would count
+/// as a 10 m error and one such sample lifts a house's RMSE by 0.2 m.
 pub fn model_roof_height(s: &Solid, x: f64, y: f64) -> Option<f64> {
     let ring2 =
         |r: &[nalgebra::Point3<f64>]| -> Vec<[f64; 2]> { r.iter().map(|p| [p.x, p.y]).collect() };
+    let height = |f: &Face| {
+        let n = area_vector(f);
+        let p = f.exterior[0];
+        (n.z.abs() >= 1e-9).then(|| p.z - (n.x * (x - p.x) + n.y * (y - p.y)) / n.z)
+    };
+    let roofs = || s.faces.iter().filter(|f| f.kind == SurfaceKind::Roof);
     let mut best: Option<f64> = None;
-    for f in s.faces.iter().filter(|f| f.kind == SurfaceKind::Roof) {
+    for f in roofs() {
         let mut inside = point_in_ring([x, y], &ring2(&f.exterior));
         for h in &f.interiors {
             if point_in_ring([x, y], &ring2(h)) {
                 inside = !inside;
             }
         }
-        let n = area_vector(f);
-        if !inside || n.z.abs() < 1e-9 {
-            continue;
+        if let Some(z) = height(f).filter(|_| inside) {
+            best = Some(best.map_or(z, |b: f64| b.max(z)));
         }
-        let p = f.exterior[0];
-        let z = p.z - (n.x * (x - p.x) + n.y * (y - p.y)) / n.z;
-        best = Some(best.map_or(z, |b: f64| b.max(z)));
+    }
+    if best.is_some() {
+        return best;
+    }
+    for f in roofs() {
+        let near = std::iter::once(&f.exterior)
+            .chain(&f.interiors)
+            .any(|r| ring_distance([x, y], &ring2(r)) < ON_EDGE_M);
+        if let Some(z) = height(f).filter(|_| near) {
+            best = Some(best.map_or(z, |b: f64| b.max(z)));
+        }
     }
     best
+}
+
+/// The distance from `p` to the closed ring's edges.
+fn ring_distance(p: [f64; 2], ring: &[[f64; 2]]) -> f64 {
+    (0..ring.len())
+        .map(|i| seg_point_dist(p, ring[i], ring[(i + 1) % ring.len()]))
+        .fold(f64::INFINITY, f64::min)
 }
 
 fn point_in_ring(p: [f64; 2], ring: &[[f64; 2]]) -> bool {
