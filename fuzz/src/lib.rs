@@ -4,7 +4,9 @@
 //! function. Only `tetto`, `geo`, `nalgebra` and `std` are used, so it builds in both.
 //!
 //! A harness panics only on a finding: a panic inside tetto, or a broken round trip.
-//! Errors from tetto are the expected outcome for garbage and are ignored.
+//! Errors from tetto are the expected outcome for garbage: the fuzz targets ignore
+//! them, and the `*_errors` form of each harness returns them for the regression test,
+//! which checks that a stored input fails with the error its fix gives.
 
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -57,13 +59,42 @@ pub fn tolerate_caught_decoder_panics() {
     }));
 }
 
+/// The errors tetto returned while a harness ran, each as its message followed by its
+/// causes (`message: cause: cause`), in the order the calls were made.
+pub type Errors = Vec<String>;
+
+fn chain(e: &dyn std::error::Error) -> String {
+    let mut s = e.to_string();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        // Many of tetto's messages already quote their cause.
+        let text = c.to_string();
+        if !s.contains(&text) {
+            s.push_str(": ");
+            s.push_str(&text);
+        }
+        cause = c.source();
+    }
+    s
+}
+
 /// (a) LAS/LAZ: `open`, then `next_chunk` until the end (at most
 /// [`LAS_MAX_POINTS`]), sequential and parallel LAZ decoding, and `read_chunks`.
 pub fn las(data: &[u8]) {
+    las_errors(data);
+}
+
+/// [`las`], returning the errors.
+pub fn las_errors(data: &[u8]) -> Errors {
+    let mut errors = Errors::new();
     let p = temp_file("las", "laz", data);
     for parallel in [false, true] {
-        let Ok(mut src) = tetto::io::las::open_with(&p, parallel) else {
-            continue;
+        let mut src = match tetto::io::las::open_with(&p, parallel) {
+            Ok(src) => src,
+            Err(e) => {
+                errors.push(chain(&e));
+                continue;
+            }
         };
         let declared = src.point_count;
         let mut n = 0u64;
@@ -81,7 +112,10 @@ pub fn las(data: &[u8]) {
                     assert_eq!(n, declared, "the stream ended before the header's count");
                     break;
                 }
-                Err(_) => break,
+                Err(e) => {
+                    errors.push(chain(&e));
+                    break;
+                }
             }
         }
         assert_eq!(src.points_read(), n);
@@ -94,18 +128,28 @@ pub fn las(data: &[u8]) {
                 seen += pts.len() as u64;
                 Ok::<(), tetto::io::las::LasError>(())
             });
-            if let Ok(total) = r {
-                assert_eq!(total, seen);
-                assert_eq!(total, src.point_count);
+            match r {
+                Ok(total) => {
+                    assert_eq!(total, seen);
+                    assert_eq!(total, src.point_count);
+                }
+                Err(e) => errors.push(chain(&e)),
             }
         }
     }
     let _ = std::fs::remove_file(&p);
+    errors
 }
 
 /// (b) Footprint files: a GeoPackage when the bytes are an SQLite database, else
 /// GeoJSON; read with the default options and with features indexed by position.
 pub fn footprints(data: &[u8]) {
+    footprints_errors(data);
+}
+
+/// [`footprints`], returning the errors (reading; validation problems are not errors).
+pub fn footprints_errors(data: &[u8]) -> Errors {
+    let mut errors = Errors::new();
     let ext = if data.starts_with(b"SQLite format 3\0") {
         "gpkg"
     } else {
@@ -117,21 +161,35 @@ pub fn footprints(data: &[u8]) {
         ..Default::default()
     };
     for opts in [tetto::io::footprints::ReadOptions::default(), indexed] {
-        if let Ok(file) = tetto::io::footprints::read(&p, &opts) {
-            for f in &file.features {
-                // Validation runs on every imported feature: it must not panic either.
-                let _ = tetto::io::footprints::validate(f);
+        match tetto::io::footprints::read(&p, &opts) {
+            Ok(file) => {
+                for f in &file.features {
+                    // Validation runs on every imported feature: it must not panic either.
+                    let _ = tetto::io::footprints::validate(f);
+                }
             }
+            Err(e) => errors.push(chain(&e)),
         }
     }
     let _ = std::fs::remove_file(&p);
+    errors
 }
 
 /// (c) GeoTIFF DTMs.
 pub fn geotiff(data: &[u8]) {
+    geotiff_errors(data);
+}
+
+/// [`geotiff`], returning the error.
+pub fn geotiff_errors(data: &[u8]) -> Errors {
     let p = temp_file("geotiff", "tif", data);
-    let _ = tetto::io::geotiff::read(&p);
+    let errors = tetto::io::geotiff::read(&p)
+        .err()
+        .map(|e| chain(&e))
+        .into_iter()
+        .collect();
     let _ = std::fs::remove_file(&p);
+    errors
 }
 
 /// Reads numbers off the fuzz input; zeros once it runs out.
@@ -213,15 +271,26 @@ fn srid(b: &mut Bytes) -> Option<i32> {
 ///   with `read_polygons_z` (exact, bit for bit) and `read_multipolygon` (x, y);
 /// - 2: a 2D multipolygon (or polygon) likewise with `read_multipolygon`.
 pub fn wkb(data: &[u8]) {
+    wkb_errors(data);
+}
+
+/// [`wkb`], returning the errors of mode 0 (in the round trips an error is a finding).
+pub fn wkb_errors(data: &[u8]) -> Errors {
     let mut b = Bytes(data);
+    let mut errors = Errors::new();
     match b.u8() % 3 {
         0 => {
-            let _ = wkb::read_polygons_z(b.0);
-            let _ = wkb::read_multipolygon(b.0);
+            if let Err(e) = wkb::read_polygons_z(b.0) {
+                errors.push(chain(&e));
+            }
+            if let Err(e) = wkb::read_multipolygon(b.0) {
+                errors.push(chain(&e));
+            }
         }
         1 => wkb_solid(&mut b),
         _ => wkb_2d(&mut b),
     }
+    errors
 }
 
 fn wkb_solid(b: &mut Bytes) {
@@ -350,6 +419,11 @@ fn bits2(mp: &MultiPolygon<f64>) -> Vec<Vec<Vec<(u64, u64)>>> {
 /// `reconstruct` must return a solid with faces or an error; never panic. Returns the
 /// time it took (the fuzz target treats more than [`RECON_HANG`] as a hang).
 pub fn recon(data: &[u8]) -> Duration {
+    recon_errors(data).0
+}
+
+/// [`recon`], returning the time and the error.
+pub fn recon_errors(data: &[u8]) -> (Duration, Errors) {
     let mut b = Bytes(data);
     let (ox, oy) = if b.u8() & 1 == 1 {
         (85_000.0, 447_000.0)
@@ -411,8 +485,12 @@ pub fn recon(data: &[u8]) -> Duration {
         ground: &ground,
     };
     let t0 = Instant::now();
-    if let Ok(r) = tetto::recon::reconstruct(&input, &tetto::recon::Params::default()) {
-        assert!(!r.best_solid().faces.is_empty(), "Ok without a solid");
-    }
-    t0.elapsed()
+    let errors = match tetto::recon::reconstruct(&input, &tetto::recon::Params::default()) {
+        Ok(r) => {
+            assert!(!r.best_solid().faces.is_empty(), "Ok without a solid");
+            Errors::new()
+        }
+        Err(e) => vec![chain(&e)],
+    };
+    (t0.elapsed(), errors)
 }

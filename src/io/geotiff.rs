@@ -65,6 +65,12 @@ pub enum GeoTiffError {
         #[source]
         source: tiff::TiffError,
     },
+    #[error("{path}: the {tag:?} tag claims more values than a file of {file_len} bytes can hold")]
+    TagTooLong {
+        path: PathBuf,
+        tag: Tag,
+        file_len: u64,
+    },
     #[error("{path}: unsupported {what}")]
     Unsupported { path: PathBuf, what: String },
     #[error("{path}: rotated or sheared grid (ModelTransformation has rotation terms)")]
@@ -236,7 +242,7 @@ where
 /// # Errors
 /// Names the file and the reason: not a TIFF, unsupported sample format or layout (more
 /// than one sample per pixel, complex or 64-bit integers), rotated grid, missing
-/// georeferencing.
+/// georeferencing, a tag or image larger than the file can hold.
 pub fn read(path: &Path) -> Result<GeoTiff, GeoTiffError> {
     let p = || path.to_path_buf();
     let file = File::open(path).map_err(|source| GeoTiffError::Io { path: p(), source })?;
@@ -272,8 +278,8 @@ pub fn read(path: &Path) -> Result<GeoTiff, GeoTiffError> {
             what: format!("{samples} samples per pixel (a DTM has one band)"),
         });
     }
-    let georef = read_georef(&mut dec, path)?;
-    let nodata = match dec.find_tag(Tag::GdalNodata).map_err(tiff_err)? {
+    let georef = read_georef(&mut dec, path, file_len)?;
+    let nodata = match find_tag(&mut dec, Tag::GdalNodata, path, file_len)? {
         Some(v) => {
             let s = v.into_string().map_err(tiff_err)?;
             let s = s.trim_matches(char::from(0)).trim();
@@ -375,19 +381,41 @@ struct Georef {
     epsg: Option<u32>,
 }
 
+/// `dec.find_tag(tag)`, where a count larger than the decode budget (see
+/// [`decode_budget`]) is reported as [`GeoTiffError::TagTooLong`], naming the tag.
+fn find_tag<R: std::io::Read + Seek>(
+    dec: &mut Decoder<R>,
+    tag: Tag,
+    path: &Path,
+    file_len: u64,
+) -> Result<Option<tiff::decoder::ifd::Value>, GeoTiffError> {
+    dec.find_tag(tag).map_err(|source| match source {
+        tiff::TiffError::LimitsExceeded => GeoTiffError::TagTooLong {
+            path: path.to_path_buf(),
+            tag,
+            file_len,
+        },
+        source => GeoTiffError::Tiff {
+            path: path.to_path_buf(),
+            source,
+        },
+    })
+}
+
 fn read_georef<R: std::io::Read + Seek>(
     dec: &mut Decoder<R>,
     path: &Path,
+    file_len: u64,
 ) -> Result<Georef, GeoTiffError> {
     let p = || path.to_path_buf();
     let tiff_err = |source| GeoTiffError::Tiff { path: p(), source };
     let f64s = |dec: &mut Decoder<R>, tag| -> Result<Option<Vec<f64>>, GeoTiffError> {
-        match dec.find_tag(tag).map_err(tiff_err)? {
+        match find_tag(dec, tag, path, file_len)? {
             Some(v) => Ok(Some(v.into_f64_vec().map_err(tiff_err)?)),
             None => Ok(None),
         }
     };
-    let keys = match dec.find_tag(Tag::GeoKeyDirectoryTag).map_err(tiff_err)? {
+    let keys = match find_tag(dec, Tag::GeoKeyDirectoryTag, path, file_len)? {
         Some(v) => v.into_u16_vec().map_err(tiff_err)?,
         None => Vec::new(),
     };
