@@ -8,6 +8,7 @@ RUN apt-get update \
  && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
 COPY . .
+# No --features: the test hooks (feature test-hooks) stay out of the image.
 RUN cargo build --release --locked --bin tetto \
  && cp target/release/tetto /usr/local/bin/tetto
 

@@ -13,10 +13,17 @@ deps:
 demo: deps
 	$(CARGO) run --release --quiet -- demo
 
-## Every test: unit tests and integration tests against a real PostGIS.
+## Every test: unit tests and integration tests against a real PostGIS, with the
+## worker's fault injection compiled in (feature test-hooks, src/worker/testhooks.rs).
+## A plain release binary is built first and kept as tetto-plain, for
+## tests/test_hooks_off.rs (the plain build ignores TETTO_TEST_HOOKS).
+RELEASE_DIR = $(abspath $(or $(CARGO_TARGET_DIR),target))/release
 test:
 	scripts/deps.sh --test
-	TETTO_TEST_ADMIN_URL="$$(scripts/pg.sh)" $(CARGO) test --release --all-targets
+	$(CARGO) build --release --bin tetto
+	cp "$(RELEASE_DIR)/tetto" "$(RELEASE_DIR)/tetto-plain"
+	TETTO_PLAIN_BIN="$(RELEASE_DIR)/tetto-plain" TETTO_TEST_ADMIN_URL="$$(scripts/pg.sh)" \
+		$(CARGO) test --release --all-targets --features test-hooks
 
 ## Figures for the record (not tests): a generated city through import, work and store
 ## in a private PostGIS, then reconstruction quality and speed on a generated town and,
@@ -27,7 +34,8 @@ bench:
 	$(CARGO) run --release --quiet --example recon_synth_eval
 	if [ -d "$(DELFT)" ]; then $(CARGO) run --release --quiet --example recon_eval -- "$(DELFT)"; fi
 
-## Formatting and lints as CI would want them.
+## Formatting and lints as CI would want them, with and without the test hooks.
 lint:
 	$(CARGO) fmt --check
-	$(CARGO) clippy --all-targets -- -D warnings
+	$(CARGO) clippy --release --all-targets -- -D warnings
+	$(CARGO) clippy --release --all-targets --features test-hooks -- -D warnings

@@ -68,7 +68,7 @@ fn docker_compose_runs_migrate_then_scalable_workers() {
 }
 
 #[test]
-fn dockerfile_is_multi_stage_and_runs_the_worker_unprivileged() {
+fn dockerfile_is_multi_stage_and_runs_the_worker_unprivileged_without_test_hooks() {
     let text = std::fs::read_to_string(root().join("Dockerfile")).unwrap();
     assert_eq!(
         text.lines().filter(|l| l.starts_with("FROM ")).count(),
@@ -84,6 +84,16 @@ fn dockerfile_is_multi_stage_and_runs_the_worker_unprivileged() {
         .lines()
         .any(|l| l.starts_with("USER ") && !l.contains("root")));
     assert!(text.contains(r#"CMD ["work"]"#));
+    // The worker's fault injection (feature test-hooks) is for `make test` only.
+    let build = text
+        .lines()
+        .find(|l| l.contains("cargo build"))
+        .expect("a cargo build step");
+    assert!(
+        build.contains("--release") && !build.contains("--features"),
+        "{build}"
+    );
+    assert!(!text.contains("--all-features"));
 }
 
 #[test]

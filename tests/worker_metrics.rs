@@ -2,6 +2,8 @@
 //! run is going.
 
 mod common;
+#[path = "common/hooks.rs"]
+mod hooks;
 
 use std::io::{Read, Write};
 use std::time::{Duration, Instant};
@@ -37,7 +39,7 @@ async fn metrics_answer_while_the_worker_runs() {
     // Slow buildings (test hook) keep the run going while we scrape.
     let mut worker = tetto_cmd()
         .env("DATABASE_URL", &db.url)
-        .env("TETTO_TEST_HOOKS", "sleep-ms=400")
+        .env(hooks::ENV, hooks::spec("sleep-ms=400"))
         .args([
             "work",
             "--threads",

@@ -3,6 +3,8 @@
 //! are recorded, NOTIFY and polling wake idle workers, edits rebuild buildings.
 
 mod common;
+#[path = "common/hooks.rs"]
+mod hooks;
 #[path = "common/queue.rs"]
 mod q;
 
@@ -18,7 +20,7 @@ struct Worker {
 }
 
 impl Worker {
-    fn start(db: &TestDb, args: &[&str], hooks: Option<&str>) -> Worker {
+    fn start(db: &TestDb, args: &[&str], hook_spec: Option<&str>) -> Worker {
         let log = tempfile::NamedTempFile::new().unwrap();
         let mut cmd = tetto_cmd();
         // A backtrace takes long to symbolize in a debug build; the timing tests don't
@@ -29,8 +31,8 @@ impl Worker {
             .args(args)
             .stdout(Stdio::null())
             .stderr(Stdio::from(log.reopen().unwrap()));
-        if let Some(h) = hooks {
-            cmd.env("TETTO_TEST_HOOKS", h);
+        if let Some(h) = hook_spec {
+            cmd.env(hooks::ENV, hooks::spec(h));
         }
         Worker {
             child: cmd.spawn().unwrap(),

@@ -2,6 +2,8 @@
 //! server): the workers reconnect and every building is stored exactly once.
 
 mod common;
+#[path = "common/hooks.rs"]
+mod hooks;
 #[path = "common/queue.rs"]
 mod q;
 
@@ -92,7 +94,7 @@ async fn workers_reconnect_after_a_server_restart_and_the_run_completes() {
     let spawn = || {
         tetto_cmd()
             .env("DATABASE_URL", &url)
-            .env("TETTO_TEST_HOOKS", "sleep-ms=15")
+            .env(hooks::ENV, hooks::spec("sleep-ms=15"))
             .args(["work", "--until-empty", "--threads", "4", "--batch", "10"])
             .args([
                 "--lease-secs",

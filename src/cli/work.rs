@@ -9,7 +9,9 @@ use anyhow::Context;
 use clap::Args;
 
 use super::{runtime, Global};
-use crate::worker::{self, testhooks, Lod22, WorkConfig};
+#[cfg(feature = "test-hooks")]
+use crate::worker::testhooks;
+use crate::worker::{self, Lod22, WorkConfig};
 
 #[derive(Debug, Args)]
 pub(crate) struct WorkArgs {
@@ -109,6 +111,8 @@ pub(crate) fn run(global: &Global, args: WorkArgs) -> anyhow::Result<ExitCode> {
                 }
             });
         }
+        // Only a build with the `test-hooks` feature (`make test`) reads the variable.
+        #[cfg(feature = "test-hooks")]
         let report = match std::env::var(testhooks::ENV) {
             Ok(spec) => {
                 let hooked =
@@ -117,8 +121,10 @@ pub(crate) fn run(global: &Global, args: WorkArgs) -> anyhow::Result<ExitCode> {
                 worker::run(target.clone(), cfg, Arc::new(hooked), shutdown).await
             }
             Err(_) => worker::run(target.clone(), cfg, Arc::new(Lod22), shutdown).await,
-        }
-        .with_context(|| format!("working on {target}"))?;
+        };
+        #[cfg(not(feature = "test-hooks"))]
+        let report = worker::run(target.clone(), cfg, Arc::new(Lod22), shutdown).await;
+        let report = report.with_context(|| format!("working on {target}"))?;
         tracing::info!(
             stored = report.stored,
             failed = report.failed,

@@ -26,6 +26,7 @@ mod listen;
 pub mod lod22;
 pub mod metrics;
 pub mod shutdown;
+#[cfg(feature = "test-hooks")]
 pub mod testhooks;
 
 use std::collections::BTreeSet;

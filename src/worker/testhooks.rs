@@ -1,6 +1,9 @@
-//! TEST-ONLY fault injection for the integration tests of `tetto work`; never set in
-//! production. Enabled by the hidden environment variable `TETTO_TEST_HOOKS`, a comma
-//! list of:
+//! TEST-ONLY fault injection for the integration tests of `tetto work`. Compiled only
+//! with the cargo feature `test-hooks`, which `make test` turns on and every other
+//! build leaves off (`cargo build --release`, `make demo`, the Dockerfile): a
+//! production binary neither reads the variable nor contains its name
+//! (`tests/test_hooks_off.rs` checks a plain build). In a `test-hooks` build, the
+//! environment variable `TETTO_TEST_HOOKS` enables them, a comma list of:
 //!
 //! - `attrs`: honour footprint attributes `{"tetto_test_panic": true}` (the
 //!   reconstruction panics) and `{"tetto_test_sleep_ms": N}` (it first sleeps N ms);
