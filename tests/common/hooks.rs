@@ -10,10 +10,11 @@ pub const ENV: &str = "TETTO_TEST_HOOKS";
 /// `spec`, to pass as [`ENV`] to a `tetto work` child; fails the test in a build
 /// without the hooks.
 pub fn spec(spec: &str) -> &str {
-    assert!(
-        cfg!(feature = "test-hooks"),
-        "this test needs the worker's test hooks ({ENV}={spec}): run it with \
-         `cargo test --release --features test-hooks` (make test does)"
-    );
+    if !cfg!(feature = "test-hooks") {
+        panic!(
+            "this test needs the worker's test hooks ({ENV}={spec}): run it with \
+             `cargo test --release --features test-hooks` (make test does)"
+        );
+    }
     spec
 }
