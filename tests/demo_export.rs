@@ -26,7 +26,9 @@ fn cjval() -> PathBuf {
     PathBuf::from(String::from_utf8_lossy(&found.stdout).trim())
 }
 
-fn assert_cjval_valid(args: &[&str], stdin: Option<&std::path::Path>) {
+/// cjval's output (stdout and stderr) on `args`, reading `stdin` when given. cjval
+/// exits 0 whatever it finds: the verdict is in the text.
+fn cjval_output(args: &[&str], stdin: Option<&std::path::Path>) -> String {
     let mut cmd = Command::new(cjval());
     cmd.arg("-s").args(args);
     if let Some(p) = stdin {
@@ -35,16 +37,46 @@ fn assert_cjval_valid(args: &[&str], stdin: Option<&std::path::Path>) {
         cmd.stdin(std::process::Stdio::null());
     }
     let out = cmd.output().unwrap();
-    let text =
-        String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
-    assert!(
-        text.contains("valid") && !text.contains("❌ invalid:  1") && !text.contains("not valid"),
-        "{text}"
+    String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr)
+}
+
+/// A CityJSON file: cjval 0.10's one-line summary must be exactly its verdict for a
+/// valid file without warnings (the others are "❌ File is invalid" and
+/// "🟡 File is valid but has warnings").
+fn assert_cjval_file_valid(path: &std::path::Path) {
+    let text = cjval_output(&[path.to_str().unwrap()], None);
+    assert_eq!(
+        text.trim(),
+        "✅ File is valid",
+        "cjval on {}",
+        path.display()
     );
-    if let Some(line) = text.lines().find(|l| l.contains("invalid:")) {
+}
+
+/// A CityJSONSeq stream of `lines` lines: cjval's summary must count every line valid,
+/// none with warnings and none invalid (each summary line compared word for word).
+fn assert_cjval_seq_valid(path: &std::path::Path, lines: usize) {
+    let text = cjval_output(&[], Some(path));
+    let summary: Vec<Vec<&str>> = text
+        .lines()
+        .skip_while(|l| !l.contains("SUMMARY"))
+        .map(|l| l.split_whitespace().collect())
+        .collect();
+    let (total, all, none) = (
+        lines.to_string(),
+        format!("{lines}/{lines}"),
+        format!("0/{lines}"),
+    );
+    for want in [
+        vec!["Total", "lines:", total.as_str()],
+        vec!["✅", "valid:", all.as_str()],
+        vec!["🟡", "warnings:", none.as_str()],
+        vec!["❌", "invalid:", none.as_str()],
+    ] {
         assert!(
-            line.trim_end().contains(" 0/"),
-            "cjval found invalid features: {text}"
+            summary.contains(&want),
+            "cjval on {}: no summary line {want:?}:\n{text}",
+            path.display()
         );
     }
 }
@@ -94,7 +126,7 @@ async fn demo_builds_a_valid_town_and_every_export_agrees_with_the_database() {
     let cj = dir.path().join("town.city.json");
     let out = db.tetto(&["export", "cityjson", cj.to_str().unwrap()]);
     assert!(out.status.success(), "{}", output_text(&out));
-    assert_cjval_valid(&[cj.to_str().unwrap()], None);
+    assert_cjval_file_valid(&cj);
     let doc: serde_json::Value = serde_json::from_slice(&std::fs::read(&cj).unwrap()).unwrap();
     assert_eq!(doc["version"], "2.0");
     let objects = doc["CityObjects"].as_object().unwrap();
@@ -150,13 +182,13 @@ async fn demo_builds_a_valid_town_and_every_export_agrees_with_the_database() {
         "b.lod = '2.2'",
     ]);
     assert!(out.status.success(), "{}", output_text(&out));
-    assert_cjval_valid(&[], Some(&seq));
     let lines = std::fs::read_to_string(&seq).unwrap();
     assert_eq!(
         lines.lines().count() as i64,
         1 + lod22,
         "header + one feature per LoD2.2 building"
     );
+    assert_cjval_seq_valid(&seq, lines.lines().count());
 
     // OBJ: one f line per stored face when no face has a hole
     let obj = dir.path().join("town.obj");
