@@ -488,7 +488,12 @@ fn axis_aligned_cases() -> Vec<Case> {
 #[test]
 fn mixed_wing_buildings_keep_each_wing_at_its_own_height() {
     let ground = FlatGround(GROUND);
+    // Measured 2026-12-17: the worst case 0.007 m (gable + shed at the gable end, at
+    // 33 degrees), most 0.001-0.006 m; margin 13 mm. A change that moves the figure moves
+    // the limit in the same commit, saying why.
+    const CASE_RMSE_LIMIT: f64 = 0.02;
     let mut failures = Vec::new();
+    let mut worst = 0.0f64;
     for (k, case) in cases().iter().enumerate() {
         let fp = case.footprint();
         let pts = sample(case, &fp, 8.0, 0.04, 11 + k as u64);
@@ -514,7 +519,8 @@ fn mixed_wing_buildings_keep_each_wing_at_its_own_height() {
             r.attributes.roof_type,
             per_wing
         );
-        if r.best != Lod::Lod22 || !errs.is_empty() || rmse > 0.10 {
+        worst = worst.max(rmse);
+        if r.best != Lod::Lod22 || !errs.is_empty() || rmse > CASE_RMSE_LIMIT {
             failures.push(format!(
                 "{}: lod {} rmse {rmse:.3}",
                 case.name,
@@ -522,5 +528,6 @@ fn mixed_wing_buildings_keep_each_wing_at_its_own_height() {
             ));
         }
     }
+    eprintln!("worst roof rmse {worst:.4} m (limit {CASE_RMSE_LIMIT})");
     assert!(failures.is_empty(), "{failures:#?}");
 }

@@ -67,8 +67,11 @@ fn run(density: f64, noise: f64) -> (Summary, Summary) {
 fn at_8_pts_per_m2_mixed_wing_buildings_keep_their_own_roofs() {
     // Published: median 5.9 mm, mean 44 mm, 97.7 % under 0.30 m; mixed wings 96.6 %.
     let (all, mixed) = run(8.0, 0.04);
+    // Measured 2026-12-17 (the figures above); margins 1.1 mm, 5.9 mm, 0.7 points
+    // (2 of 300 buildings) and 1.1 points (2 of 149). A change that moves a figure moves
+    // its limit in the same commit, saying why.
     assert!(
-        all.median <= 0.008,
+        all.median <= 0.007,
         "median {:.4} m (published 0.0059)",
         all.median
     );
@@ -92,7 +95,8 @@ fn at_8_pts_per_m2_mixed_wing_buildings_keep_their_own_roofs() {
 
 #[test]
 fn at_4_and_2_pts_per_m2_every_building_is_valid_and_most_hold() {
-    // Published: 4 pts/m2 97.0 % (mixed 95.3 %), 2 pts/m2 97.7 % (mixed 95.3 %).
+    // Published: 4 pts/m2 97.0 % (mixed 95.3 %), 2 pts/m2 97.7 % (mixed 95.3 %), measured
+    // 2026-12-17; margins 1.0-1.7 points (3-5 of 300) and 1.3 points (2 of 149).
     for density in [4.0, 2.0] {
         let (all, mixed) = run(density, 0.06);
         assert!(

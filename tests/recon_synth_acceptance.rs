@@ -61,6 +61,27 @@ fn reconstruct_town(town: &Town) -> Vec<Scored> {
         .collect()
 }
 
+// Limits: the figures measured on 2026-12-17 (README, figures; the same as
+// `recon_synth_eval 150 1 [2 0.06] --stock legacy`) plus the stated margin. A change
+// that moves a figure moves its limit in the same commit, saying why.
+
+/// 8 pts/m2: median roof-height RMSE measured 4.8 mm; margin 1.2 mm.
+const MEDIAN_8: f64 = 0.006;
+/// 8 pts/m2: mean roof-height RMSE measured 34.7 mm; margin 5.3 mm.
+const MEAN_8: f64 = 0.040;
+/// 8 pts/m2: share under 0.30 m measured 99.3 % (149 of 150); margin 1.3 points (2 buildings).
+const UNDER_8: f64 = 0.98;
+/// 8 pts/m2: footprint IoU median measured 1.0000; margin 0.001.
+const IOU_8: f64 = 0.999;
+/// 8 pts/m2: roof type right for 109 of 110 single-wing buildings (99.1 %); margin 1.1
+/// points (one more building).
+const TYPE_RIGHT_8: f64 = 0.98;
+/// 2 pts/m2, 6 cm noise: median measured 10.6 mm; margin 2.4 mm.
+const MEDIAN_2: f64 = 0.013;
+/// 2 pts/m2, 6 cm noise: share under 0.30 m measured 96.7 % (145 of 150); margin 1.7
+/// points (2-3 buildings).
+const UNDER_2: f64 = 0.95;
+
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
@@ -82,17 +103,38 @@ fn at_8_pts_per_m2_the_town_meets_the_roof_accuracy_goals() {
         "roof rmse median {med:.4} m, mean {mean:.4} m, {:.1}% under 0.30 m",
         100.0 * under
     );
-    assert!(med <= 0.01, "median roof rmse {med:.4} m");
-    assert!(mean <= 0.04, "mean roof rmse {mean:.4} m");
-    assert!(under >= 0.97, "{:.1}% under 0.30 m", 100.0 * under);
+    assert!(
+        med <= MEDIAN_8,
+        "median roof rmse {med:.4} m (limit {MEDIAN_8})"
+    );
+    assert!(
+        mean <= MEAN_8,
+        "mean roof rmse {mean:.4} m (limit {MEAN_8})"
+    );
+    assert!(
+        under >= UNDER_8,
+        "{:.1}% under 0.30 m (limit {UNDER_8})",
+        100.0 * under
+    );
 
     let iou = median(scored.iter().map(|s| s.iou).collect());
-    assert!(iou >= 0.99, "footprint IoU median {iou:.4}");
-
     let single: Vec<&Scored> = scored.iter().filter(|s| s.single_wing).collect();
-    let right = single.iter().filter(|s| s.type_right).count() as f64 / single.len() as f64;
+    let right = single.iter().filter(|s| s.type_right).count();
+    eprintln!(
+        "footprint IoU median {iou:.4}; roof type right for {right} of {} single-wing buildings",
+        single.len()
+    );
+    assert!(
+        iou >= IOU_8,
+        "footprint IoU median {iou:.4} (limit {IOU_8})"
+    );
     assert!(single.len() >= 50, "{} single-wing buildings", single.len());
-    assert!(right >= 0.95, "roof type right for {:.1}%", 100.0 * right);
+    let right = right as f64 / single.len() as f64;
+    assert!(
+        right >= TYPE_RIGHT_8,
+        "roof type right for {:.1}% (limit {TYPE_RIGHT_8})",
+        100.0 * right
+    );
 }
 
 /// A unit that took its neighbour's roof is off its own truth by the height
@@ -126,10 +168,11 @@ fn terrace_units_never_take_a_neighbours_roof() {
 }
 
 #[test]
-fn at_2_pts_per_m2_and_6_cm_noise_every_solid_is_still_valid() {
+fn at_2_pts_per_m2_and_6_cm_noise_every_building_is_still_a_valid_lod22() {
     let scored = reconstruct_town(&town(2.0, 0.06));
     for s in &scored {
         assert!(s.valid, "{}: invalid solid", s.reference);
+        assert_eq!(s.lod, Lod::Lod22, "{}: fell back", s.reference);
     }
     let rmse: Vec<f64> = scored.iter().map(|s| s.roof.rmse).collect();
     let under = rmse.iter().filter(|&&r| r < 0.30).count() as f64 / rmse.len() as f64;
@@ -138,7 +181,13 @@ fn at_2_pts_per_m2_and_6_cm_noise_every_solid_is_still_valid() {
         "2 pts/m2: roof rmse median {med:.4} m, {:.1}% under 0.30 m",
         100.0 * under
     );
-    // The accuracy stated in the README at this density, with a margin.
-    assert!(med <= 0.02, "median roof rmse {med:.4} m");
-    assert!(under >= 0.90, "{:.1}% under 0.30 m", 100.0 * under);
+    assert!(
+        med <= MEDIAN_2,
+        "median roof rmse {med:.4} m (limit {MEDIAN_2})"
+    );
+    assert!(
+        under >= UNDER_2,
+        "{:.1}% under 0.30 m (limit {UNDER_2})",
+        100.0 * under
+    );
 }

@@ -118,6 +118,16 @@ async fn a_dtm_from_half_the_delft_ground_points_predicts_the_other_half() {
         held.len(),
         nearest.len()
     );
-    assert!(bilinear_rmse <= 0.10, "bilinear RMSE {bilinear_rmse:.3} m");
-    assert!(nearest_rmse <= 0.10, "ST_Value RMSE {nearest_rmse:.3} m");
+    // Measured 2026-12-17 (README, figures): bilinear 0.032 m, ST_Value 0.037 m; margin
+    // 8 mm each. A change that moves a figure moves its limit in the same commit.
+    const BILINEAR_LIMIT: f64 = 0.040;
+    const NEAREST_LIMIT: f64 = 0.045;
+    assert!(
+        bilinear_rmse <= BILINEAR_LIMIT,
+        "bilinear RMSE {bilinear_rmse:.3} m (limit {BILINEAR_LIMIT})"
+    );
+    assert!(
+        nearest_rmse <= NEAREST_LIMIT,
+        "ST_Value RMSE {nearest_rmse:.3} m (limit {NEAREST_LIMIT})"
+    );
 }

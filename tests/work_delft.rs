@@ -93,9 +93,20 @@ async fn every_delft_footprint_gets_a_valid_lod22_solid_closer_to_its_points_tha
     let q = |f: f64| rmse[((rmse.len() - 1) as f64 * f).round() as usize];
     let (median, p90) = (q(0.5), q(0.9));
     eprintln!(
-        "Delft via import and work: {} buildings, rmse median {median:.3} m, p90 {p90:.3} m",
+        "Delft via import and work: {} buildings, rmse median {median:.4} m, p90 {p90:.4} m",
         rmse.len()
     );
-    assert!(median < 0.195, "rmse median {median:.3} m (roofer 0.195)");
-    assert!(p90 < 0.358, "rmse p90 {p90:.3} m (roofer 0.358)");
+    // Measured 2026-12-17 (README, figures): median 0.183 m, p90 0.307 m (roofer: 0.195
+    // and 0.358); margins 7 and 23 mm. A change that moves a figure moves its limit in
+    // the same commit, saying why.
+    const MEDIAN_LIMIT: f64 = 0.19;
+    const P90_LIMIT: f64 = 0.33;
+    assert!(
+        median < MEDIAN_LIMIT,
+        "rmse median {median:.3} m (limit {MEDIAN_LIMIT}, roofer 0.195)"
+    );
+    assert!(
+        p90 < P90_LIMIT,
+        "rmse p90 {p90:.3} m (limit {P90_LIMIT}, roofer 0.358)"
+    );
 }
