@@ -13,10 +13,15 @@ deps:
 demo: deps
 	$(CARGO) run --release --quiet -- demo
 
-## Every test: unit tests and integration tests against a real PostGIS.
+## Every test: unit tests and integration tests against a real PostGIS. A test whose
+## tool or shared data is missing fails; with TETTO_ALLOW_SKIP=1 it skips instead, and
+## the skipped tests are listed at the end (scripts/skipped.sh).
+test: export TETTO_SKIP_LOG := $(CURDIR)/target/tetto-skipped.txt
 test:
 	scripts/deps.sh --test
-	TETTO_TEST_ADMIN_URL="$$(scripts/pg.sh)" $(CARGO) test --release --all-targets
+	mkdir -p target && rm -f "$$TETTO_SKIP_LOG"
+	TETTO_TEST_ADMIN_URL="$$(scripts/pg.sh)" $(CARGO) test --release --all-targets; \
+	    status=$$?; scripts/skipped.sh; exit $$status
 
 ## Figures for the record (not tests): a generated city through import, work and store
 ## in a private PostGIS, then reconstruction quality and speed on a generated town and,

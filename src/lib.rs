@@ -21,6 +21,8 @@
 //!   the benches and the acceptance tests.
 //! - [`worker`]: the claim -> reconstruct -> store loop, leases, heartbeats, shutdown.
 //! - [`cli`]: one file per subcommand, turning flags into configuration.
+//! - `testing` (hidden): what a test needs from outside the repository (tools, shared
+//!   data) and the one policy for when it is missing: fail, or skip and say so.
 //!
 //! Dependencies point one way: `cli -> worker/import -> db/io/synth -> params ->
 //! recon/terrain -> geom`.
@@ -34,4 +36,6 @@ pub mod params;
 pub mod recon;
 pub mod synth;
 pub mod terrain;
+#[doc(hidden)]
+pub mod testing;
 pub mod worker;

@@ -155,6 +155,9 @@ fn bowtie(dir: &Path) -> PathBuf {
 
 #[tokio::test]
 async fn truncated_laz_is_refused() {
+    if !common::have_data(DELFT) {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let db = baseline(dir.path()).await;
     let src = std::fs::read(data(&format!("{DELFT}/ahn3/ahn3_cropped_2.laz"))).unwrap();
@@ -183,6 +186,9 @@ fn corrupted_laz(dir: &Path, name: &str, byte: impl Fn(usize) -> u8) -> PathBuf 
 
 #[tokio::test]
 async fn corrupt_laz_point_data_is_refused_without_a_panic_message() {
+    if !common::have_data(DELFT) {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let db = baseline(dir.path()).await;
     // A fixed LCG: the decoder trips its `sym < (1 << 16)` assertion on these bytes.
@@ -206,6 +212,9 @@ async fn corrupt_laz_point_data_is_refused_without_a_panic_message() {
 /// stack guard (see `io::las`) turns that into an error instead of a stack overflow.
 #[tokio::test]
 async fn laz_with_a_run_of_ff_bytes_is_refused_not_a_crash() {
+    if !common::have_data(DELFT) {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let db = baseline(dir.path()).await;
     let laz = corrupted_laz(dir.path(), "ff.laz", |_| 0xff);
@@ -219,6 +228,9 @@ async fn laz_with_a_run_of_ff_bytes_is_refused_not_a_crash() {
 
 #[tokio::test]
 async fn text_file_named_laz_is_refused() {
+    if !common::have_data(DELFT) {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let db = baseline(dir.path()).await;
     let txt = write(dir.path(), "notes.laz", "these are not points\n");
@@ -232,6 +244,9 @@ async fn text_file_named_laz_is_refused() {
 
 #[tokio::test]
 async fn a_bad_file_among_good_ones_stores_nothing() {
+    if !common::have_data(DELFT) {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let db = baseline(dir.path()).await;
     let good = data(&format!("{DELFT}/ahn3/ahn3_cropped_1.laz"));
@@ -246,6 +261,9 @@ async fn a_bad_file_among_good_ones_stores_nothing() {
 
 #[tokio::test]
 async fn missing_files_are_refused() {
+    if !common::have_data(DELFT) {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let db = baseline(dir.path()).await;
     let laz = dir.path().join("nowhere.laz");
@@ -268,6 +286,9 @@ async fn missing_files_are_refused() {
 
 #[tokio::test]
 async fn bowtie_polygon_rejects_the_file_naming_the_feature() {
+    if !common::have_data(DELFT) {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let db = baseline(dir.path()).await;
     let f = bowtie(dir.path());
@@ -281,6 +302,9 @@ async fn bowtie_polygon_rejects_the_file_naming_the_feature() {
 
 #[tokio::test]
 async fn bowtie_polygon_with_repair_is_imported_and_reported() {
+    if !common::have_data(DELFT) {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let db = baseline(dir.path()).await;
     let f = bowtie(dir.path());
@@ -327,6 +351,9 @@ async fn bowtie_polygon_with_repair_is_imported_and_reported() {
 
 #[tokio::test]
 async fn bowtie_polygon_with_skip_invalid_is_left_out_and_reported() {
+    if !common::have_data(DELFT) {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let db = baseline(dir.path()).await;
     let f = bowtie(dir.path());
@@ -364,6 +391,9 @@ async fn bowtie_polygon_with_skip_invalid_is_left_out_and_reported() {
 
 #[tokio::test]
 async fn a_coordinate_that_is_a_string_is_refused_naming_the_feature() {
+    if !common::have_data(DELFT) {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let db = baseline(dir.path()).await;
     let f = write(
@@ -386,6 +416,9 @@ async fn a_coordinate_that_is_a_string_is_refused_naming_the_feature() {
 
 #[tokio::test]
 async fn a_cut_off_geojson_is_refused() {
+    if !common::have_data(DELFT) {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let db = baseline(dir.path()).await;
     let full =
@@ -407,6 +440,9 @@ async fn a_cut_off_geojson_is_refused() {
 
 #[tokio::test]
 async fn an_unknown_ref_field_is_refused_listing_the_fields() {
+    if !common::have_data(DELFT) {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let db = baseline(dir.path()).await;
     let gpkg = data(&format!("{DELFT}/footprints_bgt_pand.gpkg"));
@@ -425,6 +461,9 @@ async fn an_unknown_ref_field_is_refused_listing_the_fields() {
 
 #[tokio::test]
 async fn no_database_reachable_is_one_line_without_the_password() {
+    if !common::have_data(DELFT) {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let db = baseline(dir.path()).await;
     let f = bowtie(dir.path());
@@ -463,6 +502,9 @@ fn wgs84(dir: &Path) -> PathBuf {
 
 #[tokio::test]
 async fn a_wgs84_geojson_into_rd_new_is_refused_naming_both_codes() {
+    if !common::have_data(DELFT) {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let db = baseline(dir.path()).await;
     let f = wgs84(dir.path());
@@ -476,6 +518,9 @@ async fn a_wgs84_geojson_into_rd_new_is_refused_naming_both_codes() {
 
 #[tokio::test]
 async fn a_wgs84_geojson_with_reproject_is_transformed_like_st_transform() {
+    if !common::have_data(DELFT) {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let db = baseline(dir.path()).await;
     let f = wgs84(dir.path());

@@ -87,6 +87,9 @@ fn import_gpkg(db: &TestDb) -> String {
 
 #[tokio::test]
 async fn delft_footprints_land_with_their_bag_ids_and_a_reimport_changes_nothing() {
+    if !common::have_data(DELFT) {
+        return;
+    }
     let db = TestDb::migrated(28992).await;
     let client = db.connect().await;
     let stdout = import_gpkg(&db);
@@ -151,6 +154,9 @@ async fn delft_footprints_land_with_their_bag_ids_and_a_reimport_changes_nothing
 
 #[tokio::test]
 async fn delft_one_changed_geometry_updates_and_queues_exactly_that_footprint() {
+    if !common::have_data(DELFT) {
+        return;
+    }
     let db = TestDb::migrated(28992).await;
     let client = db.connect().await;
     let dir = tempfile::tempdir().unwrap();
@@ -239,6 +245,9 @@ async fn delft_one_changed_geometry_updates_and_queues_exactly_that_footprint() 
 
 #[tokio::test]
 async fn delft_laz_without_a_crs_is_refused_without_srid_and_nothing_is_stored() {
+    if !common::have_data(DELFT) {
+        return;
+    }
     let db = TestDb::migrated(28992).await;
     import_gpkg(&db);
     let files = laz_files();
@@ -291,6 +300,9 @@ fn mm(v: f64) -> f64 {
 
 #[tokio::test]
 async fn delft_class6_points_stored_per_footprint_match_an_independent_st_contains_count() {
+    if !common::have_data(DELFT) {
+        return;
+    }
     let db = TestDb::migrated(28992).await;
     import_gpkg(&db);
     let files = laz_files();

@@ -76,6 +76,9 @@ fn ign_footprints(dir: &Path) -> PathBuf {
 
 #[tokio::test]
 async fn ign_lidar_hd_las14_imports_with_the_crs_read_from_the_file() {
+    if !common::have_data(IGN) {
+        return;
+    }
     let db = TestDb::migrated(2154).await;
     let dir = tempfile::tempdir().unwrap();
     let fp = ign_footprints(dir.path());
@@ -134,6 +137,9 @@ async fn ign_lidar_hd_las14_imports_with_the_crs_read_from_the_file() {
 
 #[tokio::test]
 async fn ign_lidar_hd_into_an_rd_new_database_is_refused_naming_both_codes() {
+    if !common::have_data(IGN) {
+        return;
+    }
     let db = TestDb::migrated(28992).await;
     let out = db.tetto(&["import", "points", s(&data(IGN))]);
     assert_refused(&db, &out).await;
@@ -178,6 +184,9 @@ fn says_what_to_do(msg: &str) -> bool {
 
 #[tokio::test]
 async fn coordinates_in_feet_are_refused_naming_the_unit_and_what_to_do() {
+    if !common::have_data(FEET) {
+        return;
+    }
     let db = TestDb::migrated(28992).await;
     let dir = tempfile::tempdir().unwrap();
     cover_footprint(
@@ -209,6 +218,9 @@ async fn coordinates_in_feet_are_refused_naming_the_unit_and_what_to_do() {
 
 #[tokio::test]
 async fn a_file_with_zero_points_imports_nothing_and_says_so() {
+    if !common::have_data(ZERO) {
+        return;
+    }
     let db = TestDb::migrated(28992).await;
     let out = db.tetto(&["import", "points", "--srid", "28992", s(&data(ZERO))]);
     assert!(out.status.success(), "{}", output_text(&out));
@@ -228,6 +240,9 @@ async fn a_file_with_zero_points_imports_nothing_and_says_so() {
 
 #[tokio::test]
 async fn two_crs_records_wkt_wins_so_its_us_feet_are_refused() {
+    if !common::have_data(TWO_CRS) {
+        return;
+    }
     // WKT wins (src/io/las.rs); it says US survey feet, which no --srid can fix. Also in
     // a database in the GeoTIFF keys' CRS: the keys must not be used.
     for srid in [32104, 28992] {
@@ -251,6 +266,9 @@ async fn two_crs_records_wkt_wins_so_its_us_feet_are_refused() {
 
 #[tokio::test]
 async fn two_crs_records_refusal_does_not_claim_the_file_has_no_crs() {
+    if !common::have_data(TWO_CRS) {
+        return;
+    }
     let db = TestDb::migrated(32104).await;
     let out = db.tetto(&["import", "points", s(&data(TWO_CRS))]);
     assert_refused(&db, &out).await;
@@ -265,6 +283,9 @@ async fn two_crs_records_refusal_does_not_claim_the_file_has_no_crs() {
 
 #[tokio::test]
 async fn two_crs_records_wkt_units_us_feet_still_apply_with_srid() {
+    if !common::have_data(TWO_CRS) {
+        return;
+    }
     let db = TestDb::migrated(32104).await;
     let dir = tempfile::tempdir().unwrap();
     cover_footprint(

@@ -4,8 +4,8 @@
 //! colour, and a repaint of every layer on `NOTIFY qgis`.
 //!
 //! Needs /usr/bin/python3 with the `qgis` module (Debian `python3-qgis`, installed by
-//! scripts/deps.sh). Without it the tests say so and pass, except under `CI=true`
-//! where they fail.
+//! `scripts/deps.sh --test`): without it the tests fail, or with `TETTO_ALLOW_SKIP=1`
+//! skip and are listed at the end of `make test` (`tetto::testing`).
 
 mod common;
 #[path = "qgis_fixture.rs"]
@@ -14,29 +14,9 @@ mod fixture;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use common::{output_text, TestDb};
-use tokio_postgres::config::Host;
+use common::{host_of, output_text, require_pyqgis, TestDb, PYTHON};
 
-const PYTHON: &str = "/usr/bin/python3";
 const SRID: i32 = 28992;
-
-/// Whether PyQGIS can run; under CI its absence is a failure.
-fn pyqgis_available() -> bool {
-    let ok = Command::new(PYTHON)
-        .args(["-c", "import qgis.core"])
-        .env("QT_QPA_PLATFORM", "offscreen")
-        .output()
-        .map(|o| o.status.success())
-        .unwrap_or(false);
-    if !ok {
-        assert!(
-            std::env::var("CI").as_deref() != Ok("true"),
-            "PyQGIS is missing ({PYTHON} cannot import qgis.core): run scripts/deps.sh"
-        );
-        eprintln!("skipping: PyQGIS is missing ({PYTHON} cannot import qgis.core)");
-    }
-    ok
-}
 
 /// The street of the fixture in a fresh database, analysed as autovacuum would.
 async fn street_db() -> (TestDb, Vec<fixture::Building>) {
@@ -49,15 +29,6 @@ async fn street_db() -> (TestDb, Vec<fixture::Building>) {
         .expect("inserting the fixture buildings");
     client.batch_execute("ANALYZE").await.expect("analyze");
     (db, street)
-}
-
-fn host_of(db: &TestDb) -> String {
-    match db.target.config().get_hosts().first() {
-        Some(Host::Tcp(h)) => h.clone(),
-        #[cfg(unix)]
-        Some(Host::Unix(p)) => p.display().to_string(),
-        None => "localhost".to_string(),
-    }
 }
 
 /// A probe point inside each roof face (the mean of its distinct vertices pulled
@@ -96,18 +67,37 @@ fn slope_colour(slope: f64) -> [u8; 3] {
     }
 }
 
+/// What qgis_check.py must find: features per layer, and probe points with the colour
+/// the map must show there.
+struct Expected {
+    buildings: usize,
+    surfaces: usize,
+    roofs: usize,
+    probes: Vec<serde_json::Value>,
+}
+
+impl Expected {
+    fn of_street(street: &[fixture::Building]) -> Expected {
+        let (roofs, walls, grounds) = fixture::face_counts(street);
+        Expected {
+            buildings: street.len(),
+            surfaces: roofs + walls + grounds,
+            roofs,
+            probes: roof_probes(street),
+        }
+    }
+}
+
 /// Writes the project with `tetto qgis-project` (given a password, to check it stays
 /// out of the file) and runs tests/clients/qgis_check.py on it.
 fn run_qgis_check(
     db: &TestDb,
-    street: &[fixture::Building],
+    expected: &Expected,
     out_dir: &Path,
     size: [u32; 2],
 ) -> serde_json::Value {
     let project = out_dir.join("tetto.qgs");
-    let url_with_password =
-        db.url
-            .replacen("postgres://postgres@", "postgres://postgres:Sekr1t@", 1);
+    let url_with_password = common::with_password(&db.url, "Sekr1t");
     let out = common::tetto_cmd()
         .args(["--db", &url_with_password, "qgis-project"])
         .arg(&project)
@@ -124,7 +114,6 @@ fn run_qgis_check(
             || xml.contains(&format!("dbname=&apos;{}&apos;", db.name))
     );
 
-    let (roofs, walls, grounds) = fixture::face_counts(street);
     let spec = serde_json::json!({
         "host": host_of(db),
         "port": db.target.config().get_ports().first().copied().unwrap_or(5432),
@@ -133,13 +122,13 @@ fn run_qgis_check(
         "project": project,
         "authid": format!("EPSG:{SRID}"),
         "expected": {
-            "buildings": street.len(),
-            "surfaces": roofs + walls + grounds,
-            "roofs": roofs,
+            "buildings": expected.buildings,
+            "surfaces": expected.surfaces,
+            "roofs": expected.roofs,
         },
         "out_dir": out_dir,
         "size": size,
-        "probes": roof_probes(street),
+        "probes": expected.probes,
     });
     let spec_path = out_dir.join("spec.json");
     std::fs::write(&spec_path, spec.to_string()).expect("writing the spec");
@@ -158,21 +147,25 @@ fn run_qgis_check(
     serde_json::from_str(last).unwrap_or_else(|e| panic!("qgis_check.py output {last:?}: {e}"))
 }
 
-#[tokio::test(flavor = "multi_thread")]
-async fn qgis_opens_buildings_and_surfaces_from_the_database_and_the_generated_project() {
-    if !pyqgis_available() {
-        return;
-    }
-    let (db, street) = street_db().await;
-    let dir = tempfile::tempdir().expect("tempdir");
-    let summary = run_qgis_check(&db, &street, dir.path(), [600, 450]);
-    let (roofs, walls, grounds) = fixture::face_counts(&street);
-    assert_eq!(summary["layers"]["tetto_building"], street.len());
-    assert_eq!(summary["layers"]["tetto_surface"], roofs + walls + grounds);
-    assert_eq!(summary["layers"]["tetto_roof_solar"], roofs);
+/// What every qgis_check.py run must report: the features of each layer of the
+/// project, a probe result per probe, a repaint of every layer on `NOTIFY qgis`, and a
+/// PNG of the map.
+fn assert_checked(summary: &serde_json::Value, expected: &Expected) {
+    assert_eq!(
+        summary["layers"]["tetto_building"], expected.buildings,
+        "{summary}"
+    );
+    assert_eq!(
+        summary["layers"]["tetto_surface"], expected.surfaces,
+        "{summary}"
+    );
+    assert_eq!(
+        summary["layers"]["tetto_roof_solar"], expected.roofs,
+        "{summary}"
+    );
     assert_eq!(
         summary["probes"].as_array().map(Vec::len),
-        Some(roofs),
+        Some(expected.probes.len()),
         "{summary}"
     );
     for layer in [
@@ -195,16 +188,137 @@ async fn qgis_opens_buildings_and_surfaces_from_the_database_and_the_generated_p
     );
 }
 
-/// Renders an oblique view of the street for the README (tests/clients/qgis_picture.py);
-/// with `TETTO_UPDATE_DOCS_IMG=1` the picture is copied to docs/img/buildings.png.
 #[tokio::test(flavor = "multi_thread")]
-async fn qgis_renders_the_readme_picture_of_the_street() {
-    if !pyqgis_available() {
+async fn qgis_opens_buildings_and_surfaces_from_the_database_and_the_generated_project() {
+    if !require_pyqgis() {
         return;
     }
     let (db, street) = street_db().await;
     let dir = tempfile::tempdir().expect("tempdir");
-    run_qgis_check(&db, &street, dir.path(), [900, 600]);
+    let expected = Expected::of_street(&street);
+    let summary = run_qgis_check(&db, &expected, dir.path(), [600, 450]);
+    assert_eq!(
+        expected.probes.len(),
+        expected.roofs,
+        "a probe on every roof"
+    );
+    assert_checked(&summary, &expected);
+}
+
+/// Roofs at least this far (m) from their edges get a colour probe: a few pixels at
+/// the size the town is rendered.
+const PROBE_CLEARANCE: f64 = 2.0;
+
+/// The counts of what `tetto work` wrote, and a probe at the centre of the largest
+/// circle inside each building's widest roof face (when it is at least
+/// [`PROBE_CLEARANCE`] from the edges), with the colour of the face's slope class.
+async fn expected_from_database(db: &TestDb) -> Expected {
+    let c = db.connect().await;
+    let count = |table: &'static str| {
+        let c = &c;
+        async move {
+            let n: i64 = c
+                .query_one(&format!("SELECT count(*) FROM {table}"), &[])
+                .await
+                .unwrap_or_else(|e| panic!("counting {table}: {e}"))
+                .get(0);
+            usize::try_from(n).expect("a count is not negative")
+        }
+    };
+    let (buildings, surfaces, roofs) = (
+        count("tetto.building").await,
+        count("tetto.surface").await,
+        count("tetto.roof_solar").await,
+    );
+    let rows = c
+        .query(
+            "SELECT DISTINCT ON (s.footprint_id) b.ref, s.slope, ST_X(m.center), ST_Y(m.center), m.radius
+             FROM tetto.surface s JOIN tetto.building b USING (footprint_id),
+                  LATERAL ST_MaximumInscribedCircle(ST_Force2D(s.geom)) m
+             WHERE s.kind = 'RoofSurface' AND s.slope IS NOT NULL
+             ORDER BY s.footprint_id, m.radius DESC",
+            &[],
+        )
+        .await
+        .expect("the widest roof face of each building");
+    let probes = rows
+        .iter()
+        .filter(|r| r.get::<_, f64>(4) >= PROBE_CLEARANCE)
+        .map(|r| {
+            let (reference, slope): (String, f64) = (r.get(0), r.get(1));
+            serde_json::json!({
+                "what": format!("{reference} roof, slope {slope:.1}"),
+                "x": r.get::<_, f64>(2),
+                "y": r.get::<_, f64>(3),
+                "rgb": slope_colour(slope),
+            })
+        })
+        .collect();
+    Expected {
+        buildings,
+        surfaces,
+        roofs,
+        probes,
+    }
+}
+
+#[tokio::test(flavor = "multi_thread")]
+async fn qgis_opens_renders_and_repaints_what_tetto_work_wrote() {
+    if !require_pyqgis() {
+        return;
+    }
+    let (db, _town) = common::worked_demo_town().await;
+    // The project's layers use estimated metadata, so QGIS counts features from the
+    // planner's statistics: -1 until the tables are analysed, which autovacuum does
+    // soon after a run on a real server, and this test must not wait for.
+    db.connect()
+        .await
+        .batch_execute("ANALYZE")
+        .await
+        .expect("analyze");
+    let expected = expected_from_database(&db).await;
+    assert_eq!(expected.buildings, 120, "every footprint");
+    assert!(
+        expected.probes.len() >= expected.buildings / 2,
+        "{} of {} buildings have a roof face wide enough to probe",
+        expected.probes.len(),
+        expected.buildings
+    );
+    let dir = tempfile::tempdir().expect("tempdir");
+    let summary = run_qgis_check(&db, &expected, dir.path(), [900, 675]);
+    assert_checked(&summary, &expected);
+    // Roofs cover every footprint in plan, so at least the footprints' share of the
+    // map is painted.
+    let footprint_area: f64 = db
+        .connect()
+        .await
+        .query_one("SELECT sum(ST_Area(geom)) FROM tetto.footprint", &[])
+        .await
+        .expect("footprint area")
+        .get(0);
+    let visible_area = summary["visible_area"].as_f64().unwrap_or(f64::NAN);
+    let painted = summary["painted_share"].as_f64().unwrap_or(0.0);
+    eprintln!(
+        "worker output in QGIS: {} roofs probed, {painted} of the map painted, footprints {:.3}",
+        expected.probes.len(),
+        footprint_area / visible_area
+    );
+    assert!(
+        painted >= 0.9 * footprint_area / visible_area,
+        "{painted} of the map painted, the footprints cover {footprint_area:.0} of {visible_area:.0} m2"
+    );
+}
+
+/// Renders an oblique view of the street for the README (tests/clients/qgis_picture.py);
+/// with `TETTO_UPDATE_DOCS_IMG=1` the picture is copied to docs/img/buildings.png.
+#[tokio::test(flavor = "multi_thread")]
+async fn qgis_renders_the_readme_picture_of_the_street() {
+    if !require_pyqgis() {
+        return;
+    }
+    let (db, street) = street_db().await;
+    let dir = tempfile::tempdir().expect("tempdir");
+    run_qgis_check(&db, &Expected::of_street(&street), dir.path(), [900, 600]);
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/clients/qgis_picture.py");
     let out = Command::new(PYTHON)
         .arg(script)

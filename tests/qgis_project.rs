@@ -22,9 +22,7 @@ async fn qgis_project_on_an_unmigrated_database_says_to_migrate() {
 async fn qgis_project_names_the_database_without_the_password_and_is_deterministic() {
     let db = TestDb::migrated(28992).await;
     let dir = tempfile::tempdir().expect("tempdir");
-    let url = db
-        .url
-        .replacen("postgres://postgres@", "postgres://postgres:Sekr1t@", 1);
+    let url = common::with_password(&db.url, "Sekr1t");
     let mut written = Vec::new();
     for name in ["a.qgs", "b.qgs"] {
         let path = dir.path().join(name);
@@ -39,7 +37,7 @@ async fn qgis_project_names_the_database_without_the_password_and_is_determinist
     assert_eq!(written[0], written[1], "same database, same bytes");
     let xml = &written[0];
     assert!(
-        !xml.contains("Sekr1t"),
+        !xml.contains("Sekr1t") && !xml.contains("password="),
         "the password leaked into the project"
     );
     assert!(

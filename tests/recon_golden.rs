@@ -16,8 +16,8 @@
 //! A change that is meant to alter the output (a new generator building mix, a better
 //! roof) re-records the constants: on a mismatch the test prints the current tables
 //! in Rust syntax to paste over [`TOWN_SHA256`], [`TOWN`], [`DELFT_SHA256`] and
-//! [`DELFT`]. The shared data must be present: without it the test fails, it never
-//! skips.
+//! [`DELFT`]. The shared data must be present: without it the Delft test fails (or,
+//! with `TETTO_ALLOW_SKIP=1`, skips and is listed by `make test`).
 
 mod common;
 
@@ -304,6 +304,9 @@ fn the_synthetic_town_reconstructs_to_the_recorded_bytes() {
 
 #[test]
 fn the_delft_buildings_reconstruct_to_the_recorded_bytes() {
+    if !common::have_data("delft-3dfier-ahn3-bgt") {
+        return;
+    }
     let outputs = delft_outputs();
     assert_same("delft", &outputs, DELFT_SHA256, &DELFT);
 }

@@ -53,6 +53,9 @@ async fn snapshot(db: &TestDb) -> Vec<String> {
 
 #[tokio::test(flavor = "multi_thread")]
 async fn injection_through_every_sql_option_changes_nothing() {
+    if !common::have_data("delft-3dfier-ahn3-bgt") {
+        return;
+    }
     let db = TestDb::migrated(28992).await;
     let town = import_town(&db, 3, 12);
     let out = db.tetto(&["work", "--until-empty"]);

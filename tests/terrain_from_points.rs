@@ -37,6 +37,9 @@ fn rmse(d: &[f64]) -> f64 {
 
 #[tokio::test(flavor = "multi_thread")]
 async fn a_dtm_from_half_the_delft_ground_points_predicts_the_other_half() {
+    if !common::have_data("delft-3dfier-ahn3-bgt") {
+        return;
+    }
     let ground = ground_points();
     assert!(ground.len() > 100_000, "{} ground points", ground.len());
     let (built, held): (Vec<_>, Vec<_>) = ground.iter().enumerate().partition(|(i, _)| i % 2 == 0);

@@ -17,6 +17,9 @@ const DELFT: &str = "delft-3dfier-ahn3-bgt";
 
 #[tokio::test]
 async fn every_delft_footprint_gets_a_valid_lod22_solid_closer_to_its_points_than_roofer() {
+    if !common::have_data(DELFT) {
+        return;
+    }
     let db = TestDb::migrated(28992).await;
     let footprints = data(&format!("{DELFT}/footprints_bgt_pand.gpkg"));
     let laz = [

@@ -793,21 +793,10 @@ pub(crate) mod tests {
         assert_eq!(shell, 6);
     }
 
+    /// cjval (`cargo install cjval`); missing, it fails the test unless skips are
+    /// allowed ([`crate::testing`]).
     fn cjval() -> Option<PathBuf> {
-        let home = std::env::var("HOME").unwrap_or_default();
-        let candidates = [PathBuf::from(home).join(".cargo/bin/cjval")];
-        let found = candidates.into_iter().find(|p| p.exists()).or_else(|| {
-            std::process::Command::new("cjval")
-                .arg("--version")
-                .output()
-                .ok()
-                .filter(|o| o.status.success())
-                .map(|_| PathBuf::from("cjval"))
-        });
-        if found.is_none() && std::env::var("CI").as_deref() == Ok("true") {
-            panic!("cjval not found under CI (cargo install cjval --features build-binary)");
-        }
-        found
+        crate::testing::require_tool("cjval")
     }
 
     /// Runs `cjval --report` on a file (or on stdin) and returns its JSON reports.
@@ -920,25 +909,12 @@ pub(crate) mod tests {
 
     #[test]
     fn delft_footprints_as_prisms_pass_cjval() {
-        let dir = std::env::var("TETTO_DATA")
-            .map(PathBuf::from)
-            .unwrap_or_else(|_| {
-                let beside = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
-                if beside.is_dir() {
-                    beside
-                } else {
-                    PathBuf::from("/work/shared/data")
-                }
-            });
-        let path = dir.join("delft-3dfier-ahn3-bgt/footprints_bgt_pand.geojson");
-        if !path.exists() {
-            assert_ne!(
-                std::env::var("CI").as_deref(),
-                Ok("true"),
-                "missing {path:?}"
-            );
+        let (Some(path), Some(cjval)) = (
+            crate::testing::require_data("delft-3dfier-ahn3-bgt/footprints_bgt_pand.geojson"),
+            cjval(),
+        ) else {
             return;
-        }
+        };
         let opts = crate::io::footprints::ReadOptions {
             ref_field: Some("identificatiebagpnd".into()),
             ..Default::default()
@@ -963,9 +939,6 @@ pub(crate) mod tests {
         let bytes = write_city_json(&buildings);
         let v: Value = serde_json::from_slice(&bytes).unwrap();
         assert_eq!(v["CityObjects"].as_object().unwrap().len(), 160);
-        let Some(cjval) = cjval() else {
-            return;
-        };
         let tmp = tempfile::tempdir().unwrap();
         let out = tmp.path().join("delft.city.json");
         std::fs::write(&out, &bytes).unwrap();

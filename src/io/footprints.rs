@@ -964,25 +964,10 @@ mod tests {
     use super::*;
     use geo::polygon;
 
+    /// A shared data file; missing, it fails the test unless skips are allowed
+    /// ([`crate::testing`]).
     fn data(rel: &str) -> Option<PathBuf> {
-        let dir = std::env::var("TETTO_DATA")
-            .map(PathBuf::from)
-            .unwrap_or_else(|_| {
-                let beside = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
-                if beside.is_dir() {
-                    beside
-                } else {
-                    PathBuf::from("/work/shared/data")
-                }
-            });
-        let p = dir.join(rel);
-        if p.exists() {
-            Some(p)
-        } else if std::env::var("CI").as_deref() == Ok("true") {
-            panic!("test data missing under CI: {}", p.display());
-        } else {
-            None
-        }
+        crate::testing::require_data(rel)
     }
 
     fn bgt_opts() -> ReadOptions {

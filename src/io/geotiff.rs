@@ -987,16 +987,10 @@ mod tests {
         assert!(e.to_string().contains("not a readable TIFF"), "{e}");
     }
 
-    fn gdal_translate() -> Option<&'static str> {
-        let exe = "/usr/bin/gdal_translate";
-        if Path::new(exe).exists() {
-            return Some(exe);
-        }
-        assert!(
-            std::env::var("CI").as_deref() != Ok("true"),
-            "gdal_translate missing under CI=true"
-        );
-        None
+    /// GDAL's gdal_translate; missing, it fails the test unless skips are allowed
+    /// ([`crate::testing`]).
+    fn gdal_translate() -> Option<PathBuf> {
+        crate::testing::require_tool("gdal_translate")
     }
 
     #[test]
@@ -1092,7 +1086,7 @@ mod tests {
         ];
         for (i, args) in cases.iter().enumerate() {
             let dst = dir.path().join(format!("gdal{i}.tif"));
-            let status = Command::new(gdal)
+            let status = Command::new(&gdal)
                 .args(["-q"])
                 .args(args)
                 .arg(&src)

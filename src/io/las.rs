@@ -913,27 +913,10 @@ fn wkt_crs(wkt: &str) -> ParsedCrs {
 mod tests {
     use super::*;
 
-    pub(crate) fn data_dir() -> PathBuf {
-        if let Ok(d) = std::env::var("TETTO_DATA") {
-            return PathBuf::from(d);
-        }
-        let beside = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
-        if beside.is_dir() {
-            return beside;
-        }
-        PathBuf::from("/work/shared/data")
-    }
-
-    /// The data file, or `None` (skip) when the data is absent outside CI.
+    /// A shared data file; missing, it fails the test unless skips are allowed
+    /// ([`crate::testing`]).
     fn data(rel: &str) -> Option<PathBuf> {
-        let p = data_dir().join(rel);
-        if p.exists() {
-            Some(p)
-        } else if std::env::var("CI").as_deref() == Ok("true") {
-            panic!("test data missing under CI: {}", p.display());
-        } else {
-            None
-        }
+        crate::testing::require_data(rel)
     }
 
     fn count_all(src: &mut LasSource) -> Result<(u64, [u64; 256]), LasError> {

@@ -202,6 +202,7 @@ def main():
         share = painted / (image.width() * image.height())
         check(share > 0.05, f"render: only {painted} of {image.width() * image.height()} pixels painted")
         summary["painted_share"] = round(share, 3)
+        summary["visible_area"] = settings.visibleExtent().area()
         m2p = settings.mapToPixel()
         probes = []
         for probe in spec.get("probes", []):

@@ -3,8 +3,9 @@
 //!
 //! The server comes from `TETTO_TEST_ADMIN_URL`, else `scripts/pg.sh` (which uses
 //! `DATABASE_URL`, the local server, or a private cluster, installing PostGIS when it
-//! can). A test that needs PostGIS or `../shared/data` fails when they are missing: it
-//! never skips.
+//! can); without one the tests fail. A test that needs `../shared/data` or a client
+//! tool asks `have_data`, `require_pyqgis` or `tetto::testing` first: missing, the test
+//! fails, or skips and is recorded with `TETTO_ALLOW_SKIP=1` (src/testing.rs).
 #![allow(dead_code)]
 
 pub mod recon_bytes;
@@ -15,6 +16,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::OnceLock;
 
 use tetto::db::DbTarget;
+use tokio_postgres::config::Host;
 
 /// The superuser URL of the test server, found once per test binary.
 pub fn admin_url() -> String {
@@ -128,6 +130,29 @@ pub fn with_dbname(url: &str, dbname: &str) -> String {
     tetto::db::connect::url_with_dbname(url, dbname)
 }
 
+/// `url` (a `postgres://user@host/db` URL without a password) with `password` given for
+/// its user, for the tests that check a password stays out of what tetto writes. Asserts
+/// that the password is really in the result, so that such a test cannot pass on a URL
+/// that never had one.
+pub fn with_password(url: &str, password: &str) -> String {
+    let (scheme, rest) = url
+        .split_once("://")
+        .unwrap_or_else(|| panic!("{url} is not a URL"));
+    let (user, host) = rest
+        .split_once('@')
+        .unwrap_or_else(|| panic!("{url} names no user"));
+    assert!(!user.contains(':'), "{url} has a password already");
+    let with = format!("{scheme}://{user}:{password}@{host}");
+    let (before, after) = (
+        DbTarget::parse(url).expect("parsing the test URL"),
+        DbTarget::parse(&with).expect("parsing the test URL with a password"),
+    );
+    assert_eq!(after.config().get_password(), Some(password.as_bytes()));
+    assert_eq!(after.config().get_user(), before.config().get_user());
+    assert_eq!(after.config().get_dbname(), before.config().get_dbname());
+    with
+}
+
 /// Writes a generated town to a tempdir and imports its footprints and points (no
 /// DTM: the ground comes from the points) into `db`.
 pub fn import_town(db: &TestDb, seed: u64, buildings: usize) -> tempfile::TempDir {
@@ -155,6 +180,26 @@ pub fn import_town(db: &TestDb, seed: u64, buildings: usize) -> tempfile::TempDi
     dir
 }
 
+/// The town of `tetto demo` (its seed and size) imported into a fresh database and
+/// reconstructed by `tetto work`: the tables as a user's GIS finds them.
+pub async fn worked_demo_town() -> (TestDb, tempfile::TempDir) {
+    let db = TestDb::migrated(28992).await;
+    let town = import_town(&db, 1, 120);
+    let out = db.tetto(&["work", "--until-empty"]);
+    assert!(out.status.success(), "{}", output_text(&out));
+    (db, town)
+}
+
+/// The host of a test database as GDAL and QGIS connection strings want it.
+pub fn host_of(db: &TestDb) -> String {
+    match db.target.config().get_hosts().first() {
+        Some(Host::Tcp(h)) => h.clone(),
+        #[cfg(unix)]
+        Some(Host::Unix(p)) => p.display().to_string(),
+        None => "localhost".to_string(),
+    }
+}
+
 /// A `tetto` command with a clean environment for the database variables.
 pub fn tetto_cmd() -> Command {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_tetto"));
@@ -172,24 +217,39 @@ pub fn tetto_cmd() -> Command {
     cmd
 }
 
-/// `../shared/data` (or `TETTO_DATA`); panics when it is missing.
-pub fn data_dir() -> PathBuf {
-    let dir = std::env::var("TETTO_DATA")
-        .map(PathBuf::from)
-        .unwrap_or_else(|_| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data")));
-    assert!(
-        dir.is_dir(),
-        "the shared test data is missing: expected {} (set TETTO_DATA)",
-        dir.display()
-    );
-    dir
+/// Whether the shared data `rel` (a file or a directory of `../shared/data` or
+/// `TETTO_DATA`) is there; missing, it fails the test unless skips are allowed
+/// (`tetto::testing`), when the caller returns. A test asks first, then reads the files
+/// with [`data`].
+pub fn have_data(rel: &str) -> bool {
+    tetto::testing::require_data(rel).is_some()
 }
 
-/// A path inside the shared data directory, which must exist.
+/// A path inside the shared data directory, which must exist (the test asked
+/// [`have_data`] for its directory first).
 pub fn data(rel: &str) -> PathBuf {
-    let p = data_dir().join(rel);
+    let p = tetto::testing::data_dir().join(rel);
     assert!(p.exists(), "missing shared test data {}", p.display());
     p
+}
+
+/// The system Python (where Debian's python3-qgis installs) used for the PyQGIS scripts.
+pub const PYTHON: &str = "/usr/bin/python3";
+
+/// Whether PyQGIS runs headless; missing, it fails the test unless skips are allowed
+/// (`tetto::testing`), when the caller returns.
+pub fn require_pyqgis() -> bool {
+    let runs = Command::new(PYTHON)
+        .args(["-c", "import qgis.core"])
+        .env("QT_QPA_PLATFORM", "offscreen")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    tetto::testing::require(
+        runs.then_some(()),
+        &format!("PyQGIS ({PYTHON} cannot import qgis.core)"),
+        "scripts/deps.sh --test installs it (Debian qgis and python3-qgis)",
+    )
+    .is_some()
 }
 
 /// stdout + stderr of a finished command, for assertion messages.
