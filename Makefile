@@ -16,14 +16,19 @@ demo: deps
 ## Every test: unit tests and integration tests against a real PostGIS, with the
 ## worker's fault injection compiled in (feature test-hooks, src/worker/testhooks.rs).
 ## A plain release binary is built first and kept as tetto-plain, for
-## tests/test_hooks_off.rs (the plain build ignores TETTO_TEST_HOOKS).
+## tests/test_hooks_off.rs (the plain build ignores TETTO_TEST_HOOKS). A test whose
+## tool or shared data is missing fails; with TETTO_ALLOW_SKIP=1 it skips instead, and
+## the skipped tests are listed at the end (scripts/skipped.sh).
 RELEASE_DIR = $(abspath $(or $(CARGO_TARGET_DIR),target))/release
+test: export TETTO_SKIP_LOG := $(CURDIR)/target/tetto-skipped.txt
 test:
 	scripts/deps.sh --test
+	mkdir -p target && rm -f "$$TETTO_SKIP_LOG"
 	$(CARGO) build --release --bin tetto
 	cp "$(RELEASE_DIR)/tetto" "$(RELEASE_DIR)/tetto-plain"
 	TETTO_PLAIN_BIN="$(RELEASE_DIR)/tetto-plain" TETTO_TEST_ADMIN_URL="$$(scripts/pg.sh)" \
-		$(CARGO) test --release --all-targets --features test-hooks
+		$(CARGO) test --release --all-targets --features test-hooks; \
+	    status=$$?; scripts/skipped.sh; exit $$status
 
 ## Figures for the record (not tests): a generated city through import, work and store
 ## in a private PostGIS, then reconstruction quality and speed on a generated town and,
