@@ -10,7 +10,8 @@
 //! footprint, reconstructs single-threaded and prints the LoD counts, validity, the
 //! point-to-model RMSE (every class-6 point inside the footprint to the nearest face,
 //! walls included) and the time per building (the fastest of `RECON_REPEAT` runs,
-//! default 1).
+//! default 1). `RECON_REGULARIZATION=qp` regularizes the planes as one quadratic
+//! program instead of snapping them (`recon::regularize`).
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -26,7 +27,19 @@ use tetto::geom::{
     validate::{quantized, validate},
     FlatGround, LidarPoint,
 };
+use tetto::recon::regularize::Regularization;
 use tetto::recon::{attributes, reconstruct, BuildingInput, Lod, Params};
+
+/// `RECON_REGULARIZATION=snap|qp` (default: the library's).
+fn regularization_from_env() -> Result<Regularization> {
+    match std::env::var("RECON_REGULARIZATION") {
+        Err(_) => Ok(Params::default().plane_regularization),
+        Ok(name) => match Regularization::parse(&name) {
+            Some(r) => Ok(r),
+            None => bail!("RECON_REGULARIZATION={name:?}: expected snap or qp"),
+        },
+    }
+}
 
 fn read_laz(path: &Path) -> Result<Vec<LidarPoint>> {
     use las::Reader;
@@ -139,7 +152,11 @@ fn main() -> Result<()> {
             .map(|(i, p)| GeomWithData::new([p.x, p.y], i))
             .collect(),
     );
-    let params = Params::default();
+    let params = Params {
+        plane_regularization: regularization_from_env()?,
+        ..Params::default()
+    };
+    println!("plane regularization {:?}", params.plane_regularization);
     println!("params {}", &params.hash()[..12]);
     let repeat: usize = std::env::var("RECON_REPEAT")
         .ok()

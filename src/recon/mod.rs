@@ -80,6 +80,7 @@ pub mod plane_split;
 pub mod planes;
 pub mod points;
 pub mod refine;
+pub mod regularize;
 pub mod repair;
 pub mod select;
 pub mod solid;
@@ -171,6 +172,11 @@ pub struct Params {
     pub flat_roof_quantile: f64,
     /// Flat LoD1.3 parts closer than this in height share one height, m.
     pub lod13_step_m: f64,
+    /// Sloped planes regularized one by one (snapping) or jointly (the quadratic
+    /// program of [`regularize`]). Not a job parameter (not serialized): the
+    /// alternative is measured from the examples (`RECON_REGULARIZATION=qp`).
+    #[serde(skip)]
+    pub plane_regularization: regularize::Regularization,
 }
 
 impl Default for Params {
@@ -204,6 +210,7 @@ impl Default for Params {
             open_min_points: 8,
             flat_roof_quantile: 0.7,
             lod13_step_m: 0.5,
+            plane_regularization: regularize::Regularization::Snap,
         }
     }
 }
@@ -377,6 +384,7 @@ impl planes::PlaneConfig {
             merge_angle_deg: params.merge_angle_deg,
             flat_slope_deg: params.flat_slope_deg,
             snap_angle_deg: params.snap_angle_deg,
+            regularization: params.plane_regularization,
         }
     }
 }

@@ -11,6 +11,7 @@
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 
 use super::grid::PointGrid;
+use super::regularize::{self, QpConfig, Regularization, SlopedPlane};
 
 /// Steeper planes are not roofs.
 pub const MAX_ROOF_SLOPE_DEG: f64 = 70.0;
@@ -71,6 +72,8 @@ pub struct PlaneConfig {
     pub flat_slope_deg: f64,
     /// Plane directions within this of a footprint direction snap to it, degrees.
     pub snap_angle_deg: f64,
+    /// Sloped planes one by one, or jointly ([`regularize`]).
+    pub regularization: Regularization,
 }
 
 /// Why stage 2 found no roof plane.
@@ -439,19 +442,46 @@ fn merge_coplanar(pts: &[[f64; 3]], pl: &mut Planes, cfg: &PlaneConfig) {
     pl.planes = kept;
 }
 
-/// Makes near-flat planes horizontal and snaps downhill directions to the footprint's
-/// dominant directions (angles in radians, mod pi/2).
+/// Makes near-flat planes horizontal, then regularizes the sloped ones as
+/// `cfg.regularization` says: jointly ([`regularize::solve`], snapping when the solver
+/// fails) or by snapping each downhill direction to the footprint's dominant
+/// directions (angles in radians, mod pi/2).
 fn regularize(pts: &[[f64; 3]], pl: &mut Planes, cfg: &PlaneConfig, directions: &[f64]) {
-    let snap = cfg.snap_angle_deg.to_radians();
     for p in &mut pl.planes {
-        let inl = &p.inliers;
-        let m = inl.len() as f64;
         if p.slope_deg() < cfg.flat_slope_deg {
-            let z = inl.iter().map(|&i| pts[i][2]).sum::<f64>() / m;
+            let z = p.inliers.iter().map(|&i| pts[i][2]).sum::<f64>() / p.inliers.len() as f64;
             p.g = [0.0, 0.0];
             p.c[2] = z;
-            continue;
         }
+    }
+    let sloped: Vec<usize> = (0..pl.planes.len())
+        .filter(|&k| pl.planes[k].slope_deg() >= cfg.flat_slope_deg)
+        .collect();
+    if cfg.regularization == Regularization::Qp {
+        let input: Vec<SlopedPlane> = sloped
+            .iter()
+            .map(|&k| SlopedPlane {
+                c: pl.planes[k].c,
+                g: pl.planes[k].g,
+                inliers: &pl.planes[k].inliers,
+            })
+            .collect();
+        let qp = QpConfig {
+            snap_angle_deg: cfg.snap_angle_deg,
+            coplanar_m: cfg.epsilon_m / 2.0,
+        };
+        if let Ok(solved) = regularize::solve(pts, &input, directions, &qp) {
+            for (&k, r) in sloped.iter().zip(solved) {
+                pl.planes[k].g = r.g;
+                pl.planes[k].c[2] = r.h;
+            }
+            return;
+        }
+    }
+    let snap = cfg.snap_angle_deg.to_radians();
+    for &k in &sloped {
+        let p = &mut pl.planes[k];
+        let inl = &p.inliers;
         let theta = p.g[1].atan2(p.g[0]);
         if let Some(dir) = super::directions::snap_angle(theta, directions, snap) {
             // z = c + s * (u . (x - cx)): least squares in s with the centroid fixed.
@@ -483,6 +513,7 @@ mod tests {
             merge_angle_deg: 10.0,
             flat_slope_deg: 4.0,
             snap_angle_deg: 10.0,
+            regularization: Regularization::Snap,
         }
     }
 
