@@ -4,10 +4,11 @@
 //!
 //! Each sloped plane is written about its inliers' centroid `c`,
 //! `z = h + g . (x - c)`, with three variables: the gradient `g` and the height `h` at
-//! `c`. The objective is the sum of the squared vertical residuals of every plane's
-//! inliers (per plane a 3 x 3 positive semi-definite block from the normal equations)
-//! plus a weak pull of each plane to its own fit, which keeps the program strictly
-//! convex when a plane's points are nearly collinear. The constraints are linear
+//! `c`. The objective is the sum over the planes of the squared residuals of their
+//! inliers, as the change from each plane's own fit in the metric of its normal
+//! equations (a 3 x 3 positive semi-definite block per plane), plus a weak pull to the
+//! own fit, which keeps the program strictly convex when a plane's points are nearly
+//! collinear. The constraints are linear
 //! equalities, found by tolerance on the planes as detected:
 //!
 //! - **aligned**: a gradient within `snap_angle_deg` of a dominant footprint direction
@@ -179,37 +180,41 @@ pub fn solve(
 }
 
 /// `P` (upper triangle meaningful, dense, block diagonal) and `q` of
-/// `1/2 x'Px + q'x`: twice the residual normal equations plus the pull, over the
-/// total number of inliers so that the program's scale does not grow with the cloud.
+/// `1/2 x'Px + q'x`: per plane `(x - x0)' (H + pull) (x - x0)`, `x0` its own fit and
+/// `H` the normal equations of its vertical residuals scaled to orthogonal ones
+/// (`1 / (1 + |g0|^2)`), all over the total number of inliers so that the program's
+/// scale does not grow with the cloud. Centred on the own fit rather than on the
+/// vertical least-squares fit, a plane without ties keeps its fit exactly: on a
+/// steep plane of a few noisy points the two differ by degrees.
 fn objective(pts: &[[f64; 3]], planes: &[SlopedPlane]) -> (Vec<Vec<f64>>, Vec<f64>) {
     let n = 3 * planes.len();
     let total = planes.iter().map(|p| p.inliers.len()).sum::<usize>().max(1) as f64;
     let mut p_mat = vec![vec![0.0; n]; n];
     let mut q = vec![0.0; n];
     for (k, pl) in planes.iter().enumerate() {
-        // Normal equations of z ~ h + g . t, t = xy - c.xy: m [g h]' = r.
+        // Normal equations of z ~ h + g . t, t = xy - c.xy.
         let mut m = [[0.0; 3]; 3];
-        let mut r = [0.0; 3];
         for &i in pl.inliers {
             let v = [pts[i][0] - pl.c[0], pts[i][1] - pl.c[1], 1.0];
             for a in 0..3 {
                 for b in 0..3 {
                     m[a][b] += v[a] * v[b];
                 }
-                r[a] += v[a] * pts[i][2];
             }
         }
         let count = pl.inliers.len() as f64;
+        let orthogonal = 1.0 / (1.0 + pl.g[0] * pl.g[0] + pl.g[1] * pl.g[1]);
         let own = [pl.g[0], pl.g[1], pl.c[2]];
         for a in 0..3 {
-            m[a][a] += PULL_M2 * count;
-            r[a] += PULL_M2 * count * own[a];
+            for b in 0..3 {
+                let pull = if a == b { PULL_M2 * count } else { 0.0 };
+                p_mat[3 * k + a][3 * k + b] = 2.0 * (orthogonal * m[a][b] + pull) / total;
+            }
         }
         for a in 0..3 {
-            for b in 0..3 {
-                p_mat[3 * k + a][3 * k + b] = 2.0 * m[a][b] / total;
-            }
-            q[3 * k + a] = -2.0 * r[a] / total;
+            q[3 * k + a] = -(0..3)
+                .map(|b| p_mat[3 * k + a][3 * k + b] * own[b])
+                .sum::<f64>();
         }
     }
     (p_mat, q)
@@ -541,38 +546,30 @@ mod tests {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
         let mut pts = Vec::new();
         // Opposite azimuths but slopes of 0.4 and 0.6 (21.8 and 31.0 degrees), and a
-        // footprint direction 30 degrees away from both azimuths.
+        // footprint direction 30 degrees away from both azimuths; the own fits a
+        // degree off the truth.
+        let (lower, upper) = ([0.0, 10.0, 0.0, 5.0], [0.0, 10.0, 5.0, 9.0]);
         let fits = vec![
+            sample(&mut pts, &mut rng, lower, 0.0, [0.0, 0.4], 3.0, 0.02, 1.02),
             sample(
                 &mut pts,
                 &mut rng,
-                [0.0, 10.0, 0.0, 5.0],
-                0.0,
-                [0.0, 0.4],
-                3.0,
-                0.0,
-                1.0,
-            ),
-            sample(
-                &mut pts,
-                &mut rng,
-                [0.0, 10.0, 5.0, 9.0],
+                upper,
                 0.0,
                 [0.0, -0.6],
                 8.0,
-                0.0,
-                1.0,
+                -0.02,
+                0.98,
             ),
         ];
         let out = solve_all(&pts, &fits, &[30f64.to_radians()]);
-        for (k, truth) in [[0.0, 0.4], [0.0, -0.6]].iter().enumerate() {
+        for (k, (c, g0, _)) in fits.iter().enumerate() {
             let g = out[k].g;
             assert!(
-                (g[0] - truth[0]).abs() < 0.01 && (g[1] - truth[1]).abs() < 0.01,
-                "{k}: {g:?}"
+                (g[0] - g0[0]).abs() < 1e-6 && (g[1] - g0[1]).abs() < 1e-6,
+                "{k}: {g:?} {g0:?}"
             );
-            // Free, so not exactly on the axis.
-            assert!(g[0] != 0.0, "{k}: {g:?}");
+            assert!((out[k].h - c[2]).abs() < 1e-6, "{k}: {} {}", out[k].h, c[2]);
         }
     }
 
