@@ -72,7 +72,7 @@ pub struct PlaneConfig {
     pub flat_slope_deg: f64,
     /// Plane directions within this of a footprint direction snap to it, degrees.
     pub snap_angle_deg: f64,
-    /// Sloped planes one by one, or jointly ([`regularize`]).
+    /// Sloped planes one by one, or jointly ([`regularize::solve`]).
     pub regularization: Regularization,
 }
 
