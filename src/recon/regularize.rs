@@ -8,8 +8,8 @@
 //! inliers, as the change from each plane's own fit in the metric of its normal
 //! equations (a 3 x 3 positive semi-definite block per plane), plus a weak pull to the
 //! own fit, which keeps the program strictly convex when a plane's points are nearly
-//! collinear. The constraints are linear
-//! equalities, found by tolerance on the planes as detected:
+//! collinear. The constraints are linear equalities, found by tolerance on the planes
+//! as detected:
 //!
 //! - **aligned**: a gradient within `snap_angle_deg` of a dominant footprint direction
 //!   (or a right angle of it) has no component across that direction;
@@ -28,8 +28,8 @@
 //! so a group of `k` tied planes gives `k - 1` ties; the remaining dependent rows (an
 //! aligned pair that is also symmetric) are dropped by Gram-Schmidt, and the solver
 //! (clarabel, the equalities as its zero cone) sees orthonormal constraint rows. The
-//! interior-point answer meets them to about 1e-9; it is projected onto them exactly,
-//! so symmetric planes come out with bit-for-bit opposite gradients up to rounding.
+//! interior-point answer meets them to about 1e-9; it is then projected onto them, so
+//! that tied gradients agree to rounding (1e-12 in the tests).
 //! Everything is in plane order and single-threaded, so the result is deterministic.
 //!
 //! Not in the program: ridge collinearity across wings and equal eave heights (both
