@@ -16,7 +16,9 @@ demo: deps
 ## Every test: unit tests and integration tests against a real PostGIS, with the
 ## worker's fault injection compiled in (feature test-hooks, src/worker/testhooks.rs).
 ## A plain release binary is built first and kept as tetto-plain, for
-## tests/test_hooks_off.rs (the plain build ignores TETTO_TEST_HOOKS). A test whose
+## tests/test_hooks_off.rs (the plain build ignores TETTO_TEST_HOOKS); an example is
+## built with it so that the dependencies get the features the tests give them (the
+## dev-dependencies') and are compiled once, not twice. A test whose
 ## tool or shared data is missing fails; with TETTO_ALLOW_SKIP=1 it skips instead, and
 ## the skipped tests are listed at the end (scripts/skipped.sh).
 RELEASE_DIR = $(abspath $(or $(CARGO_TARGET_DIR),target))/release
@@ -24,7 +26,7 @@ test: export TETTO_SKIP_LOG := $(CURDIR)/target/tetto-skipped.txt
 test:
 	scripts/deps.sh --test
 	mkdir -p target && rm -f "$$TETTO_SKIP_LOG"
-	$(CARGO) build --release --bin tetto
+	$(CARGO) build --release --bin tetto --example recon_eval
 	cp "$(RELEASE_DIR)/tetto" "$(RELEASE_DIR)/tetto-plain"
 	TETTO_PLAIN_BIN="$(RELEASE_DIR)/tetto-plain" TETTO_TEST_ADMIN_URL="$$(scripts/pg.sh)" \
 		$(CARGO) test --release --all-targets --features test-hooks; \
