@@ -282,7 +282,14 @@ fn main() -> Result<()> {
             rmse,
             b.reference.clone(),
             format!("{} {}", b.kind.as_str(), want),
-            format!("{} lod {} {:?}", got, rec.best.as_str(), rec.lod_reason),
+            format!(
+                "{} lod {} {:?}  surface rmse {:.3} ({} superstructures)",
+                got,
+                rec.best.as_str(),
+                rec.lod_reason,
+                score.surface_rmse,
+                b.details.len()
+            ),
         ));
     }
     let v: Vec<f64> = rmses.iter().map(|r| r.0).collect();
