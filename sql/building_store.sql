@@ -26,6 +26,8 @@
 -- $30 bigint[] footprint_id  $31 bigint[] lease_token $32 integer[] face (index)
 -- $33 text[] kind            $34 bytea[] geom (PolygonZ EWKB)
 -- $35 float8[] area (m2)     $36 float8[] slope (deg) $37 float8[] azimuth (deg)
+-- Buildings again (added with schema V7, after the faces to keep their numbers):
+-- $38 jsonb[] density_params (the density-scaled thresholds used)
 --
 -- Returns: footprint_id bigint, token bigint (the buildings stored, their jobs done)
 WITH input AS (
@@ -35,11 +37,11 @@ WITH input AS (
                 $13::integer[], $14::float8[], $15::float8[], $16::float8[], $17::float8[],
                 $18::float8[], $19::float8[], $20::float8[], $21::integer[], $22::float8[],
                 $23::boolean[], $24::text[], $25::text[], $26::text[], $27::float8[],
-                $28::bigint[], $29::float8[])
+                $28::bigint[], $29::float8[], $38::jsonb[])
          AS u(id, lod, geom, g12, g13, g22, lod_reason, roof_type, roof_planes,
               ground_height, ground_source, base_mode, dtm_filled, h_min, h_50p, h_70p,
               h_max, volume, roof_area, rmse, point_count, point_density, valid, codes,
-              params_hash, tetto_version, elapsed_ms, token, open_area)
+              params_hash, tetto_version, elapsed_ms, token, open_area, density_params)
 ),
 done AS (
     UPDATE tetto.job j
@@ -63,13 +65,13 @@ stored AS (
         roof_type, roof_planes, ground_height, ground_source, base_mode, dtm_filled,
         h_min, h_50p, h_70p, h_max, volume, roof_area, rmse, point_count, point_density,
         valid, val3dity_codes, params_hash, tetto_version, elapsed_ms, lease_token, updated_at,
-        open_area)
+        open_area, density_params)
     SELECT u.id, f.ref, u.lod, ST_GeomFromEWKB(u.geom), ST_GeomFromEWKB(u.g12),
            ST_GeomFromEWKB(u.g13), ST_GeomFromEWKB(u.g22), u.lod_reason, u.roof_type,
            u.roof_planes, u.ground_height, u.ground_source, u.base_mode, u.dtm_filled,
            u.h_min, u.h_50p, u.h_70p, u.h_max, u.volume, u.roof_area, u.rmse,
            u.point_count, u.point_density, u.valid, u.codes::integer[], u.params_hash,
-           u.tetto_version, u.elapsed_ms, u.token, now(), u.open_area
+           u.tetto_version, u.elapsed_ms, u.token, now(), u.open_area, u.density_params
     FROM input u
     JOIN done d ON d.footprint_id = u.id AND d.token = u.token
     JOIN tetto.footprint f ON f.id = u.id
@@ -87,7 +89,7 @@ stored AS (
         val3dity_codes = EXCLUDED.val3dity_codes, params_hash = EXCLUDED.params_hash,
         tetto_version = EXCLUDED.tetto_version, elapsed_ms = EXCLUDED.elapsed_ms,
         lease_token = EXCLUDED.lease_token, updated_at = EXCLUDED.updated_at,
-        open_area = EXCLUDED.open_area
+        open_area = EXCLUDED.open_area, density_params = EXCLUDED.density_params
     RETURNING b.footprint_id
 ),
 faces AS (

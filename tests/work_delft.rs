@@ -12,6 +12,7 @@ use common::{data, output_text, TestDb};
 use tetto::db::export::solid_from_wkb;
 use tetto::geom::wkb::read_multipolygon;
 use tetto::recon::attributes::{distances, rms};
+use tetto::recon::{DensityParams, Params};
 
 const DELFT: &str = "delft-3dfier-ahn3-bgt";
 
@@ -67,7 +68,8 @@ async fn every_delft_footprint_gets_a_valid_lod22_solid_closer_to_its_points_tha
     let client = db.connect().await;
     let rows = client
         .query(
-            "SELECT b.ref, b.lod, b.valid, b.lod_reason, ST_AsBinary(b.geom), ST_AsBinary(f.geom)
+            "SELECT b.ref, b.lod, b.valid, b.lod_reason, ST_AsBinary(b.geom), ST_AsBinary(f.geom),
+                    b.density_params
              FROM tetto.building b JOIN tetto.footprint f ON f.id = b.footprint_id
              ORDER BY b.ref",
             &[],
@@ -81,6 +83,13 @@ async fn every_delft_footprint_gets_a_valid_lod22_solid_closer_to_its_points_tha
         let reason: Option<String> = r.get(3);
         assert!(valid, "{reference}: invalid solid");
         assert_eq!(lod, "2.2", "{reference}: {reason:?}");
+        // The thresholds the worker scaled with this building's density are stored
+        // and are the ones the stage configs give for it.
+        let stored: serde_json::Value = r.get(6);
+        let density = stored["density"].as_f64().expect("density_params.density");
+        let want = serde_json::to_value(DensityParams::new(&Params::default(), density))
+            .expect("serializable");
+        assert_eq!(stored, want, "{reference}: density_params");
         let solid = solid_from_wkb(r.get(4)).expect("the stored solid");
         let (footprint, _) = read_multipolygon(r.get(5)).expect("the stored footprint");
         let inside: Vec<Point3<f64>> = class6

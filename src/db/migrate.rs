@@ -37,6 +37,10 @@ const MIGRATIONS: &[(&str, &str)] = &[
         "V6__job_params",
         include_str!("../../migrations/V6__job_params.sql"),
     ),
+    (
+        "V7__building_density_params",
+        include_str!("../../migrations/V7__building_density_params.sql"),
+    ),
 ];
 
 /// `pg_advisory_lock` key for migrations (any constant shared by all tetto processes).

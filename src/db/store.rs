@@ -53,6 +53,8 @@ pub struct BuildingAttrs {
     pub point_density: Option<f64>,
     /// Footprint area the solid leaves open (yards, passages), m2.
     pub open_area: Option<f64>,
+    /// The density-scaled thresholds the reconstruction used (JSON object).
+    pub density_params: Option<serde_json::Value>,
     /// The solid passed validation.
     pub valid: bool,
     /// val3dity error numbers of the LoD2.2 attempt.
@@ -180,6 +182,8 @@ pub async fn finish(
         let s = SurfaceColumns::new(done, srid);
         let mut params = b.typed().to_vec();
         params.extend(s.typed());
+        // After the faces' $30..$37: added with schema V7.
+        params.push((&b.density_params, Type::JSONB_ARRAY));
         client
             .query_typed(BUILDING_STORE, &params)
             .await
@@ -245,6 +249,7 @@ struct BuildingColumns {
     elapsed_ms: Vec<f64>,
     token: Vec<i64>,
     open_area: Vec<Option<f64>>,
+    density_params: Vec<Option<serde_json::Value>>,
 }
 
 impl BuildingColumns {
@@ -301,6 +306,10 @@ impl BuildingColumns {
             elapsed_ms: items.iter().map(|d| d.elapsed_ms).collect(),
             token: items.iter().map(|d| d.lease.token).collect(),
             open_area: a(&|x| x.open_area),
+            density_params: items
+                .iter()
+                .map(|d| d.model.attrs.density_params.clone())
+                .collect(),
         }
     }
 

@@ -312,9 +312,44 @@ pub struct Attributes {
     pub open_area: f64,
     /// Why cells the selection left open were roofed after all, if they were.
     pub open_roofed_reason: Option<String>,
+    /// The density-scaled thresholds the LoD2.2 attempt used.
+    pub density_params: DensityParams,
     pub timings: Timings,
     /// One per face of the best solid, in face order.
     pub faces: Vec<FaceAttributes>,
+}
+
+/// The thresholds that follow the building's roof evidence density, as this building
+/// used them (MEDUSA scales its parameters with the density): stored with the model
+/// (`tetto.building.density_params`) so that a result can be read against them.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct DensityParams {
+    /// Roof evidence density the thresholds were scaled for, points per m2.
+    pub density: f64,
+    /// Fewest points a roof plane needs: `plane_min_area_m2` times the density, at
+    /// least `plane_min_points`.
+    pub plane_min_points: usize,
+    /// Point spacing the line stage traces step edges at, `1 / sqrt(density)`, m.
+    pub line_spacing_m: f64,
+    /// The selection's cost per metre of boundary between cells of different labels,
+    /// `smoothness` times the density.
+    pub boundary_cost_per_m: f64,
+    /// Largest distance of a point to its plane, m. Not scaled: it follows the noise.
+    pub plane_epsilon_m: f64,
+}
+
+impl DensityParams {
+    /// The stage configs' density-scaled thresholds of `params` at `density`.
+    pub fn new(params: &Params, density: f64) -> Self {
+        let planes = planes::PlaneConfig::from_params(params, density);
+        DensityParams {
+            density,
+            plane_min_points: planes.min_points,
+            line_spacing_m: lines::LineConfig::from_params(params, density).spacing_m,
+            boundary_cost_per_m: SelectConfig::from_params(params, density).lambda,
+            plane_epsilon_m: planes.epsilon_m,
+        }
+    }
 }
 
 /// The result: the best solid and the lower LoDs.
@@ -629,7 +664,16 @@ pub fn reconstruct(input: &BuildingInput, params: &Params) -> Result<Reconstruct
     }
 
     // 8. Attributes of the best solid.
-    let mut rec = finish(&site, &fp_graph, &evidence, solids, report, timings);
+    let density_params = DensityParams::new(params, density);
+    let mut rec = finish(
+        &site,
+        &fp_graph,
+        &evidence,
+        solids,
+        report,
+        density_params,
+        timings,
+    );
     rec.attributes.timings.total = t0.elapsed();
     Ok(rec)
 }
@@ -1197,6 +1241,7 @@ fn finish(
     evidence: &Evidence,
     solids: Solids,
     report: Report,
+    density_params: DensityParams,
     mut timings: Timings,
 ) -> Reconstruction {
     let t = Instant::now();
@@ -1263,6 +1308,7 @@ fn finish(
             0.0
         },
         open_roofed_reason: report.open_roofed_reason,
+        density_params,
         timings,
         faces,
     };

@@ -807,3 +807,18 @@ fn an_unclassified_cloud_finds_the_yard_by_height_above_the_terrain() {
         r.attributes.open_area
     );
 }
+
+#[test]
+fn the_density_scaled_thresholds_follow_the_density_and_are_recorded() {
+    let params = Params::default();
+    let (sparse, dense) = (
+        DensityParams::new(&params, 2.0),
+        DensityParams::new(&params, 16.0),
+    );
+    assert!(dense.plane_min_points > sparse.plane_min_points);
+    assert!((sparse.line_spacing_m - 0.5f64.sqrt()).abs() < 1e-12);
+    assert!((dense.line_spacing_m - 0.25).abs() < 1e-12);
+    assert!((dense.boundary_cost_per_m / sparse.boundary_cost_per_m - 8.0).abs() < 1e-12);
+    assert_eq!(sparse.plane_epsilon_m, dense.plane_epsilon_m);
+    assert!(sparse.plane_min_points >= params.plane_min_points);
+}

@@ -173,6 +173,7 @@ fn model(r: recon::Reconstruction, ground: &BuildingGround, base_mode: BaseMode)
             point_count: Some(a.point_count.min(i32::MAX as usize) as i32),
             point_density: finite(a.density),
             open_area: finite(a.open_area),
+            density_params: serde_json::to_value(a.density_params).ok(),
             valid: a.valid,
             val3dity_codes: a.error_codes.iter().map(|&c| c as i32).collect(),
         },

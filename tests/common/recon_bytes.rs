@@ -79,9 +79,14 @@ pub fn serialize(res: &Result<Reconstruction, ReconError>) -> Vec<u8> {
         a.density,
         a.inlier_fraction,
         a.open_area,
+        a.density_params.density,
+        a.density_params.line_spacing_m,
+        a.density_params.boundary_cost_per_m,
+        a.density_params.plane_epsilon_m,
     ] {
         put_f64(&mut out, v);
     }
+    put_usize(&mut out, a.density_params.plane_min_points);
     put_str(&mut out, a.open_roofed_reason.as_deref().unwrap_or("-"));
     out.push(u8::from(a.valid));
     put_usize(&mut out, a.error_codes.len());
