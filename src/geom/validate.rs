@@ -866,6 +866,13 @@ mod tests {
         assert_eq!(e.len(), 4);
         assert!(e[0].to_string().starts_with("302 face"));
         assert!(e[0].to_string().contains("used once"));
+        // The edge is named by its two end points (cargo mutants: an empty point
+        // format went unnoticed).
+        for err in &e {
+            let text = err.to_string();
+            assert!(text.contains("edge (") && text.contains(")-("), "{text}");
+            assert!(text.contains(".000, "), "{text}");
+        }
     }
 
     #[test]
