@@ -293,19 +293,16 @@ fn directed_edges(graph: &PlanarGraph) -> BTreeSet<(usize, usize)> {
 /// [`STRAIGHT_TOL`] of the segment between its outline neighbours), so that dropping
 /// it leaves the outline where it was; `directed` holds the graph's directed edges.
 fn straight_on_outline(graph: &PlanarGraph, directed: &BTreeSet<(usize, usize)>, v: usize) -> bool {
-    let outline = |&&(p, q): &&(usize, usize)| !directed.contains(&(q, p));
-    let into: Vec<usize> = directed
-        .iter()
-        .filter(outline)
-        .filter(|e| e.1 == v)
-        .map(|e| e.0)
-        .collect();
-    let out: Vec<usize> = directed
-        .iter()
-        .filter(outline)
-        .filter(|e| e.0 == v)
-        .map(|e| e.1)
-        .collect();
+    // The far ends of the outline edges that come into `v` (`end` 1) or leave it (0).
+    let outline_ends = |end: usize| -> Vec<usize> {
+        let pair = |e: &(usize, usize)| [e.0, e.1];
+        directed
+            .iter()
+            .filter(|&&(p, q)| !directed.contains(&(q, p)) && pair(&(p, q))[end] == v)
+            .map(|e| pair(e)[1 - end])
+            .collect()
+    };
+    let (into, out) = (outline_ends(1), outline_ends(0));
     match (into.as_slice(), out.as_slice()) {
         ([p], [n]) => {
             seg_point_dist(graph.verts[v], graph.verts[*p], graph.verts[*n]) < STRAIGHT_TOL
