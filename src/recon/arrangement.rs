@@ -78,10 +78,14 @@ fn split(cell: &Polygon<f64>, line: &Line2, reach: f64) -> (MultiPolygon<f64>, M
     (cell.intersection(&half), cell.difference(&half))
 }
 
-/// Length of `line` inside `cell`, sampled every 0.1 m.
+/// Sampling step of [`length_inside`], m.
+const LENGTH_STEP_M: f64 = 0.1;
+
+/// Length of `line` inside `cell`, sampled every [`LENGTH_STEP_M`] (so good to a step
+/// at each end of each piece).
 fn length_inside(cell: &Polygon<f64>, line: &Line2) -> f64 {
     let len = line.len();
-    let n = ((len / 0.1).ceil() as usize).max(1);
+    let n = ((len / LENGTH_STEP_M).ceil() as usize).max(1);
     let step = len / n as f64;
     let mut inside = 0.0;
     for i in 0..n {
@@ -198,9 +202,11 @@ fn cut(cells: Vec<Polygon<f64>>, line: &Line2, reach: f64, rules: &CutRules) -> 
     let mut next = Vec::with_capacity(cells.len() + 2);
     for cell in cells {
         let inside = length_inside(&cell, line);
+        // Both lengths are sampled: a step at each end of the crossing is within
+        // their error (a 0.7 m crossing of a strip measured 0.7 against a 0.8 chord).
         let crosses = |inside: f64| {
             let chord = chord_inside(&cell, line);
-            chord > 0.0 && inside >= 0.9 * chord
+            chord > 0.0 && inside + 2.0 * LENGTH_STEP_M >= 0.9 * chord
         };
         let short = inside < (0.5 * line.len()).min(0.8);
         if short && !(rules.cross_strips && inside > 0.0 && crosses(inside)) {
@@ -390,5 +396,39 @@ mod tests {
         let stepwise = partition_line_by_line(&fp, &lines, &rules).expect("stepwise partition");
         assert_eq!(plain.cells.len(), 4);
         assert_eq!(plain, stepwise);
+    }
+
+    #[test]
+    fn a_line_crossing_a_thin_strip_cuts_it_though_the_sampled_crossing_is_short() {
+        // A 0.5 m strip along a hip, 11 m long, kinked where lines cut it, and a line
+        // across it (Real-stock building synth-000000, where the strip kept the wrong
+        // plane at one end): the crossing samples 0.70 m against a 0.79 m chord.
+        let strip = Polygon::new(
+            LineString::from(vec![
+                (5.1, 11.0),
+                (3.6, 8.3),
+                (2.4, 6.1),
+                (-0.4, 1.1),
+                (-0.2, 0.4),
+                (2.8, 5.8),
+                (5.3, 10.3),
+            ]),
+            vec![],
+        );
+        let line = Line2 {
+            a: [-1.7315, 4.608],
+            b: [6.6785, 7.0438],
+        };
+        let (inside, chord) = (length_inside(&strip, &line), chord_inside(&strip, &line));
+        assert!(
+            inside < 0.9 * chord,
+            "{inside} {chord}: not the sampling case"
+        );
+        let rules = CutRules {
+            min_cell_area_m2: 0.3,
+            cross_strips: true,
+        };
+        let cells = cut(vec![strip], &line, 100.0, &rules);
+        assert_eq!(cells.len(), 2, "{cells:?}");
     }
 }

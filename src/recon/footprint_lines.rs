@@ -103,6 +103,39 @@ pub fn concave_corner_lines(
     out
 }
 
+/// Moves each step edge of `lines` (not a plane intersection) that runs along an
+/// extension (parallel within about 3 degrees, both ends within `tol` of its
+/// supporting line, overlapping it) onto that extension's supporting line.
+///
+/// A step edge is placed from the points on either side of it, so a few centimetres
+/// off the wall the footprint surveys; cut beside the extension it leaves a strip of
+/// one wing at the other's height (a 6 cm strip along a shed against a gable).
+pub fn snap_onto(lines: &mut [RoofLine], extensions: &[RoofLine], tol: f64) {
+    for l in lines.iter_mut().filter(|l| !l.intersection) {
+        let target = extensions.iter().find(|e| {
+            let (de, dl) = (e.line.dir(), l.line.dir());
+            let parallel = (de[0] * dl[1] - de[1] * dl[0]).abs() <= 0.05;
+            let off =
+                |p: [f64; 2]| ((p[0] - e.line.a[0]) * de[1] - (p[1] - e.line.a[1]) * de[0]).abs();
+            let along = |p: [f64; 2]| (p[0] - e.line.a[0]) * de[0] + (p[1] - e.line.a[1]) * de[1];
+            let (t0, t1) = (along(l.line.a), along(l.line.b));
+            let overlaps = t0.max(t1) > 0.0 && t0.min(t1) < e.line.len();
+            parallel && off(l.line.a) <= tol && off(l.line.b) <= tol && overlaps
+        });
+        if let Some(e) = target {
+            let (o, d) = (e.line.a, e.line.dir());
+            let project = |p: [f64; 2]| {
+                let t = (p[0] - o[0]) * d[0] + (p[1] - o[1]) * d[1];
+                [o[0] + d[0] * t, o[1] + d[1] * t]
+            };
+            l.line = Line2 {
+                a: project(l.line.a),
+                b: project(l.line.b),
+            };
+        }
+    }
+}
+
 /// The ring with the polygon's interior on its left: exteriors counter-clockwise,
 /// holes clockwise; the closing vertex dropped.
 fn interior_on_left(ring: &[[f64; 2]], exterior: bool) -> Vec<[f64; 2]> {
@@ -249,5 +282,40 @@ mod tests {
             concave_corner_lines(&[vec![outer, hole]], &[], &FootprintLineConfig::default());
         assert_eq!(lines.len(), 8, "{lines:?}");
         assert!(lines.iter().all(|l| (l.line.len() - 8.0).abs() < 1e-9));
+    }
+
+    fn step(a: [f64; 2], b: [f64; 2], intersection: bool) -> RoofLine {
+        RoofLine {
+            line: Line2 { a, b },
+            support: 50,
+            intersection,
+        }
+    }
+
+    #[test]
+    fn a_step_edge_beside_a_corner_extension_moves_onto_it_and_others_stay() {
+        // The L's extension x = 4 from (4, 4) down to (4, 0); a step edge found 6 cm
+        // off it and 1 degree rotated, a ridge as close, and a step 0.3 m away.
+        let ext = concave_corner_lines(&l_shape(), &[], &FootprintLineConfig::default());
+        let mut lines = vec![
+            step([3.94, 3.8], [3.98, 0.5], false),
+            step([3.95, 3.8], [3.95, 0.5], true),
+            step([3.7, 3.8], [3.7, 0.5], false),
+        ];
+        snap_onto(&mut lines, &ext, 0.15);
+        let on_x4 = |l: &RoofLine| l.line.a[0] == 4.0 && l.line.b[0] == 4.0;
+        assert!(on_x4(&lines[0]), "{:?}", lines[0]);
+        // its span is kept
+        assert_eq!((lines[0].line.a[1], lines[0].line.b[1]), (3.8, 0.5));
+        assert_eq!(
+            lines[1].line.a,
+            [3.95, 3.8],
+            "a plane intersection is not moved"
+        );
+        assert_eq!(
+            lines[2].line.a,
+            [3.7, 3.8],
+            "a step 0.3 m off is another wall"
+        );
     }
 }

@@ -680,14 +680,18 @@ pub fn reconstruct(input: &BuildingInput, params: &Params) -> Result<Reconstruct
 
 /// `found` with the footprint's concave corners extended inward in front: where
 /// they mark a junction they are exact, and a rotated or short step edge cut before
-/// them would leave wedges too small to cut again.
+/// them would leave wedges too small to cut again. Step edges running along an
+/// extension are moved onto it first ([`footprint_lines::snap_onto`]).
 fn with_corner_lines(
     site: &Site,
     mut found: lines::RoofLines,
     max_lines: usize,
 ) -> lines::RoofLines {
     let cfg = footprint_lines::FootprintLineConfig::default();
-    let corners = footprint_lines::concave_corner_lines(&site.rings(), &found.planes, &cfg);
+    let rings = site.rings();
+    let extensions = footprint_lines::concave_corner_lines(&rings, &[], &cfg);
+    footprint_lines::snap_onto(&mut found.planes, &extensions, 0.5 * cfg.duplicate_m);
+    let corners = footprint_lines::concave_corner_lines(&rings, &found.planes, &cfg);
     let room = max_lines.saturating_sub(found.planes.len());
     found.planes.splice(0..0, corners.into_iter().take(room));
     found
