@@ -10,7 +10,8 @@
 //! draws), takes its DTM as the ground, crops the points per footprint (0.5 m buffer)
 //! and reconstructs single-threaded. Prints the LoD counts, validity, the roof-height
 //! RMSE against the truth roof (0.25 m grid inside the footprint; chimneys, dormers
-//! and roof boxes are not part of the truth), the share of buildings under 0.30 m,
+//! and roof boxes are not part of the truth), the same against the LoD2.2 roof (with
+//! dormers) and against the surface (with every superstructure), the share of buildings under 0.30 m,
 //! roof type accuracy for single-wing buildings, a table per kind, per 3D BAG roof
 //! class and per wing combination (count, median, mean, share under 0.30 m), and the
 //! time per building. Open yards (a footprint that includes open ground) count their
@@ -18,7 +19,9 @@
 //! roof is none) and take their built part as the footprint IoU's truth; their open
 //! area is printed against the reconstruction's. `RECON_REGULARIZATION=qp`
 //! regularizes the planes as one quadratic program instead of snapping them
-//! (`recon::regularize`).
+//! (`recon::regularize`). `RECON_LIST=gable+shed` lists every building of that wing
+//! combination with its RMSE; `RECON_DUMP=synth-000123` prints one building's faces,
+//! wings and worst grid misses.
 
 use std::collections::BTreeMap;
 use std::time::Instant;
@@ -128,6 +131,7 @@ fn main() -> Result<()> {
     let (mut all_right, mut errors) = (0, 0);
     let mut times = Vec::new();
     let mut surface_rmses: Vec<f64> = Vec::new();
+    let mut lod22_rmses: Vec<f64> = Vec::new();
     let mut ious: Vec<f64> = Vec::new();
     let mut scored: Vec<(&SynthBuilding, f64)> = Vec::new();
     for b in &town.buildings {
@@ -253,6 +257,7 @@ fn main() -> Result<()> {
         let rmse = score.rmse;
         scored.push((b, rmse));
         surface_rmses.push(score.surface_rmse);
+        lod22_rmses.push(score.lod22_rmse);
         let got = rec.attributes.roof_type.as_str();
         let want = b.roof_type.as_str();
         if got == want {
@@ -278,15 +283,24 @@ fn main() -> Result<()> {
                 );
             }
         }
+        if std::env::var("RECON_LIST").ok() == Some(b.wing_combination()) {
+            println!(
+                "  {} {}: rmse {rmse:.3}, {} roof planes",
+                b.wing_combination(),
+                b.reference,
+                rec.attributes.roof_planes
+            );
+        }
         rmses.push((
             rmse,
             b.reference.clone(),
             format!("{} {}", b.kind.as_str(), want),
             format!(
-                "{} lod {} {:?}  surface rmse {:.3} ({} superstructures)",
+                "{} lod {} {:?}  LoD2.2 rmse {:.3}, surface rmse {:.3} ({} superstructures)",
                 got,
                 rec.best.as_str(),
                 rec.lod_reason,
+                score.lod22_rmse,
                 score.surface_rmse,
                 b.details.len()
             ),
@@ -322,6 +336,14 @@ fn main() -> Result<()> {
         w.mean,
         w.p90,
         100.0 * w.under
+    );
+    let l = summarize(&lod22_rmses);
+    println!(
+        "LoD2.2 roof (with dormers; chimneys and roof boxes are not LoD2.2) rmse: median {:.4} m  mean {:.4} m  p90 {:.4} m  under 0.30 m {:.1}%",
+        l.median,
+        l.mean,
+        l.p90,
+        100.0 * l.under
     );
     let mixed: Vec<f64> = scored
         .iter()

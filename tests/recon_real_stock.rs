@@ -65,47 +65,49 @@ fn run(density: f64, noise: f64) -> (Summary, Summary) {
 
 #[test]
 fn at_8_pts_per_m2_mixed_wing_buildings_keep_their_own_roofs() {
-    // Published: median 5.9 mm, mean 44 mm, 97.7 % under 0.30 m; mixed wings 96.6 %.
+    // Published: median 5.9 mm, mean 35 mm, 99.0 % under 0.30 m; mixed wings (163)
+    // 98.8 %.
     let (all, mixed) = run(8.0, 0.04);
-    // Measured 2026-12-17 (the figures above); margins 1.1 mm, 5.9 mm, 0.7 points
-    // (2 of 300 buildings) and 1.1 points (2 of 149). A change that moves a figure moves
-    // its limit in the same commit, saying why.
+    // Measured 2026-12-17 (the figures above, on the stock with pitched annexes);
+    // margins 1.1 mm, 5.6 mm, 0.7 points (2 of 300 buildings) and 1.3 points (2 of
+    // 163). A change that moves a figure moves its limit in the same commit, saying why.
     assert!(
         all.median <= 0.007,
         "median {:.4} m (published 0.0059)",
         all.median
     );
     assert!(
-        all.mean <= 0.050,
-        "mean {:.4} m (published 0.0441)",
+        all.mean <= 0.041,
+        "mean {:.4} m (published 0.0354)",
         all.mean
     );
     assert!(
-        all.under >= 0.970,
-        "{:.1}% under 0.30 m (published 97.7)",
+        all.under >= 0.983,
+        "{:.1}% under 0.30 m (published 99.0)",
         100.0 * all.under
     );
-    assert!(mixed.count >= 140, "{} mixed-wing buildings", mixed.count);
+    assert!(mixed.count >= 150, "{} mixed-wing buildings", mixed.count);
     assert!(
-        mixed.under >= 0.955,
-        "mixed {:.1}% (published 96.6)",
+        mixed.under >= 0.975,
+        "mixed {:.1}% (published 98.8)",
         100.0 * mixed.under
     );
 }
 
 #[test]
 fn at_4_and_2_pts_per_m2_every_building_is_valid_and_most_hold() {
-    // Published: 4 pts/m2 97.0 % (mixed 95.3 %), 2 pts/m2 97.7 % (mixed 95.3 %), measured
-    // 2026-12-17; margins 1.0-1.7 points (3-5 of 300) and 1.3 points (2 of 149).
+    // Published: 4 pts/m2 98.7 % (mixed 97.5 %), 2 pts/m2 95.7 % (mixed 92.6 %), measured
+    // 2026-12-17 on the stock with pitched annexes; margins 1.0 point at 2 pts/m2 (3 of
+    // 300) and 1.2 points (2 of 163).
     for density in [4.0, 2.0] {
         let (all, mixed) = run(density, 0.06);
         assert!(
-            all.under >= 0.96,
+            all.under >= 0.947,
             "{density} pts/m2: {:.1}% under 0.30 m",
             100.0 * all.under
         );
         assert!(
-            mixed.under >= 0.94,
+            mixed.under >= 0.914,
             "{density} pts/m2: mixed {:.1}%",
             100.0 * mixed.under
         );

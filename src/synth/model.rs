@@ -296,6 +296,20 @@ impl SynthBuilding {
         )
     }
 
+    /// The LoD2.2 roof at `(x, y)`: [`Self::roof_height`] raised to the top of any
+    /// dormer there. Dormers are roof parts in LoD2.2 (the 3D BAG models those of a
+    /// few m2); chimneys and roof boxes are not. `None` outside the footprint.
+    pub fn lod22_height(&self, x: f64, y: f64) -> Option<f64> {
+        let roof = self.roof_height(x, y)?;
+        Some(
+            self.details
+                .iter()
+                .filter(|d| d.kind == DetailKind::Dormer && d.rect.contains(x, y))
+                .map(|d| d.top_z)
+                .fold(roof, f64::max),
+        )
+    }
+
     /// Whether `(x, y)` lies under a roof (the union of the closed wings; the
     /// footprint less the open part).
     pub fn contains(&self, x: f64, y: f64) -> bool {

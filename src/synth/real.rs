@@ -19,15 +19,18 @@
 //! | flat L or T at one height | 10 % | horizontal | 2 |
 //! | flat block with a lower flat annex | 10 % | multiple horizontal | 2 |
 //! | flat block with a tower and an annex, or two annexes | 8 % | multiple horizontal | 3 |
-//! | one pitched wing (gable 50 %, hip 28 %, shed 14 %, pyramid 8 %) | 14 % | slanted | 1 |
+//! | one pitched wing (gable 50 %, hip 28 %, shed 14 %, pyramid 8 %) | 10 % | slanted | 1 |
 //! | terrace unit (gable; two in three with a rear extension) | 12 % | slanted | 1-2 |
-//! | gable or hip with flat extensions or garages | 7 % | slanted | 2-3 |
-//! | gable or hip with sheds leaning on it | 5 % | slanted | 2-3 |
-//! | pitched wings at an L or T junction | 5 % | slanted | 2 |
+//! | gable or hip with flat extensions or garages | 6 % | slanted | 2-3 |
+//! | gable or hip with sheds leaning on it | 4 % | slanted | 2-3 |
+//! | pitched wings at an L or T junction | 4 % | slanted | 2 |
 //! | an X junction, or an L/T junction with a flat or shed annex, or a flat and a shed annex | 6 % | slanted | 3 |
 //! | flat block with sheds leaning on it | 3 % | slanted | 2-3 |
+//! | gable or hip with a lower pitched wing of its own (a gabled or hipped garage or side wing, its own eave, pitch and ridge direction), a third with a flat annex too | 5 % | slanted | 2-3 |
+//! | flat block with a lower gabled or hipped wing | 2 % | slanted | 2 |
 //!
-//! Multi-wing: 10 + 10 + 8 + 8 (two thirds of the terrace) + 7 + 5 + 5 + 6 + 3 = 62 %.
+//! Multi-wing: 10 + 10 + 8 + 8 (two thirds of the terrace) + 6 + 4 + 4 + 6 + 3 + 5 + 2
+//! = 66 %.
 //! Each group takes the form furthest behind its share (with a jitter of up to two
 //! buildings, so the order is not periodic), so any town of a few dozen buildings
 //! already has the shares within a few buildings.
@@ -74,21 +77,25 @@ enum Form {
     Junction,
     JunctionAnnex,
     FlatSheds,
+    PitchedPair,
+    FlatPitched,
 }
 
 /// Share of the buildings of each form, percent (sums to 100; see the module doc).
-const SHARES: [(Form, f64); 11] = [
+const SHARES: [(Form, f64); 13] = [
     (Form::FlatBox, 20.0),
     (Form::FlatJoined, 10.0),
     (Form::FlatStep, 10.0),
     (Form::FlatLevels, 8.0),
-    (Form::Pitched, 14.0),
+    (Form::Pitched, 10.0),
     (Form::Terrace, 12.0),
-    (Form::PitchedAnnex, 7.0),
-    (Form::LeanTo, 5.0),
-    (Form::Junction, 5.0),
+    (Form::PitchedAnnex, 6.0),
+    (Form::LeanTo, 4.0),
+    (Form::Junction, 4.0),
     (Form::JunctionAnnex, 6.0),
     (Form::FlatSheds, 3.0),
+    (Form::PitchedPair, 5.0),
+    (Form::FlatPitched, 2.0),
 ];
 
 /// Largest jitter added to a form's deficit when picking the next group, buildings.
@@ -125,6 +132,8 @@ pub(super) fn draw_group(
         Form::Junction => vec![junction(rng)],
         Form::JunctionAnnex => vec![junction_annexed(rng)],
         Form::FlatSheds => vec![flat_sheds(rng)],
+        Form::PitchedPair => vec![pitched_pair(rng)],
+        Form::FlatPitched => vec![flat_pitched(rng)],
     };
     mix.drawn[i] += buildings.len();
     mix.total += buildings.len();
@@ -738,6 +747,65 @@ fn flat_sheds(rng: &mut ChaCha8Rng) -> LBuilding {
     let n = if rng.random_bool(0.6) { 1 } else { 2 };
     let mut wings = vec![main];
     annexes(rng, &main, &vec![WingRoof::Shed; n], &SIDES, &mut wings);
+    let mut details = Vec::new();
+    roof_box(rng, &main, 0.4, &mut details);
+    building(BuildingKind::Annexed, wings, details)
+}
+
+/// A gabled, hipped or (one in ten) pyramid wing on `side` of `main`, standing on its
+/// own rectangle with its own eave a step below `main.eave`, its own pitch (25 to 45
+/// degrees) and its ridge along or across the wall: a garage or side wing built
+/// apart from the main roof, as most are.
+fn pitched_annex(rng: &mut ChaCha8Rng, main: &LWing, side: Side) -> LWing {
+    let (l, w) = (main.r.x1 - main.r.x0, main.r.y1 - main.r.y0);
+    let wall = match side {
+        Side::Rear | Side::Front => l,
+        Side::East | Side::West => w,
+    };
+    let depth = dim(rng, 3.5, 8.0);
+    let span = dim(rng, 3.5, wall.max(3.5));
+    let place = any_place(rng);
+    let r = against(rng, &main.r, side, depth, span, place);
+    let (rx, ry) = (r.x1 - r.x0, r.y1 - r.y0);
+    let roof = match rng.random_range(0..10) {
+        0..=4 => WingRoof::Gable,
+        5..=8 => WingRoof::Hip,
+        _ => WingRoof::Pyramid,
+    };
+    // a hip's ridge runs along its longer side; a gable's either way (a gable end
+    // against the wall, or eaves along it)
+    let along_x = match roof {
+        WingRoof::Gable => rng.random_bool(0.5),
+        _ => rx >= ry,
+    };
+    let half = 0.5 * if along_x { ry } else { rx };
+    let eave = below(main.eave, step(rng), ANNEX_MIN_M);
+    let rise = pitch_rise(rng, half, 25.0, 45.0);
+    LWing::new(r, along_x, roof, eave, eave + rise)
+}
+
+/// A gable or hip with a lower pitched wing of its own; a third also have a flat
+/// annex on another side.
+fn pitched_pair(rng: &mut ChaCha8Rng) -> LBuilding {
+    let roof = gable_or_hip(rng, 0.45);
+    let eave = dim(rng, 3.5, 9.0);
+    let main = pitched_main(rng, roof, eave);
+    let chosen = sides(rng, 2, &SIDES);
+    let mut wings = vec![main, pitched_annex(rng, &main, chosen[0])];
+    if rng.random_bool(1.0 / 3.0) {
+        annexes(rng, &main, &[WingRoof::Flat], &chosen[1..], &mut wings);
+    }
+    let mut details = Vec::new();
+    add_details(rng, &main, 0.4, 0.35, 1.0, &mut details);
+    building(BuildingKind::Annexed, wings, details)
+}
+
+/// A flat block with a lower gabled or hipped wing against it.
+fn flat_pitched(rng: &mut ChaCha8Rng) -> LBuilding {
+    let (l, w) = (dim(rng, 10.0, 22.0), dim(rng, 8.0, 14.0));
+    let main = flat(centred(l, w), dim(rng, 6.0, 12.0));
+    let side = sides(rng, 1, &SIDES)[0];
+    let wings = vec![main, pitched_annex(rng, &main, side)];
     let mut details = Vec::new();
     roof_box(rng, &main, 0.4, &mut details);
     building(BuildingKind::Annexed, wings, details)

@@ -35,6 +35,9 @@ pub struct RoofScore {
     pub rmse: f64,
     /// The same against the surface with chimneys, dormers and roof boxes.
     pub surface_rmse: f64,
+    /// The same against the LoD2.2 roof: with dormers, without chimneys and roof
+    /// boxes ([`SynthBuilding::lod22_height`]).
+    pub lod22_rmse: f64,
     /// Share of the samples where the model is off the truth roof by more than
     /// [`WRONG_ROOF_M`].
     pub wrong_share: f64,
@@ -113,11 +116,12 @@ pub fn score_roof(b: &SynthBuilding, s: &Solid, terrain: &dyn Fn(f64, f64) -> f6
         return RoofScore {
             rmse: f64::NAN,
             surface_rmse: f64::NAN,
+            lod22_rmse: f64::NAN,
             wrong_share: f64::NAN,
             samples: 0,
         };
     };
-    let (mut sum, mut sum_s, mut wrong, mut k) = (0.0, 0.0, 0usize, 0usize);
+    let (mut sum, mut sum_s, mut sum_l, mut wrong, mut k) = (0.0, 0.0, 0.0, 0usize, 0usize);
     let mut y = r.min().y + GRID_M / 2.0;
     while y < r.max().y {
         let mut x = r.min().x + GRID_M / 2.0;
@@ -126,14 +130,17 @@ pub fn score_roof(b: &SynthBuilding, s: &Solid, terrain: &dyn Fn(f64, f64) -> f6
             if let Some(truth) = b.roof_height(x, y) {
                 let d = model.map_or(10.0, |m| m - truth);
                 let ds = model.map_or(10.0, |m| m - b.surface_height(x, y).unwrap_or(truth));
+                let dl = model.map_or(10.0, |m| m - b.lod22_height(x, y).unwrap_or(truth));
                 sum += d * d;
                 sum_s += ds * ds;
+                sum_l += dl * dl;
                 wrong += usize::from(d.abs() > WRONG_ROOF_M);
                 k += 1;
             } else if b.is_open(x, y) {
                 let d = model.map_or(0.0, |m| m - terrain(x, y));
                 sum += d * d;
                 sum_s += d * d;
+                sum_l += d * d;
                 wrong += usize::from(d.abs() > WRONG_ROOF_M);
                 k += 1;
             }
@@ -145,6 +152,7 @@ pub fn score_roof(b: &SynthBuilding, s: &Solid, terrain: &dyn Fn(f64, f64) -> f6
     RoofScore {
         rmse: (sum / n).sqrt(),
         surface_rmse: (sum_s / n).sqrt(),
+        lod22_rmse: (sum_l / n).sqrt(),
         wrong_share: wrong as f64 / n,
         samples: k,
     }

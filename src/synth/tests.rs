@@ -499,14 +499,14 @@ fn real_stock_has_the_3d_bag_roof_shares_and_mostly_several_wings() {
         eprintln!(
             "seed {seed}: slanted {slanted:.1}%, horizontal {horizontal:.1}%, multiple {multiple:.1}%, multi-wing {multi:.1}%, mixed {mixed:.1}%"
         );
-        // the module doc's shares: 52 / 30 / 18 % and 62 % with several wings
+        // the module doc's shares: 52 / 30 / 18 % and 66 % with several wings
         assert!((slanted - 52.0).abs() <= 3.0, "slanted {slanted:.1}%");
         assert!(
             (horizontal - 30.0).abs() <= 3.0,
             "horizontal {horizontal:.1}%"
         );
         assert!((multiple - 18.0).abs() <= 3.0, "multiple {multiple:.1}%");
-        assert!((multi - 62.0).abs() <= 4.0, "multi-wing {multi:.1}%");
+        assert!((multi - 66.0).abs() <= 4.0, "multi-wing {multi:.1}%");
         assert!(mixed >= 40.0, "mixed wings {mixed:.1}%");
         let details = |k: DetailKind| share(b, |x| x.details.iter().any(|d| d.kind == k));
         assert!(details(DetailKind::Dormer) >= 5.0);
@@ -534,6 +534,9 @@ fn real_stock_draws_the_mixed_combinations_junctions_and_steps_of_issue_20() {
         "flat+gable",
         "gable+shed",
         "gable+hip",
+        "gable+gable",
+        "flat+hip+hip",
+        "gable+pyramid",
     ] {
         assert!(combos.contains(c), "no {c} in {combos:?}");
     }
