@@ -134,6 +134,7 @@ fn main() -> Result<()> {
     let mut lod22_rmses: Vec<f64> = Vec::new();
     let mut ious: Vec<f64> = Vec::new();
     let mut scored: Vec<(&SynthBuilding, f64)> = Vec::new();
+    let mut scored_lod22: Vec<(&SynthBuilding, f64)> = Vec::new();
     for b in &town.buildings {
         let Some(r) = b.footprint.bounding_rect() else {
             continue;
@@ -256,6 +257,7 @@ fn main() -> Result<()> {
         let score = score_roof(b, s, &|x, y| town.terrain_height(x, y));
         let rmse = score.rmse;
         scored.push((b, rmse));
+        scored_lod22.push((b, score.lod22_rmse));
         surface_rmses.push(score.surface_rmse);
         lod22_rmses.push(score.lod22_rmse);
         let got = rec.attributes.roof_type.as_str();
@@ -379,6 +381,8 @@ fn main() -> Result<()> {
     print_table("class", &classes);
     println!("per wing combination:");
     print_table("wings", &by_combination(scored.iter().copied()));
+    println!("per wing combination, against the LoD2.2 roof (with dormers):");
+    print_table("wings", &by_combination(scored_lod22.iter().copied()));
     rmses.sort_by(|a, b| b.0.total_cmp(&a.0));
     println!("worst ten:");
     for (r, id, truth, got) in rmses.iter().take(10) {

@@ -196,9 +196,15 @@ fn step_lines(
     out
 }
 
-/// Offset of a step edge (along the normal `off_of` measures) from its links: halfway
-/// between the 0.9 quantile of the side with the smaller offsets and the 0.1 quantile
-/// of the other side; the median of the midpoints when the sides do not separate.
+/// Offset of a step edge (along the normal `off_of` measures) from its links: the cut
+/// between the two sides' link ends with the fewest ends on the wrong side, halfway
+/// between the ends next to it; the median of the midpoints when that lies more than
+/// 0.25 m from it (the sides do not separate).
+///
+/// Why not quantiles of each side: the nearest ends close in on the edge as the edge
+/// gets longer (tens of links along a wall), a quantile of each side stays a fraction
+/// of the point spacing inside it, and the 0.9 / 0.1 quantiles left tower edges on a
+/// flat block 0.1 m off at 8 pts/m2.
 fn edge_offset(
     ids: &[usize],
     mids: &[[f64; 2]],
@@ -211,19 +217,34 @@ fn edge_offset(
     let first: Vec<f64> = ids.iter().map(|&k| off_of(&ends[k].0)).collect();
     let second: Vec<f64> = ids.iter().map(|&k| off_of(&ends[k].1)).collect();
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
-    let (mut low, mut high) = if mean(&first) <= mean(&second) {
+    let (low, high) = if mean(&first) <= mean(&second) {
         (first, second)
     } else {
         (second, first)
     };
-    low.sort_by(f64::total_cmp);
-    high.sort_by(f64::total_cmp);
-    let q = |v: &[f64], f: f64| v[((f * (v.len() - 1) as f64).round() as usize).min(v.len() - 1)];
-    let (lo, hi) = (q(&low, 0.9), q(&high, 0.1));
-    if lo <= hi && (0.5 * (lo + hi) - median).abs() <= 0.25 {
-        0.5 * (lo + hi)
-    } else {
-        median
+    let mut tagged: Vec<(f64, bool)> = low
+        .iter()
+        .map(|&o| (o, true))
+        .chain(high.iter().map(|&o| (o, false)))
+        .collect();
+    tagged.sort_by(|a, b| a.0.total_cmp(&b.0).then(b.1.cmp(&a.1)));
+    // Cut before tagged[k]: the low side is tagged[..k].
+    let (mut lows_before, mut highs_before) = (0usize, 0usize);
+    let mut best: Option<(usize, f64)> = None;
+    for k in 1..tagged.len() {
+        if tagged[k - 1].1 {
+            lows_before += 1;
+        } else {
+            highs_before += 1;
+        }
+        let wrong = highs_before + (low.len() - lows_before);
+        if best.is_none_or(|(w, _)| wrong < w) {
+            best = Some((wrong, 0.5 * (tagged[k - 1].0 + tagged[k].0)));
+        }
+    }
+    match best {
+        Some((_, cut)) if (cut - median).abs() <= 0.25 => cut,
+        _ => median,
     }
 }
 
@@ -576,5 +597,23 @@ mod tests {
         let off_of = |m: &[f64; 2]| m[1];
         let o = edge_offset(&ids, &mids, &ends, &off_of);
         assert!((o - 2.85).abs() < 0.02, "{o}");
+    }
+
+    #[test]
+    fn step_edge_offset_sits_between_the_nearest_ends_when_one_side_reaches_far() {
+        // 40 links along a step at y = 0: the low side's ends spread up to 0.9 m out
+        // (long links), the high side's within 6.5 cm. Quantiles of each side (0.9 of
+        // the low, 0.1 of the high) put the edge 5 cm low; the nearest ends do not.
+        let (mut mids, mut ends) = (Vec::new(), Vec::new());
+        for k in 0..40 {
+            let x = 0.25 * k as f64;
+            let low = [x, -0.005 - 0.1 * (k % 10) as f64];
+            let high = [x, 0.005 + 0.02 * (k % 4) as f64];
+            mids.push([x, 0.5 * (low[1] + high[1])]);
+            ends.push((low, high));
+        }
+        let ids: Vec<usize> = (0..mids.len()).collect();
+        let o = edge_offset(&ids, &mids, &ends, &|m: &[f64; 2]| m[1]);
+        assert!(o.abs() < 0.01, "{o}");
     }
 }
