@@ -444,6 +444,11 @@ mod tests {
         assert_ne!(a, b);
         let pid = std::process::id().to_string();
         assert_eq!(a.split(':').nth(1), Some(pid.as_str()));
+        // and the host, so an operator can tell which machine holds a lease (a mutant
+        // that dropped every hostname for "localhost" survived cargo mutants)
+        let host = std::fs::read_to_string("/proc/sys/kernel/hostname")
+            .expect("Linux names its host in /proc/sys/kernel/hostname");
+        assert_eq!(a.split(':').next(), Some(host.trim()));
     }
 
     #[test]
