@@ -759,4 +759,29 @@ mod tests {
             vec![Some(0), None, Some(0)]
         );
     }
+
+    #[test]
+    fn adjacent_cells_share_their_edge_length_once() {
+        // Two unit squares side by side: one shared edge of 1 m, seen from both cells
+        // (cargo mutants: counting it from both sides doubled every boundary cost).
+        let graph = PlanarGraph {
+            verts: vec![
+                [0.0, 0.0],
+                [1.0, 0.0],
+                [2.0, 0.0],
+                [2.0, 1.0],
+                [1.0, 1.0],
+                [0.0, 1.0],
+            ],
+            cells: vec![
+                Cell {
+                    rings: vec![vec![0, 1, 4, 5]],
+                },
+                Cell {
+                    rings: vec![vec![1, 2, 3, 4]],
+                },
+            ],
+        };
+        assert_eq!(cell_adjacency(&graph), vec![(0, 1, 1.0)]);
+    }
 }
