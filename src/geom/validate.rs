@@ -937,6 +937,23 @@ mod tests {
     }
 
     #[test]
+    fn vertices_within_the_snap_tolerance_merge_across_a_grid_cell_boundary() {
+        // The corner at (1, 1, 1) as the roof has it, 0.7 mm from the walls' copy and in
+        // the neighbouring 1 mm grid cell (cargo mutants: looking up the wrong
+        // neighbour cells left the two apart and survived).
+        let mut s = cube();
+        let (roof, wall) = (p(0.9996, 1., 1.), p(1.0003, 1., 1.));
+        for (i, f) in s.faces.iter_mut().enumerate() {
+            for v in &mut f.exterior {
+                if *v == p(1., 1., 1.) {
+                    *v = if i == 1 { roof } else { wall };
+                }
+            }
+        }
+        assert!(validate(&s).is_empty(), "{:?}", validate(&s));
+    }
+
+    #[test]
     fn holes_touching_or_running_the_wrong_way_are_201_and_208() {
         let ground = |hole: Vec<Point3<f64>>| -> Vec<u16> {
             let mut s = cube();
