@@ -25,6 +25,10 @@ pub struct FootprintLineConfig {
     /// An extension this close to a line already offered, and parallel to it, is
     /// that line, m.
     pub duplicate_m: f64,
+    /// A step edge this close to an extension, and parallel to it, is moved onto it
+    /// ([`snap_onto`]), m. Half the duplicate distance: at 0.3 m Delft's p90 went
+    /// 0.311 -> 0.321 m (real footprints and walls disagree by that much).
+    pub snap_m: f64,
 }
 
 impl Default for FootprintLineConfig {
@@ -34,17 +38,17 @@ impl Default for FootprintLineConfig {
             min_edge_m: 1.0,
             min_length_m: 1.0,
             duplicate_m: 0.3,
+            snap_m: 0.15,
         }
     }
 }
 
 /// The inward extensions of the edges at the concave corners of `rings` (local
 /// coordinates; the first ring of each polygon is its exterior, any orientation),
-/// without those that repeat a line of `existing`. Each comes with support 0, so
-/// ranked after every line the points gave.
+/// none repeating another ([`without_repeats`] drops those the points already gave).
+/// Each comes with support 0, so ranked after every line the points gave.
 pub fn concave_corner_lines(
     polygons: &[Vec<Vec<[f64; 2]>>],
-    existing: &[RoofLine],
     cfg: &FootprintLineConfig,
 ) -> Vec<RoofLine> {
     let edges: Vec<([f64; 2], [f64; 2])> = polygons
@@ -88,7 +92,7 @@ pub fn concave_corner_lines(
                         b: [v[0] + dir[0] * t, v[1] + dir[1] * t],
                     };
                     let repeats = |l: &RoofLine| duplicates(&l.line, &line, cfg.duplicate_m);
-                    if existing.iter().chain(out.iter()).any(repeats) {
+                    if out.iter().any(repeats) {
                         continue;
                     }
                     out.push(RoofLine {
@@ -113,19 +117,14 @@ pub fn concave_corner_lines(
 pub fn snap_onto(lines: &mut [RoofLine], extensions: &[RoofLine], tol: f64) {
     for l in lines.iter_mut().filter(|l| !l.intersection) {
         let target = extensions.iter().find(|e| {
-            let (de, dl) = (e.line.dir(), l.line.dir());
-            let parallel = (de[0] * dl[1] - de[1] * dl[0]).abs() <= 0.05;
-            let off =
-                |p: [f64; 2]| ((p[0] - e.line.a[0]) * de[1] - (p[1] - e.line.a[1]) * de[0]).abs();
-            let along = |p: [f64; 2]| (p[0] - e.line.a[0]) * de[0] + (p[1] - e.line.a[1]) * de[1];
-            let (t0, t1) = (along(l.line.a), along(l.line.b));
-            let overlaps = t0.max(t1) > 0.0 && t0.min(t1) < e.line.len();
-            parallel && off(l.line.a) <= tol && off(l.line.b) <= tol && overlaps
+            let ((off_a, t_a), (off_b, t_b)) = (frame(&e.line, l.line.a), frame(&e.line, l.line.b));
+            let overlaps = t_a.max(t_b) > 0.0 && t_a.min(t_b) < e.line.len();
+            parallel(&e.line, &l.line) && off_a <= tol && off_b <= tol && overlaps
         });
         if let Some(e) = target {
             let (o, d) = (e.line.a, e.line.dir());
             let project = |p: [f64; 2]| {
-                let t = (p[0] - o[0]) * d[0] + (p[1] - o[1]) * d[1];
+                let t = frame(&e.line, p).1;
                 [o[0] + d[0] * t, o[1] + d[1] * t]
             };
             l.line = Line2 {
@@ -134,6 +133,29 @@ pub fn snap_onto(lines: &mut [RoofLine], extensions: &[RoofLine], tol: f64) {
             };
         }
     }
+}
+
+/// `lines` without those that repeat a line of `existing` (parallel, within `tol` of
+/// it and covered by it over 90 %).
+pub fn without_repeats(lines: Vec<RoofLine>, existing: &[RoofLine], tol: f64) -> Vec<RoofLine> {
+    lines
+        .into_iter()
+        .filter(|e| !existing.iter().any(|l| duplicates(&l.line, &e.line, tol)))
+        .collect()
+}
+
+/// `p` in the frame of `l`: its distance from `l`'s supporting line and its position
+/// along it from `l.a`, m.
+fn frame(l: &Line2, p: [f64; 2]) -> (f64, f64) {
+    let d = l.dir();
+    let (dx, dy) = (p[0] - l.a[0], p[1] - l.a[1]);
+    ((dx * d[1] - dy * d[0]).abs(), dx * d[0] + dy * d[1])
+}
+
+/// Whether `a` and `b` are parallel within about 3 degrees.
+fn parallel(a: &Line2, b: &Line2) -> bool {
+    let (da, db) = (a.dir(), b.dir());
+    (da[0] * db[1] - da[1] * db[0]).abs() <= 0.05
 }
 
 /// The ring with the polygon's interior on its left: exteriors counter-clockwise,
@@ -190,16 +212,11 @@ fn first_hit(o: [f64; 2], d: [f64; 2], edges: &[([f64; 2], [f64; 2])]) -> Option
 /// Whether `a` repeats `b`: parallel (within about 3 degrees), `b`'s ends within
 /// `tol` of `a`'s supporting line, and `a` covering at least 90 % of `b`.
 fn duplicates(a: &Line2, b: &Line2, tol: f64) -> bool {
-    let (da, db) = (a.dir(), b.dir());
-    if (da[0] * db[1] - da[1] * db[0]).abs() > 0.05 {
+    let ((off_a, t_a), (off_b, t_b)) = (frame(a, b.a), frame(a, b.b));
+    if !parallel(a, b) || off_a > tol || off_b > tol {
         return false;
     }
-    let off = |p: [f64; 2]| ((p[0] - a.a[0]) * da[1] - (p[1] - a.a[1]) * da[0]).abs();
-    if off(b.a) > tol || off(b.b) > tol {
-        return false;
-    }
-    let along = |p: [f64; 2]| (p[0] - a.a[0]) * da[0] + (p[1] - a.a[1]) * da[1];
-    let (lo, hi) = (along(b.a).min(along(b.b)), along(b.a).max(along(b.b)));
+    let (lo, hi) = (t_a.min(t_b), t_a.max(t_b));
     let covered = hi.min(a.len()) - lo.max(0.0);
     covered >= 0.9 * (hi - lo)
 }
@@ -222,7 +239,7 @@ mod tests {
 
     #[test]
     fn the_concave_corner_of_an_l_extends_both_edges_to_the_far_side() {
-        let lines = concave_corner_lines(&l_shape(), &[], &FootprintLineConfig::default());
+        let lines = concave_corner_lines(&l_shape(), &FootprintLineConfig::default());
         assert_eq!(lines.len(), 2, "{lines:?}");
         let ends: Vec<[f64; 2]> = lines.iter().map(|l| l.line.b).collect();
         assert!(ends
@@ -241,11 +258,11 @@ mod tests {
         let mut cw = l_shape();
         cw[0][0].reverse();
         assert_eq!(
-            concave_corner_lines(&cw, &[], &FootprintLineConfig::default()).len(),
+            concave_corner_lines(&cw, &FootprintLineConfig::default()).len(),
             2
         );
         let rect = vec![vec![vec![[0.0, 0.0], [5.0, 0.0], [5.0, 3.0], [0.0, 3.0]]]];
-        assert!(concave_corner_lines(&rect, &[], &FootprintLineConfig::default()).is_empty());
+        assert!(concave_corner_lines(&rect, &FootprintLineConfig::default()).is_empty());
     }
 
     #[test]
@@ -258,7 +275,11 @@ mod tests {
             support: 40,
             intersection: false,
         }];
-        let lines = concave_corner_lines(&l_shape(), &existing, &FootprintLineConfig::default());
+        let lines = without_repeats(
+            concave_corner_lines(&l_shape(), &FootprintLineConfig::default()),
+            &existing,
+            0.3,
+        );
         assert_eq!(lines.len(), 1, "{lines:?}");
         assert!((lines[0].line.b[1] - 4.0).abs() < 1e-9);
         // A line covering only part of the extension does not stand for it.
@@ -269,7 +290,11 @@ mod tests {
             },
             ..existing[0]
         }];
-        let lines = concave_corner_lines(&l_shape(), &short, &FootprintLineConfig::default());
+        let lines = without_repeats(
+            concave_corner_lines(&l_shape(), &FootprintLineConfig::default()),
+            &short,
+            0.3,
+        );
         assert_eq!(lines.len(), 2, "{lines:?}");
     }
 
@@ -278,8 +303,7 @@ mod tests {
         // A square courtyard: its corners are concave for the building around it.
         let outer = vec![[0.0, 0.0], [20.0, 0.0], [20.0, 20.0], [0.0, 20.0]];
         let hole = vec![[8.0, 8.0], [12.0, 8.0], [12.0, 12.0], [8.0, 12.0]];
-        let lines =
-            concave_corner_lines(&[vec![outer, hole]], &[], &FootprintLineConfig::default());
+        let lines = concave_corner_lines(&[vec![outer, hole]], &FootprintLineConfig::default());
         assert_eq!(lines.len(), 8, "{lines:?}");
         assert!(lines.iter().all(|l| (l.line.len() - 8.0).abs() < 1e-9));
     }
@@ -296,7 +320,7 @@ mod tests {
     fn a_step_edge_beside_a_corner_extension_moves_onto_it_and_others_stay() {
         // The L's extension x = 4 from (4, 4) down to (4, 0); a step edge found 6 cm
         // off it and 1 degree rotated, a ridge as close, and a step 0.3 m away.
-        let ext = concave_corner_lines(&l_shape(), &[], &FootprintLineConfig::default());
+        let ext = concave_corner_lines(&l_shape(), &FootprintLineConfig::default());
         let mut lines = vec![
             step([3.94, 3.8], [3.98, 0.5], false),
             step([3.95, 3.8], [3.95, 0.5], true),

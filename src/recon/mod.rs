@@ -688,10 +688,9 @@ fn with_corner_lines(
     max_lines: usize,
 ) -> lines::RoofLines {
     let cfg = footprint_lines::FootprintLineConfig::default();
-    let rings = site.rings();
-    let extensions = footprint_lines::concave_corner_lines(&rings, &[], &cfg);
-    footprint_lines::snap_onto(&mut found.planes, &extensions, 0.5 * cfg.duplicate_m);
-    let corners = footprint_lines::concave_corner_lines(&rings, &found.planes, &cfg);
+    let extensions = footprint_lines::concave_corner_lines(&site.rings(), &cfg);
+    footprint_lines::snap_onto(&mut found.planes, &extensions, cfg.snap_m);
+    let corners = footprint_lines::without_repeats(extensions, &found.planes, cfg.duplicate_m);
     let room = max_lines.saturating_sub(found.planes.len());
     found.planes.splice(0..0, corners.into_iter().take(room));
     found
