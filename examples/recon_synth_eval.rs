@@ -131,10 +131,10 @@ fn main() -> Result<()> {
     let (mut all_right, mut errors) = (0, 0);
     let mut times = Vec::new();
     let mut surface_rmses: Vec<f64> = Vec::new();
-    let mut lod22_rmses: Vec<f64> = Vec::new();
     let mut ious: Vec<f64> = Vec::new();
     let mut scored: Vec<(&SynthBuilding, f64)> = Vec::new();
     let mut scored_lod22: Vec<(&SynthBuilding, f64)> = Vec::new();
+    let list = std::env::var("RECON_LIST").ok();
     for b in &town.buildings {
         let Some(r) = b.footprint.bounding_rect() else {
             continue;
@@ -259,7 +259,6 @@ fn main() -> Result<()> {
         scored.push((b, rmse));
         scored_lod22.push((b, score.lod22_rmse));
         surface_rmses.push(score.surface_rmse);
-        lod22_rmses.push(score.lod22_rmse);
         let got = rec.attributes.roof_type.as_str();
         let want = b.roof_type.as_str();
         if got == want {
@@ -285,7 +284,7 @@ fn main() -> Result<()> {
                 );
             }
         }
-        if std::env::var("RECON_LIST").ok() == Some(b.wing_combination()) {
+        if list.as_deref() == Some(b.wing_combination().as_str()) {
             println!(
                 "  {} {}: rmse {rmse:.3}, {} roof planes",
                 b.wing_combination(),
@@ -339,6 +338,7 @@ fn main() -> Result<()> {
         w.p90,
         100.0 * w.under
     );
+    let lod22_rmses: Vec<f64> = scored_lod22.iter().map(|s| s.1).collect();
     let l = summarize(&lod22_rmses);
     println!(
         "LoD2.2 roof (with dormers; chimneys and roof boxes are not LoD2.2) rmse: median {:.4} m  mean {:.4} m  p90 {:.4} m  under 0.30 m {:.1}%",

@@ -559,11 +559,9 @@ mod tests {
     use super::*;
     use crate::recon::arrangement::Cell;
 
-    #[test]
-    fn a_plane_under_the_ground_is_not_chosen_where_another_fits() {
-        // Two unit squares side by side; all points at 5 m; plane 0 fits them exactly
-        // but passes under the ground on the right cell, plane 1 is 0.1 m higher.
-        let graph = PlanarGraph {
+    /// Two unit squares side by side, sharing the edge x = 1.
+    fn two_unit_squares() -> PlanarGraph {
+        PlanarGraph {
             verts: vec![
                 [0.0, 0.0],
                 [1.0, 0.0],
@@ -580,7 +578,14 @@ mod tests {
                     rings: vec![vec![1, 2, 3, 4]],
                 },
             ],
-        };
+        }
+    }
+
+    #[test]
+    fn a_plane_under_the_ground_is_not_chosen_where_another_fits() {
+        // Two unit squares side by side; all points at 5 m; plane 0 fits them exactly
+        // but passes under the ground on the right cell, plane 1 is 0.1 m higher.
+        let graph = two_unit_squares();
         let pts: Vec<[f64; 3]> = (0..20).map(|i| [0.05 + 0.1 * i as f64, 0.5, 5.0]).collect();
         let cells_pts = points_per_cell(&graph, &pts);
         let planes = [RoofPlane::flat(5.0), RoofPlane::flat(5.1)];
@@ -764,24 +769,7 @@ mod tests {
     fn adjacent_cells_share_their_edge_length_once() {
         // Two unit squares side by side: one shared edge of 1 m, seen from both cells
         // (cargo mutants: counting it from both sides doubled every boundary cost).
-        let graph = PlanarGraph {
-            verts: vec![
-                [0.0, 0.0],
-                [1.0, 0.0],
-                [2.0, 0.0],
-                [2.0, 1.0],
-                [1.0, 1.0],
-                [0.0, 1.0],
-            ],
-            cells: vec![
-                Cell {
-                    rings: vec![vec![0, 1, 4, 5]],
-                },
-                Cell {
-                    rings: vec![vec![1, 2, 3, 4]],
-                },
-            ],
-        };
+        let graph = two_unit_squares();
         assert_eq!(cell_adjacency(&graph), vec![(0, 1, 1.0)]);
     }
 }
