@@ -10,8 +10,11 @@
 //! footprint, reconstructs single-threaded and prints the LoD counts, validity, the
 //! point-to-model RMSE (every class-6 point inside the footprint to the nearest face,
 //! walls included) and the time per building (the fastest of `RECON_REPEAT` runs,
-//! default 1). `RECON_REGULARIZATION=qp` regularizes the planes as one quadratic
+//! default 1). `RECON_PARAMS` overrides parameters (`examples/common`);
+//! `RECON_REGULARIZATION=qp` regularizes the planes as one quadratic
 //! program instead of snapping them (`recon::regularize`).
+
+mod common;
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -27,19 +30,13 @@ use tetto::geom::{
     validate::{quantized, validate},
     FlatGround, LidarPoint,
 };
-use tetto::recon::regularize::Regularization;
-use tetto::recon::{attributes, reconstruct, BuildingInput, Lod, Params};
+use tetto::recon::{attributes, reconstruct, BuildingInput, Lod};
 
-/// `RECON_REGULARIZATION=snap|qp` (default: the library's).
-fn regularization_from_env() -> Result<Regularization> {
-    match std::env::var("RECON_REGULARIZATION") {
-        Err(_) => Ok(Params::default().plane_regularization),
-        Ok(name) => match Regularization::parse(&name) {
-            Some(r) => Ok(r),
-            None => bail!("RECON_REGULARIZATION={name:?}: expected snap or qp"),
-        },
-    }
-}
+/// Upper ends of the point-to-model distance bands reported, m.
+const BANDS_M: [f64; 4] = [0.1, 0.3, 1.0, 3.0];
+/// Points closer than this to the footprint's edge are edge points (walls, eaves, a
+/// neighbour's overhang), m.
+const EDGE_M: f64 = 0.5;
 
 fn read_laz(path: &Path) -> Result<Vec<LidarPoint>> {
     use las::Reader;
@@ -89,16 +86,51 @@ fn polygon(v: &serde_json::Value) -> Option<Polygon<f64>> {
     Some(Polygon::new(rings.next()?, rings.collect()))
 }
 
+/// The files of a data set directory: the Delft test area (`ahn3/*.laz`,
+/// `footprints_bgt_pand.geojson`) or the Amsterdam-West tiles (`ahn/*.laz`,
+/// `footprints_bag.geojson`; most of its buildings are cut by a tile edge, so its
+/// figures compare runs rather than stand alone).
+struct DataSet {
+    laz: Vec<PathBuf>,
+    footprints: PathBuf,
+}
+
+impl DataSet {
+    fn find(dir: &Path) -> Result<DataSet> {
+        for (points, footprints) in [
+            ("ahn3", "footprints_bgt_pand.geojson"),
+            ("ahn", "footprints_bag.geojson"),
+        ] {
+            let Ok(entries) = std::fs::read_dir(dir.join(points)) else {
+                continue;
+            };
+            let mut laz: Vec<PathBuf> = entries
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.extension().is_some_and(|x| x.eq_ignore_ascii_case("laz")))
+                .collect();
+            laz.sort();
+            return Ok(DataSet {
+                laz,
+                footprints: dir.join(footprints),
+            });
+        }
+        bail!(
+            "{}: neither ahn3/ (Delft) nor ahn/ (Amsterdam-West) with LAZ files",
+            dir.display()
+        )
+    }
+}
+
 fn read_footprints(path: &Path) -> Result<Vec<(String, MultiPolygon<f64>)>> {
     let text =
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     let json: serde_json::Value = serde_json::from_str(&text).context("parsing footprints")?;
     let mut out = Vec::new();
     for f in json["features"].as_array().context("no features")? {
+        // Amsterdam's footprints carry no id: they are numbered in file order.
         let id = f["properties"]["identificatiebagpnd"]
             .as_str()
-            .unwrap_or("?")
-            .to_string();
+            .map_or_else(|| format!("footprint-{}", out.len()), str::to_string);
         let g = &f["geometry"];
         let mp = match g["type"].as_str() {
             Some("Polygon") => polygon(&g["coordinates"]).map(|p| MultiPolygon(vec![p])),
@@ -137,9 +169,12 @@ fn main() -> Result<()> {
             .unwrap_or_else(|| "/work/shared/data/delft-3dfier-ahn3-bgt".into()),
     );
     let t = Instant::now();
-    let mut pts = read_laz(&dir.join("ahn3/ahn3_cropped_1.laz"))?;
-    pts.extend(read_laz(&dir.join("ahn3/ahn3_cropped_2.laz"))?);
-    let fps = read_footprints(&dir.join("footprints_bgt_pand.geojson"))?;
+    let data = DataSet::find(&dir)?;
+    let mut pts = Vec::new();
+    for laz in &data.laz {
+        pts.extend(read_laz(laz)?);
+    }
+    let fps = read_footprints(&data.footprints)?;
     println!(
         "read {} points, {} footprints in {:.1} s",
         pts.len(),
@@ -152,10 +187,7 @@ fn main() -> Result<()> {
             .map(|(i, p)| GeomWithData::new([p.x, p.y], i))
             .collect(),
     );
-    let params = Params {
-        plane_regularization: regularization_from_env()?,
-        ..Params::default()
-    };
+    let params = common::recon_params_from_env()?;
     println!("plane regularization {:?}", params.plane_regularization);
     println!("params {}", &params.hash()[..12]);
     let repeat: usize = std::env::var("RECON_REPEAT")
@@ -176,6 +208,10 @@ fn main() -> Result<()> {
     let mut open: Vec<String> = Vec::new();
     let mut ground_inside: Vec<(usize, String, f64)> = Vec::new();
     let mut stages: Vec<[f64; 9]> = Vec::new();
+    // (points, summed squared distance) per distance band.
+    let mut bands = [(0usize, 0.0f64); BANDS_M.len() + 1];
+    // Summed squares of the points beyond 0.3 m: [inside, within EDGE_M of the edge].
+    let mut far_squares = [0.0f64; 2];
     for (id, fp) in &fps {
         let Some(r) = fp.bounding_rect() else {
             continue;
@@ -333,6 +369,21 @@ fn main() -> Result<()> {
                     .collect();
                 if !b6.is_empty() {
                     let d = attributes::distances(s, &b6);
+                    let rings: Vec<&LineString> =
+                        fp.0.iter()
+                            .flat_map(|p| std::iter::once(p.exterior()).chain(p.interiors()))
+                            .collect();
+                    for (&x, p) in d.iter().zip(&b6) {
+                        let band = BANDS_M.iter().take_while(|&&b| x > b).count();
+                        bands[band].0 += 1;
+                        bands[band].1 += x * x;
+                        if x > BANDS_M[1] {
+                            let q = Point::new(p.x, p.y);
+                            let near_edge =
+                                rings.iter().any(|r| Euclidean.distance(&q, *r) < EDGE_M);
+                            far_squares[usize::from(near_edge)] += x * x;
+                        }
+                    }
                     let a = &rec.attributes;
                     let info = format!(
                         "planes {}/{} lines {} cells {} inliers {:.2} type {} area {:.0}",
@@ -388,6 +439,35 @@ fn main() -> Result<()> {
     for o in &open {
         println!("  open {o}");
     }
+    let (n_all, ss_all) = bands
+        .iter()
+        .fold((0, 0.0), |(n, ss), b| (n + b.0, ss + b.1));
+    let mut lo = 0.0;
+    let shares: Vec<String> = bands
+        .iter()
+        .enumerate()
+        .map(|(i, &(n, ss))| {
+            let band = match BANDS_M.get(i) {
+                Some(&hi) => format!("{lo}-{hi} m"),
+                None => format!("> {lo} m"),
+            };
+            lo = BANDS_M.get(i).copied().unwrap_or(lo);
+            format!(
+                "{band} {:.1} % of points, {:.1} % of the squares",
+                100.0 * n as f64 / n_all.max(1) as f64,
+                100.0 * ss / ss_all.max(f64::MIN_POSITIVE)
+            )
+        })
+        .collect();
+    println!(
+        "distance bands (all buildings' points): {}",
+        shares.join("; ")
+    );
+    println!(
+        "points beyond {} m: {:.1} % of their squares within {EDGE_M} m of the footprint edge",
+        BANDS_M[1],
+        100.0 * far_squares[1] / (far_squares[0] + far_squares[1]).max(f64::MIN_POSITIVE)
+    );
     let v: Vec<f64> = rmses.iter().map(|r| r.0).collect();
     println!(
         "rmse (class 6 in footprint -> nearest face), {} buildings: median {:.3} m  p90 {:.3} m  mean {:.3} m",

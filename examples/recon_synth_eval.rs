@@ -17,11 +17,14 @@
 //! time per building. Open yards (a footprint that includes open ground) count their
 //! yard in the RMSE with the terrain as the truth (a roof over it is an error, no
 //! roof is none) and take their built part as the footprint IoU's truth; their open
-//! area is printed against the reconstruction's. `RECON_REGULARIZATION=qp`
+//! area is printed against the reconstruction's. `RECON_PARAMS` overrides parameters
+//! (`examples/common`); `RECON_REGULARIZATION=qp`
 //! regularizes the planes as one quadratic program instead of snapping them
 //! (`recon::regularize`). `RECON_LIST=gable+shed` lists every building of that wing
 //! combination with its RMSE; `RECON_DUMP=synth-000123` prints one building's faces,
 //! wings and worst grid misses.
+
+mod common;
 
 use std::collections::BTreeMap;
 use std::time::Instant;
@@ -32,8 +35,7 @@ use tetto::geom::{
     validate::{quantized, validate},
     SurfaceKind,
 };
-use tetto::recon::regularize::Regularization;
-use tetto::recon::{reconstruct, BuildingInput, Lod, Params};
+use tetto::recon::{reconstruct, BuildingInput, Lod};
 use tetto::synth::score::{
     by_combination, by_label, footprint_iou, model_roof_height, quantile, score_roof, summarize,
     Summary, TownPoints,
@@ -42,17 +44,6 @@ use tetto::synth::{generate_town, Stock, SynthBuilding, TownParams};
 use tetto::terrain::DtmMosaic;
 
 /// The positional arguments and the stock (`--stock NAME`, anywhere).
-/// `RECON_REGULARIZATION=snap|qp` (default: the library's).
-fn regularization_from_env() -> Result<Regularization> {
-    match std::env::var("RECON_REGULARIZATION") {
-        Err(_) => Ok(Params::default().plane_regularization),
-        Ok(name) => match Regularization::parse(&name) {
-            Some(r) => Ok(r),
-            None => bail!("RECON_REGULARIZATION={name:?}: expected snap or qp"),
-        },
-    }
-}
-
 fn parse_args() -> Result<(Vec<String>, Stock)> {
     let mut positional = Vec::new();
     let mut stock = Stock::Real;
@@ -118,10 +109,7 @@ fn main() -> Result<()> {
     });
     let ground = DtmMosaic::new(vec![town.dtm.clone()])?;
     let town_points = TownPoints::new(&town);
-    let params = Params {
-        plane_regularization: regularization_from_env()?,
-        ..Params::default()
-    };
+    let params = common::recon_params_from_env()?;
     println!("plane regularization {:?}", params.plane_regularization);
     let mut counts = [0usize; 3];
     let mut invalid = 0;
