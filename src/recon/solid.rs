@@ -584,6 +584,12 @@ pub(crate) fn trace_rings(edges: &[(usize, usize)], verts: &[[f64; 2]]) -> Vec<V
     rings
 }
 
+/// Whether `ring` passes through one of its vertices more than once.
+fn visits_a_vertex_twice(ring: &[usize]) -> bool {
+    let mut seen = BTreeSet::new();
+    !ring.iter().all(|v| seen.insert(*v))
+}
+
 /// Groups traced rings into polygons: each counter-clockwise ring with the clockwise
 /// rings inside it.
 fn group_rings(rings: Vec<Vec<usize>>, verts: &[[f64; 2]]) -> Vec<(Vec<usize>, Vec<Vec<usize>>)> {
@@ -932,19 +938,36 @@ impl<'a> Extrusion<'a> {
                 comp_edges.entry(r).or_default().push((u, v));
             }
         }
+        let lifted = |r: &[usize], cell: usize| -> Vec<Point3<f64>> {
+            let mut out: Vec<Point3<f64>> = r.iter().map(|&v| self.lift(v, cell)).collect();
+            dedup_ring(&mut out);
+            out
+        };
         let mut faces = Vec::new();
-        for (&cell, edges) in &comp_edges {
+        for (&root, edges) in &comp_edges {
             let rings = trace_rings(edges, &self.graph.verts);
+            if rings.iter().any(|r| visits_a_vertex_twice(r)) {
+                // The group touches itself at a vertex (a pinch: two of its cells meet
+                // there with another label between them), and a ring through the
+                // pinch twice is not a valid polygon. Its cells become faces of their
+                // own: coplanar neighbours, each a simple ring.
+                for c in (0..self.graph.cells.len()).filter(|&c| find(&mut comp, c) == root) {
+                    let rings = &self.graph.cells[c].rings;
+                    if let Some((outer, holes)) = rings.split_first() {
+                        faces.push(Face {
+                            kind: SurfaceKind::Roof,
+                            exterior: lifted(outer, c),
+                            interiors: holes.iter().map(|h| lifted(h, c)).collect(),
+                        });
+                    }
+                }
+                continue;
+            }
             for (outer, holes) in group_rings(rings, &self.graph.verts) {
-                let lifted = |r: &[usize]| -> Vec<Point3<f64>> {
-                    let mut out: Vec<Point3<f64>> = r.iter().map(|&v| self.lift(v, cell)).collect();
-                    dedup_ring(&mut out);
-                    out
-                };
                 faces.push(Face {
                     kind: SurfaceKind::Roof,
-                    exterior: lifted(&outer),
-                    interiors: holes.iter().map(|h| lifted(h)).collect(),
+                    exterior: lifted(&outer, root),
+                    interiors: holes.iter().map(|h| lifted(h, root)).collect(),
                 });
             }
         }
@@ -1190,6 +1213,48 @@ mod tests {
 
     fn codes(s: &Solid) -> Vec<u16> {
         validate(s).iter().map(|e| e.code).collect()
+    }
+
+    /// A 4 x 2 m footprint whose raised triangle (label 1) touches the front edge at
+    /// (2, 0): the three cells around it (label 0) form one group that pinches there.
+    fn pinched() -> PlanarGraph {
+        let verts = vec![
+            [0., 0.],
+            [2., 0.],
+            [4., 0.],
+            [4., 2.],
+            [0., 2.],
+            [1., 1.],
+            [3., 1.],
+        ];
+        let cell = |ring: &[usize]| Cell {
+            rings: vec![ring.to_vec()],
+        };
+        PlanarGraph {
+            verts,
+            cells: vec![
+                cell(&[0, 1, 5, 4]),
+                cell(&[1, 6, 5]),
+                cell(&[1, 2, 3, 6]),
+                cell(&[4, 5, 6, 3]),
+            ],
+        }
+    }
+
+    #[test]
+    fn a_roof_group_that_touches_itself_at_a_vertex_gives_valid_faces() {
+        // Amsterdam-West footprint 14 (plane_min_area_m2 1.0): one polygon for the
+        // group would pass through the pinch twice (104) and cost the building its
+        // LoD2.2 and its LoD1.3.
+        let planes = [RoofPlane::flat(3.0), RoofPlane::flat(4.0)];
+        let s = extrude(&pinched(), &[0, 1, 0, 0], &planes, &flat_ground()).expect("extrudes");
+        assert!(codes(&s).is_empty(), "{:?}", validate(&s));
+        let roofs = s.faces.iter().filter(|f| f.kind == SurfaceKind::Roof);
+        let area: f64 = roofs.map(|f| face_area_vector(f).z).sum();
+        assert!(
+            (area - 8.0).abs() < 1e-9,
+            "the roofs cover the footprint: {area}"
+        );
     }
 
     #[test]
