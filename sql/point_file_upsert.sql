@@ -1,7 +1,9 @@
 -- point_file_upsert: register (or re-register) a point file by its path.
--- $1 path, $2 size in bytes, $3 points in the file. Returns id.
-INSERT INTO tetto.point_file AS p (path, size_bytes, point_count, points_kept)
-VALUES ($1, $2, $3, 0)
+-- $1 path, $2 size in bytes, $3 points in the file, $4 modification time in
+-- microseconds since 1970 (NULL: unknown), $5 footprint buffer in m. Returns id.
+INSERT INTO tetto.point_file AS p (path, size_bytes, point_count, points_kept, mtime, buffer_m)
+VALUES ($1, $2, $3, 0, timestamptz 'epoch' + $4::bigint * interval '1 microsecond', $5)
 ON CONFLICT (path) DO UPDATE
-    SET size_bytes = EXCLUDED.size_bytes, point_count = EXCLUDED.point_count, imported_at = now()
+    SET size_bytes = EXCLUDED.size_bytes, point_count = EXCLUDED.point_count,
+        mtime = EXCLUDED.mtime, buffer_m = EXCLUDED.buffer_m, imported_at = now()
 RETURNING id

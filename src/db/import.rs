@@ -23,6 +23,8 @@ const FOOTPRINT_IN_BOX: &str = include_str!("../../sql/footprint_in_box.sql");
 const POINT_FILE_UPSERT: &str = include_str!("../../sql/point_file_upsert.sql");
 const POINT_FILE_CLEAR: &str = include_str!("../../sql/point_file_clear.sql");
 const POINT_FILE_FINISH: &str = include_str!("../../sql/point_file_finish.sql");
+const POINT_FILE_DONE: &str = include_str!("../../sql/point_file_done.sql");
+const FOOTPRINT_TOUCHES_BOXES: &str = include_str!("../../sql/footprint_touches_boxes.sql");
 const POINTS_COPY: &str = include_str!("../../sql/footprint_points_copy.sql");
 const DTM_CLEAR_FILE: &str = include_str!("../../sql/dtm_clear_file.sql");
 const DTM_INSERT_TILES: &str = include_str!("../../sql/dtm_insert_tiles.sql");
@@ -253,6 +255,56 @@ pub async fn footprints_in_box(
     Ok(rows.iter().map(|r| (r.get(0), r.get(1))).collect())
 }
 
+/// Which of `boxes` (`[xmin, ymin, xmax, ymax]` in EPSG `srid`), grown by `buffer`
+/// metres once in the database's CRS, meet a footprint's bounding box: their positions
+/// in `boxes`, ascending. One statement for all of them.
+pub async fn boxes_touching_footprints(
+    client: &Client,
+    boxes: &[[f64; 4]],
+    srid: i32,
+    buffer: f64,
+) -> Result<Vec<usize>, DbError> {
+    let column = |k: usize| boxes.iter().map(|b| b[k]).collect::<Vec<f64>>();
+    let (xmin, ymin, xmax, ymax) = (column(0), column(1), column(2), column(3));
+    let rows = client
+        .query(
+            FOOTPRINT_TOUCHES_BOXES,
+            &[&xmin, &ymin, &xmax, &ymax, &srid, &buffer],
+        )
+        .await
+        .map_err(DbError::query("finding the tiles under footprints"))?;
+    Ok(rows
+        .iter()
+        .map(|r| r.get::<_, i64>(0) as usize - 1)
+        .collect())
+}
+
+/// A point file as the resume check sees it: canonical path, size in bytes,
+/// modification time in microseconds since 1970.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct FileStamp {
+    pub path: String,
+    pub size_bytes: i64,
+    pub mtime_us: i64,
+}
+
+/// Which of `files` were imported as they are now, with the same `buffer`: their
+/// paths, with the number of footprints added or changed within each since.
+pub async fn point_files_done(
+    client: &Client,
+    files: &[FileStamp],
+    buffer: f64,
+) -> Result<Vec<(String, i64)>, DbError> {
+    let paths: Vec<&str> = files.iter().map(|f| f.path.as_str()).collect();
+    let sizes: Vec<i64> = files.iter().map(|f| f.size_bytes).collect();
+    let mtimes: Vec<i64> = files.iter().map(|f| f.mtime_us).collect();
+    let rows = client
+        .query(POINT_FILE_DONE, &[&paths, &sizes, &mtimes, &buffer])
+        .await
+        .map_err(DbError::query("looking up point files already imported"))?;
+    Ok(rows.iter().map(|r| (r.get(0), r.get(1))).collect())
+}
+
 /// A point file's import in progress: one transaction, the file's old points cleared,
 /// chunks streamed in by binary COPY. Dropped without [`PointFileWriter::finish`], the
 /// transaction rolls back and the database is as before.
@@ -265,11 +317,15 @@ pub struct PointFileWriter<'c> {
 }
 
 impl<'c> PointFileWriter<'c> {
-    /// Starts the import of the file at `path` (its canonical path is its identity).
+    /// Starts the import of the file at `path` (its canonical path is its identity),
+    /// recording what a later resumed import compares: size, modification time
+    /// (microseconds since 1970, `None` when the filesystem does not say) and `buffer_m`.
     pub async fn begin(
         client: &'c mut Client,
         path: &str,
         size_bytes: i64,
+        mtime_us: Option<i64>,
+        buffer_m: f64,
         point_count: i64,
     ) -> Result<PointFileWriter<'c>, DbError> {
         let tx = client
@@ -277,7 +333,10 @@ impl<'c> PointFileWriter<'c> {
             .await
             .map_err(DbError::query("starting the point import"))?;
         let file_id: i32 = tx
-            .query_one(POINT_FILE_UPSERT, &[&path, &size_bytes, &point_count])
+            .query_one(
+                POINT_FILE_UPSERT,
+                &[&path, &size_bytes, &point_count, &mtime_us, &buffer_m],
+            )
             .await
             .map_err(DbError::query("registering the point file"))?
             .get(0);

@@ -41,6 +41,10 @@ const MIGRATIONS: &[(&str, &str)] = &[
         "V7__building_density_params",
         include_str!("../../migrations/V7__building_density_params.sql"),
     ),
+    (
+        "V8__point_file_resume",
+        include_str!("../../migrations/V8__point_file_resume.sql"),
+    ),
 ];
 
 /// `pg_advisory_lock` key for migrations (any constant shared by all tetto processes).
