@@ -3,6 +3,7 @@
 
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -28,6 +29,9 @@ pub(crate) enum ImportCommand {
     ///
     /// Points within --buffer of a footprint are kept with it. Re-importing a file
     /// replaces its points; the footprints concerned are queued again.
+    ///
+    /// A directory or a --tile-index is a tile set: tiles away from every footprint are
+    /// not read, and tiles already imported unchanged are skipped (--force reimports).
     Points(PointArgs),
     /// Import a DTM from GeoTIFF files, or build one from LiDAR ground points.
     ///
@@ -100,9 +104,21 @@ pub(crate) struct FootprintArgs {
 
 #[derive(Debug, Args)]
 pub(crate) struct PointArgs {
-    /// LAS or LAZ files (LAS 1.2-1.4, point formats 0-10).
-    #[arg(required = true)]
+    /// LAS or LAZ files (LAS 1.2-1.4, point formats 0-10), each read and imported; or
+    /// directories, searched recursively for *.las and *.laz as a tile set.
+    #[arg(required_unless_present = "tile_index")]
     files: Vec<PathBuf>,
+    /// GeoJSON or GeoPackage of tile extents with each tile's file path: only the tiles
+    /// touching footprints are opened (e.g. a `pdal tindex` or `gdaltindex` output).
+    #[arg(long, value_name = "FILE")]
+    tile_index: Option<PathBuf>,
+    /// The tile index's property or column holding the file path; relative paths are
+    /// relative to the index's directory.
+    #[arg(long, value_name = "NAME", default_value = import::DEFAULT_TILE_PATH_FIELD, requires = "tile_index")]
+    tile_path_field: String,
+    /// Import the files of a tile set even when they were imported unchanged.
+    #[arg(long)]
+    force: bool,
     /// EPSG code for files without a CRS record.
     #[arg(long)]
     srid: Option<i32>,
@@ -148,6 +164,9 @@ impl From<PointArgs> for PointConfig {
     fn from(a: PointArgs) -> PointConfig {
         PointConfig {
             files: a.files,
+            tile_index: a.tile_index,
+            tile_path_field: a.tile_path_field,
+            force: a.force,
             srid: a.srid,
             buffer_m: a.buffer,
             jobs: a.jobs,
@@ -210,15 +229,38 @@ pub(crate) async fn import_footprints(
     Ok(ExitCode::SUCCESS)
 }
 
-/// The point import's progress on stderr.
-struct Bar(ProgressBar);
+/// The point import's progress on stderr: files done of all, points, points per
+/// second and the time left (by points).
+struct Bar {
+    bar: ProgressBar,
+    files: AtomicUsize,
+    done: AtomicUsize,
+}
+
+impl Bar {
+    fn show_files(&self) {
+        let (done, files) = (
+            self.done.load(Ordering::Relaxed),
+            self.files.load(Ordering::Relaxed),
+        );
+        self.bar.set_prefix(format!("{done}/{files}"));
+    }
+}
 
 impl PointProgress for Bar {
     fn total(&self, points: u64) {
-        self.0.set_length(points);
+        self.bar.set_length(points);
     }
     fn read(&self, points: u64) {
-        self.0.inc(points);
+        self.bar.inc(points);
+    }
+    fn files(&self, files: usize) {
+        self.files.store(files, Ordering::Relaxed);
+        self.show_files();
+    }
+    fn file_done(&self, _file: &std::path::Path) {
+        self.done.fetch_add(1, Ordering::Relaxed);
+        self.show_files();
     }
 }
 
@@ -228,15 +270,21 @@ pub(crate) async fn import_points(target: &DbTarget, cfg: PointConfig) -> anyhow
     let bar = ProgressBar::new(0);
     bar.set_style(
         ProgressStyle::with_template(
-            "{spinner} points {human_pos}/{human_len} {per_sec} eta {eta} {msg}",
+            "{spinner} files {prefix} points {human_pos}/{human_len} {per_sec} eta {eta} {msg}",
         )
         .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
-    let reports = import::points(target, &cfg, Arc::new(Bar(bar.clone()))).await;
+    let progress = Arc::new(Bar {
+        bar: bar.clone(),
+        files: AtomicUsize::new(0),
+        done: AtomicUsize::new(0),
+    });
+    let summary = import::points(target, &cfg, progress).await;
     bar.finish_and_clear();
-    let reports = reports?;
+    let summary = summary?;
+    let reports = &summary.files;
     let (mut read, mut kept) = (0, 0);
-    for r in &reports {
+    for r in reports {
         read += r.read;
         kept += r.kept;
         if r.read == 0 {
@@ -247,6 +295,31 @@ pub(crate) async fn import_points(target: &DbTarget, cfg: PointConfig) -> anyhow
                 r.file, r.read, r.kept, r.footprints
             );
         }
+    }
+    // Only a tile set (a directory or an index) skips files: a run over named files
+    // prints what it always did.
+    let tile_set = cfg.tile_index.is_some() || cfg.files.iter().any(|f| f.is_dir());
+    if tile_set {
+        println!("{} of {} files opened", summary.opened, summary.listed);
+    }
+    if !summary.skipped_outside.is_empty() {
+        println!(
+            "{} files away from every footprint (+ {} m), not read",
+            summary.skipped_outside.len(),
+            cfg.buffer_m
+        );
+    }
+    if !summary.skipped_done.is_empty() {
+        println!(
+            "{} files already imported, skipped (--force imports them again)",
+            summary.skipped_done.len()
+        );
+    }
+    if summary.changed_since > 0 {
+        println!(
+            "{} footprints were added or changed inside skipped files since their import: they have none of those files' points; --force gives them theirs",
+            summary.changed_since
+        );
     }
     let secs = started.elapsed().as_secs_f64();
     println!(

@@ -8,17 +8,20 @@
 //!
 //! Point files stream: a reader thread decodes, assigns points to footprints and packs
 //! them per footprint while the calling task COPYs the packed chunks; a channel of two
-//! batches between them bounds the memory whatever the file size.
+//! batches between them bounds the memory whatever the file size. Point files also come
+//! in bulk, as directory trees or a tile index ([`PointConfig`]): then only the tiles
+//! that touch a footprint are read, and those already imported are skipped.
 
 mod dtm;
 mod footprints;
 mod points;
+mod tiles;
 
 use std::path::PathBuf;
 
 pub use dtm::{dtm, DtmStored, GroundRaster};
 pub use footprints::{footprints, FootprintReport};
-pub use points::{points, PointFileReport, PointProgress};
+pub use points::{points, PointFileReport, PointImport, PointProgress};
 
 use crate::db::import::InvalidPolicy;
 use crate::db::DbError;
@@ -59,9 +62,23 @@ impl FootprintConfig {
 }
 
 /// LAS/LAZ files to import.
+///
+/// A file named in `files` is always read and imported (again), as asked. Files found
+/// in a directory of `files` or listed in `tile_index` are a tile set: a file that
+/// touches no footprint (+ `buffer_m`) is not read, and one already imported as it is
+/// now (same canonical path, size, modification time and buffer) is skipped unless
+/// `force`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PointConfig {
+    /// LAS/LAZ files, and directories searched recursively for `*.las` / `*.laz`.
     pub files: Vec<PathBuf>,
+    /// A GeoJSON or GeoPackage of tile extents naming each tile's file.
+    pub tile_index: Option<PathBuf>,
+    /// The tile index's property or column holding the file path (relative paths are
+    /// relative to the index's directory).
+    pub tile_path_field: String,
+    /// Import the files of a tile set even when they were imported already.
+    pub force: bool,
     /// EPSG code for files without a CRS record.
     pub srid: Option<i32>,
     /// Distance around a footprint within which points are kept (walls, eaves), m.
@@ -70,11 +87,18 @@ pub struct PointConfig {
     pub jobs: usize,
 }
 
+/// The tile index field `tetto import points` reads by default: what `gdaltindex`,
+/// `ogrtindex` and `pdal tindex` name theirs.
+pub const DEFAULT_TILE_PATH_FIELD: &str = "location";
+
 impl PointConfig {
-    /// `files` with the defaults: a 0.5 m buffer, two files at once.
+    /// `files` with the defaults: no tile index, a 0.5 m buffer, two files at once.
     pub fn new(files: Vec<PathBuf>) -> PointConfig {
         PointConfig {
             files,
+            tile_index: None,
+            tile_path_field: DEFAULT_TILE_PATH_FIELD.to_string(),
+            force: false,
             srid: None,
             buffer_m: 0.5,
             jobs: 2,
@@ -183,6 +207,43 @@ pub enum ImportError {
         name: String,
         epsg: i32,
         database: i32,
+    },
+    #[error("{dir}: no .las or .laz file in this directory or below")]
+    NoPointFiles { dir: String },
+    #[error("{dir}: cannot list the directory")]
+    ListDir {
+        dir: String,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{file}: cannot read the file's size and modification time")]
+    Stat {
+        file: String,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("tile index '{index}': {reason}")]
+    TileIndex { index: String, reason: String },
+    #[error("tile index '{index}': {missing} of the {touching} tiles under footprints have no file, the first feature {feature} ('{location}' -> {path})")]
+    TilesMissing {
+        index: String,
+        missing: usize,
+        touching: usize,
+        feature: usize,
+        location: String,
+        path: String,
+    },
+    #[error("tile index '{index}': feature {feature}: '{location}' is a URL; tetto reads local files: download the tiles under the footprints first")]
+    TileUrl {
+        index: String,
+        feature: usize,
+        location: String,
+    },
+    #[error("tile index '{index}'")]
+    TileIndexDb {
+        index: String,
+        #[source]
+        source: DbError,
     },
     /// A reader thread panicked or was cancelled.
     #[error("{what}")]

@@ -1,25 +1,30 @@
 //! LAS/LAZ files into `tetto.footprint_points`, packed per footprint.
 //!
 //! Every file's header is read first, so a bad header or CRS fails the import before
-//! anything is written. Then files go `jobs` at a time, each on its own connection and
+//! anything is written. Files of a tile set (directories, a tile index) are first
+//! sorted out: those imported already are skipped without being opened, index tiles
+//! away from every footprint are never opened, and directory files whose header
+//! extent is away from every footprint are not read. Then files go `jobs` at a time, each on its own connection and
 //! in its own transaction: a reader thread decodes chunks, assigns each point to the
 //! footprints within the buffer (in parallel) and packs them per footprint
 //! ([`PointBinner`]); the task streams the packed chunks into COPY
 //! ([`import::PointFileWriter`]). The channel between them holds two batches, which
 //! bounds the memory.
 
+use std::collections::HashSet;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use futures_util::{stream, StreamExt, TryStreamExt};
 use rayon::prelude::*;
 
-use super::{ImportError, PointConfig};
-use crate::db::import;
+use super::{tiles, ImportError, PointConfig};
+use crate::db::import::{self, FileStamp};
 use crate::db::points::{PackedChunk, PointBinner};
 use crate::db::DbTarget;
 use crate::geom::footprint_index::FootprintIndex;
 use crate::geom::{wkb, LidarPoint};
-use crate::io::las::{self, CrsSource, LasSource, LinearUnit};
+use crate::io::las::{self, Bounds3, CrsSource, LasError, LasSource, LinearUnit};
 
 /// Points per stored chunk, and the most points held in memory before chunks are
 /// flushed, whatever the file size (14 bytes each: about 56 MB).
@@ -30,10 +35,14 @@ pub(super) const READ_POINTS: usize = 1_000_000;
 
 /// Told how far a point import has come (a progress bar); `()` ignores it.
 pub trait PointProgress: Send + Sync {
-    /// Points in all the files, once their headers are read.
+    /// Points in all the files to import, once their headers are read.
     fn total(&self, points: u64);
     /// Points read since the last call.
     fn read(&self, points: u64);
+    /// Files to import, once those skipped are known (called before `total`).
+    fn files(&self, _files: usize) {}
+    /// One file imported (committed).
+    fn file_done(&self, _file: &Path) {}
 }
 
 impl PointProgress for () {
@@ -53,28 +62,232 @@ pub struct PointFileReport {
     pub footprints: usize,
 }
 
-/// Imports point files; the reports come in the order the files finish.
+/// What a point import did.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct PointImport {
+    /// The files imported, in the order they finished.
+    pub files: Vec<PointFileReport>,
+    /// Files asked for: named, found in the directories, listed in the tile index
+    /// (each once).
+    pub listed: usize,
+    /// Files opened at all (a header read). A file named or found in a directory is
+    /// opened for its header; a tile of the index only when it touches a footprint.
+    pub opened: usize,
+    /// Files of the tile set not read because they touch no footprint (+ buffer).
+    pub skipped_outside: Vec<PathBuf>,
+    /// Files of the tile set skipped because they were imported as they are now.
+    pub skipped_done: Vec<PathBuf>,
+    /// Footprints added or changed, since their import, within the skipped files:
+    /// they have none of those files' points until `--force`.
+    pub changed_since: u64,
+}
+
+/// A file to import, as its header says.
+struct Header {
+    path: PathBuf,
+    point_count: u64,
+    bounds: Bounds3,
+}
+
+/// A file of a tile set (found in a directory or listed in the index) and what is
+/// known of it before it is opened.
+struct TileFile {
+    path: PathBuf,
+    canonical: String,
+    size: i64,
+    mtime_us: Option<i64>,
+    /// Extent from the tile index, already checked against the footprints.
+    indexed: bool,
+}
+
+/// Imports point files; see [`PointConfig`] for what is read and what skipped.
 pub async fn points(
     target: &DbTarget,
     cfg: &PointConfig,
     progress: Arc<dyn PointProgress>,
-) -> Result<Vec<PointFileReport>, ImportError> {
-    let db_srid = {
-        let client = target.connect().await?;
-        import::database_srid(&client).await?
-    };
-    let mut sources = Vec::new();
+) -> Result<PointImport, ImportError> {
+    let client = target.connect().await?;
+    let db_srid = import::database_srid(&client).await?;
+    let mut report = PointImport::default();
+
+    // What was asked for: named files stay as given (read whatever they hold, as
+    // always); directories and the index make the tile set.
+    let mut named = Vec::new();
+    let mut found = Vec::new();
     for path in &cfg.files {
+        if path.is_dir() {
+            found.extend(tiles::walk(path)?);
+        } else {
+            named.push(path.clone());
+        }
+    }
+    let mut seen: HashSet<String> = named.iter().map(|p| canonical(p)).collect();
+    let mut set = Vec::new();
+    for path in found {
+        let canonical = canonical(&path);
+        if !seen.insert(canonical.clone()) {
+            continue;
+        }
+        let (size, mtime_us) = tiles::stamp(&path)?.ok_or_else(|| {
+            // Found a moment ago: it went away during the walk.
+            LasError::NotFound { path: path.clone() }
+        })?;
+        set.push(TileFile {
+            path,
+            canonical,
+            size,
+            mtime_us,
+            indexed: false,
+        });
+    }
+    if let Some(index_path) = &cfg.tile_index {
+        let index_name = index_path.display().to_string();
+        let index = tiles::read_index(index_path, &cfg.tile_path_field)?;
+        let boxes: Vec<[f64; 4]> = index.tiles.iter().map(|t| t.bbox).collect();
+        // An index without a CRS is taken to be in the database's.
+        let srid = index.epsg.map_or(db_srid, |e| e as i32);
+        let touching = import::boxes_touching_footprints(&client, &boxes, srid, cfg.buffer_m)
+            .await
+            .map_err(|source| ImportError::TileIndexDb {
+                index: index_name.clone(),
+                source,
+            })?;
+        let touching: HashSet<usize> = touching.into_iter().collect();
+        let mut missing = Vec::new();
+        for (i, tile) in index.tiles.into_iter().enumerate() {
+            if !touching.contains(&i) {
+                report.listed += 1;
+                report.skipped_outside.push(tile.path);
+                continue;
+            }
+            if tile.location.contains("://") {
+                return Err(ImportError::TileUrl {
+                    index: index_name,
+                    feature: tile.feature,
+                    location: tile.location,
+                });
+            }
+            let Some((size, mtime_us)) = tiles::stamp(&tile.path)? else {
+                missing.push(tile);
+                continue;
+            };
+            let canonical = canonical(&tile.path);
+            if !seen.insert(canonical.clone()) {
+                continue;
+            }
+            set.push(TileFile {
+                path: tile.path,
+                canonical,
+                size,
+                mtime_us,
+                indexed: true,
+            });
+        }
+        if let Some(first) = missing.first() {
+            return Err(ImportError::TilesMissing {
+                index: index_name,
+                missing: missing.len(),
+                touching: touching.len(),
+                feature: first.feature,
+                location: first.location.clone(),
+                path: first.path.display().to_string(),
+            });
+        }
+    }
+    report.listed += named.len() + set.len();
+
+    // Resume: what was imported as it is now is not opened again.
+    if !cfg.force && !set.is_empty() {
+        let stamps: Vec<FileStamp> = set
+            .iter()
+            .filter_map(|f| {
+                Some(FileStamp {
+                    path: f.canonical.clone(),
+                    size_bytes: f.size,
+                    mtime_us: f.mtime_us?,
+                })
+            })
+            .collect();
+        let done = import::point_files_done(&client, &stamps, cfg.buffer_m).await?;
+        report.changed_since = done.iter().map(|(_, n)| *n as u64).sum();
+        let done: HashSet<String> = done.into_iter().map(|(p, _)| p).collect();
+        let (skipped, rest): (Vec<TileFile>, Vec<TileFile>) =
+            set.into_iter().partition(|f| done.contains(&f.canonical));
+        report.skipped_done = skipped.into_iter().map(|f| f.path).collect();
+        set = rest;
+    }
+
+    // Every header is read, and every CRS checked, before anything is written.
+    let mut headers = Vec::new();
+    for path in named.iter().chain(set.iter().map(|f| &f.path)) {
         let src = las::open(path)?;
         check_crs(&src, cfg.srid, db_srid)?;
-        sources.push(src);
+        headers.push(Header {
+            path: src.path.clone(),
+            point_count: src.point_count,
+            bounds: src.bounds,
+        });
     }
-    progress.total(sources.iter().map(|s| s.point_count).sum());
-    stream::iter(sources)
-        .map(|src| point_file(target, src, cfg.buffer_m, progress.clone()))
+    report.opened = headers.len();
+
+    // Files of the tile set found in directories: their header's extent against the
+    // footprints (the index's tiles were checked on the index's extents).
+    let walked: Vec<usize> = (0..set.len()).filter(|&k| !set[k].indexed).collect();
+    if !walked.is_empty() {
+        let boxes: Vec<[f64; 4]> = walked
+            .iter()
+            .map(|&k| {
+                let b = headers[named.len() + k].bounds;
+                [b.min[0], b.min[1], b.max[0], b.max[1]]
+            })
+            .collect();
+        let touching: HashSet<usize> =
+            import::boxes_touching_footprints(&client, &boxes, db_srid, cfg.buffer_m)
+                .await?
+                .into_iter()
+                .collect();
+        let away: HashSet<usize> = walked
+            .iter()
+            .enumerate()
+            .filter(|(j, _)| !touching.contains(j))
+            .map(|(_, &k)| named.len() + k)
+            .collect();
+        let mut kept = Vec::with_capacity(headers.len());
+        for (i, h) in headers.into_iter().enumerate() {
+            if away.contains(&i) {
+                report.skipped_outside.push(h.path);
+            } else {
+                kept.push(h);
+            }
+        }
+        headers = kept;
+    }
+    drop(client);
+
+    progress.files(headers.len());
+    progress.total(headers.iter().map(|h| h.point_count).sum());
+    report.files = stream::iter(headers)
+        .map(|h| {
+            let progress = progress.clone();
+            async move {
+                let path = h.path.clone();
+                let r = point_file(target, h, cfg.buffer_m, progress.clone()).await?;
+                progress.file_done(&path);
+                Ok::<_, ImportError>(r)
+            }
+        })
         .buffer_unordered(cfg.jobs.max(1))
         .try_collect()
-        .await
+        .await?;
+    Ok(report)
+}
+
+/// The path a file is known by in `tetto.point_file`: canonical when it can be.
+fn canonical(path: &Path) -> String {
+    std::fs::canonicalize(path)
+        .unwrap_or_else(|_| path.to_path_buf())
+        .display()
+        .to_string()
 }
 
 /// The file's CRS must be the database's; `srid` speaks for files without one. Files
@@ -134,15 +347,15 @@ pub(super) fn check_crs(
 
 async fn point_file(
     target: &DbTarget,
-    src: LasSource,
+    src: Header,
     buffer: f64,
     progress: Arc<dyn PointProgress>,
 ) -> Result<PointFileReport, ImportError> {
     let file = src.path.display().to_string();
-    let canonical = std::fs::canonicalize(&src.path).unwrap_or_else(|_| src.path.clone());
-    let size = std::fs::metadata(&src.path)
-        .map(|m| m.len() as i64)
-        .unwrap_or(0);
+    let canonical = canonical(&src.path);
+    let meta = std::fs::metadata(&src.path).ok();
+    let size = meta.as_ref().map_or(0, |m| m.len() as i64);
+    let mtime_us = meta.as_ref().and_then(tiles::mtime_us);
     let b = src.bounds;
     let mut client = target.connect().await?;
     let footprints = import::footprints_in_box(
@@ -170,8 +383,7 @@ async fn point_file(
     let (tx, mut rx) = tokio::sync::mpsc::channel::<Vec<(i64, PackedChunk)>>(2);
     let point_count = src.point_count as i64;
     // The LAS reader is not Send: it is opened again on the thread that reads it.
-    let path = src.path.clone();
-    drop(src);
+    let path = src.path;
     let reader = tokio::task::spawn_blocking(move || -> Result<(u64, [f64; 4]), ImportError> {
         let mut src = las::open(&path)?;
         let mut binner = PointBinner::new(CHUNK_POINTS, MAX_BUFFERED_POINTS);
@@ -217,8 +429,10 @@ async fn point_file(
     };
     let mut writer = import::PointFileWriter::begin(
         &mut client,
-        &canonical.display().to_string(),
+        &canonical,
         size,
+        mtime_us,
+        buffer,
         point_count,
     )
     .await
