@@ -17,6 +17,9 @@
 //!   message lists the fields there are), a GeoJSON in EPSG:4326 without a `crs` member
 //!   into an EPSG:28992 database (refused naming both codes; with `--reproject`
 //!   imported, the vertices transformed as `ST_Transform` does);
+//! - tile sets: a tile index that is missing, has no such path field (the message
+//!   lists the fields there are), names a missing file or a URL for a tile under the
+//!   footprints; a directory without LAS/LAZ files; a bad file in a directory;
 //! - no database reachable (`--db postgres://x@127.0.0.1:1/none`), for both commands,
 //!   and its password never printed.
 
@@ -282,6 +285,114 @@ async fn missing_files_are_refused() {
     .await;
     let tif = dir.path().join("nowhere.tif");
     refused(&db, &["import", "dtm", s(&tif)], &["nowhere.tif"]).await;
+}
+
+/// A GeoJSON tile index (EPSG:28992) with one tile over the Delft footprints whose
+/// path field `field` holds `location`.
+fn tile_index(dir: &Path, name: &str, field: &str, location: &str) -> PathBuf {
+    write(
+        dir,
+        name,
+        &format!(
+            r#"{{"type":"FeatureCollection",{RD},"features":[
+{{"type":"Feature","properties":{{"{field}":"{location}","unit":"37en1"}},"geometry":{{"type":"Polygon","coordinates":[[[84800,447400],[85100,447400],[85100,447650],[84800,447650],[84800,447400]]]}}}}
+]}}"#
+        ),
+    )
+}
+
+#[tokio::test]
+async fn tile_sets_are_refused_at_the_door_naming_the_file_or_field() {
+    if !common::have_data(DELFT) {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let db = baseline(dir.path()).await;
+    let laz = data(&format!("{DELFT}/ahn3/ahn3_cropped_1.laz"));
+    let points = |rest: &[&str]| {
+        let mut a = vec!["import", "points", "--srid", "28992"];
+        a.extend_from_slice(rest);
+        a
+    };
+    let nowhere = dir.path().join("nowhere.geojson");
+    refused(
+        &db,
+        &points(&["--tile-index", s(&nowhere)]),
+        &["tile index", "nowhere.geojson", "not found"],
+    )
+    .await;
+    let unit = tile_index(dir.path(), "by_unit.geojson", "unit_path", s(&laz));
+    refused(
+        &db,
+        &points(&["--tile-index", s(&unit)]),
+        &[
+            "by_unit.geojson",
+            "'location'",
+            "unit, unit_path",
+            "--tile-path-field",
+        ],
+    )
+    .await;
+    let located = tile_index(dir.path(), "located.geojson", "location", s(&laz));
+    refused(
+        &db,
+        &points(&["--tile-index", s(&located), "--tile-path-field", "file"]),
+        &["located.geojson", "'file'", "location"],
+    )
+    .await;
+    let absent = tile_index(
+        dir.path(),
+        "absent.geojson",
+        "location",
+        "tiles/C_37EN1.LAZ",
+    );
+    refused(
+        &db,
+        &points(&["--tile-index", s(&absent)]),
+        &[
+            "absent.geojson",
+            "1 of the 1 tiles",
+            "tiles/C_37EN1.LAZ",
+            "no file",
+        ],
+    )
+    .await;
+    let url = tile_index(
+        dir.path(),
+        "url.geojson",
+        "location",
+        "https://example.org/C_37EN1.LAZ",
+    );
+    refused(
+        &db,
+        &points(&["--tile-index", s(&url)]),
+        &["url.geojson", "feature 0", "is a URL"],
+    )
+    .await;
+    let empty = dir.path().join("empty_tree");
+    std::fs::create_dir_all(empty.join("sub")).unwrap();
+    write(&empty.join("sub"), "readme.txt", "no tiles here\n");
+    refused(
+        &db,
+        &points(&[s(&empty)]),
+        &["empty_tree", "no .las or .laz file"],
+    )
+    .await;
+    // A bad tile under the footprints stops the run before anything is written,
+    // even after a good one.
+    let bad_dir = dir.path().join("bad_tree");
+    std::fs::create_dir_all(&bad_dir).unwrap();
+    std::os::unix::fs::symlink(&laz, bad_dir.join("a_good.laz")).unwrap();
+    write(&bad_dir, "b_notes.laz", "these are not points\n");
+    refused(&db, &points(&[s(&bad_dir)]), &["b_notes.laz", "not a las"]).await;
+    // --tile-path-field means nothing without an index: a usage error.
+    let out = run(&db, &points(&[s(&laz), "--tile-path-field", "file"]));
+    assert_eq!(out.status.code(), Some(2), "{}", output_text(&out));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("--tile-index"),
+        "{}",
+        output_text(&out)
+    );
 }
 
 #[tokio::test]
