@@ -301,6 +301,13 @@ fn tile_index(dir: &Path, name: &str, field: &str, location: &str) -> PathBuf {
     )
 }
 
+/// `import points --srid 28992` and `rest`.
+fn points<'a>(rest: &[&'a str]) -> Vec<&'a str> {
+    let mut a = vec!["import", "points", "--srid", "28992"];
+    a.extend_from_slice(rest);
+    a
+}
+
 #[tokio::test]
 async fn tile_sets_are_refused_at_the_door_naming_the_file_or_field() {
     if !common::have_data(DELFT) {
@@ -309,11 +316,6 @@ async fn tile_sets_are_refused_at_the_door_naming_the_file_or_field() {
     let dir = tempfile::tempdir().unwrap();
     let db = baseline(dir.path()).await;
     let laz = data(&format!("{DELFT}/ahn3/ahn3_cropped_1.laz"));
-    let points = |rest: &[&str]| {
-        let mut a = vec!["import", "points", "--srid", "28992"];
-        a.extend_from_slice(rest);
-        a
-    };
     let nowhere = dir.path().join("nowhere.geojson");
     refused(
         &db,
