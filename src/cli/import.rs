@@ -1,6 +1,7 @@
 //! `tetto import footprints|points|dtm`: user files into PostGIS. The flags become
 //! [`crate::import`] configs; the reports become lines on stdout.
 
+use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -270,8 +271,17 @@ pub(crate) async fn import_points(target: &DbTarget, cfg: PointConfig) -> anyhow
     let bar = ProgressBar::new(0);
     bar.set_style(
         ProgressStyle::with_template(
-            "{spinner} files {prefix} points {human_pos}/{human_len} {per_sec} eta {eta} {msg}",
+            "{spinner} files {prefix} points {human_pos}/{human_len} {rate} eta {eta} {msg}",
         )
+        .map(|style| {
+            // indicatif's {per_sec} prints four decimals of points per second.
+            style.with_key(
+                "rate",
+                |state: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                    let _ = write!(w, "{:.2} M points/s", state.per_sec() / 1e6);
+                },
+            )
+        })
         .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     let progress = Arc::new(Bar {
