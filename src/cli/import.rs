@@ -1,7 +1,6 @@
 //! `tetto import footprints|points|dtm`: user files into PostGIS. The flags become
 //! [`crate::import`] configs; the reports become lines on stdout.
 
-use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicUsize, Ordering};
