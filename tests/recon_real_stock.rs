@@ -65,38 +65,39 @@ fn run(density: f64, noise: f64) -> (Summary, Summary) {
 
 #[test]
 fn at_8_pts_per_m2_mixed_wing_buildings_keep_their_own_roofs() {
-    // Published: median 5.8 mm, mean 33.5 mm, 99.0 % under 0.30 m; mixed wings (163)
-    // 98.8 %.
+    // Published: median 6.4 mm, mean 36.0 mm, 98.7 % under 0.30 m; mixed wings (163)
+    // 98.2 % (with the parameters of 2026-12-17 that took Delft's median from 0.181 to
+    // 0.160 m; they were 5.8 mm, 33.5 mm, 99.0 % and 98.8 %).
     let (all, mixed) = run(8.0, 0.04);
     // Measured 2026-12-17 (the figures above, on the stock with pitched annexes);
-    // margins 1.2 mm, 5.5 mm, 0.7 points (2 of 300 buildings) and 1.3 points (2 of
+    // margins 1.1 mm, 5.0 mm, 0.7 points (2 of 300 buildings) and 1.3 points (2 of
     // 163). A change that moves a figure moves its limit in the same commit, saying why.
     assert!(
-        all.median <= 0.007,
-        "median {:.4} m (published 0.0058)",
+        all.median <= 0.0075,
+        "median {:.4} m (published 0.0064)",
         all.median
     );
     assert!(
-        all.mean <= 0.039,
-        "mean {:.4} m (published 0.0335)",
+        all.mean <= 0.041,
+        "mean {:.4} m (published 0.0360)",
         all.mean
     );
     assert!(
-        all.under >= 0.983,
-        "{:.1}% under 0.30 m (published 99.0)",
+        all.under >= 0.980,
+        "{:.1}% under 0.30 m (published 98.7)",
         100.0 * all.under
     );
     assert!(mixed.count >= 150, "{} mixed-wing buildings", mixed.count);
     assert!(
-        mixed.under >= 0.975,
-        "mixed {:.1}% (published 98.8)",
+        mixed.under >= 0.969,
+        "mixed {:.1}% (published 98.2)",
         100.0 * mixed.under
     );
 }
 
 #[test]
 fn at_4_and_2_pts_per_m2_every_building_is_valid_and_most_hold() {
-    // Published: 4 pts/m2 99.3 % (mixed 98.8 %), 2 pts/m2 96.7 % (mixed 94.5 %), measured
+    // Published: 4 pts/m2 99.0 % (mixed 98.2 %), 2 pts/m2 96.7 % (mixed 95.1 %), measured
     // 2026-12-17 on the stock with pitched annexes; margins 1.0 point at 2 pts/m2 (3 of
     // 300) and 1.2 points (2 of 163).
     for density in [4.0, 2.0] {
@@ -107,7 +108,7 @@ fn at_4_and_2_pts_per_m2_every_building_is_valid_and_most_hold() {
             100.0 * all.under
         );
         assert!(
-            mixed.under >= 0.933,
+            mixed.under >= 0.939,
             "{density} pts/m2: mixed {:.1}%",
             100.0 * mixed.under
         );

@@ -65,24 +65,29 @@ fn reconstruct_town(town: &Town) -> Vec<Scored> {
 // `recon_synth_eval 150 1 [2 0.06] --stock legacy`) plus the stated margin. A change
 // that moves a figure moves its limit in the same commit, saying why.
 
-/// 8 pts/m2: median roof-height RMSE measured 4.9 mm; margin 1.1 mm.
-const MEDIAN_8: f64 = 0.006;
-/// 8 pts/m2: mean roof-height RMSE measured 33.6 mm; margin 5.4 mm.
-const MEAN_8: f64 = 0.039;
-/// 8 pts/m2: share under 0.30 m measured 98.0 % (147 of 150; the three over are terrace
-/// houses whose dormers the model has and the truth roof has not: 99.3 % against the
-/// LoD2.2 roof with dormers); margin 1.4 points (2 buildings).
-const UNDER_8: f64 = 0.966;
+// The parameters of 2026-12-17 (plane_min_area_m2 1.0, plane_min_points 6,
+// smoothness 0.03, residual_cap_m 1.0) lowered the Delft median from 0.181 to 0.160 m
+// and cost this stock two terrace houses and a pyramid (a thin wedge at the apex on
+// the opposite hip's plane); the limits moved with them.
+
+/// 8 pts/m2: median roof-height RMSE measured 5.4 mm (was 4.9); margin 1.1 mm.
+const MEDIAN_8: f64 = 0.0065;
+/// 8 pts/m2: mean roof-height RMSE measured 41.1 mm (was 33.6); margin 5.9 mm.
+const MEAN_8: f64 = 0.047;
+/// 8 pts/m2: share under 0.30 m measured 96.7 % (145 of 150, was 147; most over are
+/// terrace houses whose dormers the model has and the truth roof has not: 98.0 %
+/// against the LoD2.2 roof with dormers); margin 1.4 points (2 buildings).
+const UNDER_8: f64 = 0.953;
 /// 8 pts/m2: footprint IoU median measured 1.0000; margin 0.001.
 const IOU_8: f64 = 0.999;
-/// 8 pts/m2: roof type right for 109 of 110 single-wing buildings (99.1 %); margin 1.1
-/// points (one more building).
-const TYPE_RIGHT_8: f64 = 0.98;
-/// 2 pts/m2, 6 cm noise: median measured 10.9 mm; margin 2.1 mm.
+/// 8 pts/m2: roof type right for 108 of 110 single-wing buildings (98.2 %, was 109);
+/// margin 0.9 points (one more building).
+const TYPE_RIGHT_8: f64 = 0.972;
+/// 2 pts/m2, 6 cm noise: median measured 11.1 mm (was 10.9); margin 1.9 mm.
 const MEDIAN_2: f64 = 0.013;
-/// 2 pts/m2, 6 cm noise: share under 0.30 m measured 96.0 % (144 of 150); margin 1.4
-/// points (2 buildings).
-const UNDER_2: f64 = 0.946;
+/// 2 pts/m2, 6 cm noise: share under 0.30 m measured 94.0 % (141 of 150, was 144);
+/// margin 1.4 points (2 buildings).
+const UNDER_2: f64 = 0.926;
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
