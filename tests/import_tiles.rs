@@ -163,6 +163,17 @@ fn sorted(mut v: Vec<String>) -> Vec<String> {
     v
 }
 
+/// Amsterdam-West's BAG footprints, numbered in file order (they carry no id).
+fn import_amsterdam_footprints(db: &TestDb) {
+    import_footprints(
+        db,
+        &[
+            s(&data(&format!("{AMS}/footprints_bag.geojson"))),
+            "--index-as-ref",
+        ],
+    );
+}
+
 #[tokio::test]
 async fn tile_index_opens_only_the_tiles_under_footprints_and_a_rerun_skips_them_all() {
     if !common::have_data(DELFT) || !common::have_data(AMS) {
@@ -251,13 +262,7 @@ async fn tile_index_opens_only_the_tiles_under_footprints_and_a_rerun_skips_them
     assert_eq!(fingerprint(&db).await, before, "a rerun changes no row");
 
     // Amsterdam's footprints make its two tiles touch: the next run reads exactly those.
-    import_footprints(
-        &db,
-        &[
-            s(&data(&format!("{AMS}/footprints_bag.geojson"))),
-            "--index-as-ref",
-        ],
-    );
+    import_amsterdam_footprints(&db);
     let out = import_points(&db, &index_arg);
     assert!(out.contains("2 of 6 files opened"), "{out}");
     assert!(out.contains("2 files already imported, skipped"), "{out}");
@@ -343,13 +348,7 @@ async fn directory_tiles_away_from_footprints_are_not_read_and_a_touched_file_is
         return;
     }
     let db = TestDb::migrated(28992).await;
-    import_footprints(
-        &db,
-        &[
-            s(&data(&format!("{AMS}/footprints_bag.geojson"))),
-            "--index-as-ref",
-        ],
-    );
+    import_amsterdam_footprints(&db);
     let dir = tempfile::tempdir().unwrap();
     let root = dir.path().join("tiles");
     let [a1, a2] = ams_tiles();
@@ -447,13 +446,7 @@ async fn named_files_are_read_as_before_even_when_imported_or_away() {
         return;
     }
     let db = TestDb::migrated(28992).await;
-    import_footprints(
-        &db,
-        &[
-            s(&data(&format!("{AMS}/footprints_bag.geojson"))),
-            "--index-as-ref",
-        ],
-    );
+    import_amsterdam_footprints(&db);
     let dir = tempfile::tempdir().unwrap();
     let far = dir.path().join("far.las");
     write_las(&far, 140_000.0, 480_000.0, 500);
