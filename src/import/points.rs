@@ -353,9 +353,8 @@ async fn point_file(
 ) -> Result<PointFileReport, ImportError> {
     let file = src.path.display().to_string();
     let canonical = canonical(&src.path);
-    let meta = std::fs::metadata(&src.path).ok();
-    let size = meta.as_ref().map_or(0, |m| m.len() as i64);
-    let mtime_us = meta.as_ref().and_then(tiles::mtime_us);
+    // The file was opened a moment ago; a stat failing now only loses the resume stamp.
+    let (size, mtime_us) = tiles::stamp(&src.path).ok().flatten().unwrap_or((0, None));
     let b = src.bounds;
     let mut client = target.connect().await?;
     let footprints = import::footprints_in_box(
