@@ -84,6 +84,19 @@ const LENGTH_STEP_M: f64 = 0.1;
 /// Length of `line` inside `cell`, sampled every [`LENGTH_STEP_M`] (so good to a step
 /// at each end of each piece).
 fn length_inside(cell: &Polygon<f64>, line: &Line2) -> f64 {
+    use geo::BoundingRect;
+    let Some(rect) = cell.bounding_rect() else {
+        return 0.0;
+    };
+    let (lo, hi) = (rect.min(), rect.max());
+    // Most lines miss most cells: a sample outside the bounding box is outside the
+    // cell, without the point-in-polygon test.
+    let beside = |v: [f64; 2], w: [f64; 2], k: usize, lo: f64, hi: f64| {
+        (v[k] < lo && w[k] < lo) || (v[k] > hi && w[k] > hi)
+    };
+    if beside(line.a, line.b, 0, lo.x, hi.x) || beside(line.a, line.b, 1, lo.y, hi.y) {
+        return 0.0;
+    }
     let len = line.len();
     let n = ((len / LENGTH_STEP_M).ceil() as usize).max(1);
     let step = len / n as f64;
@@ -94,6 +107,9 @@ fn length_inside(cell: &Polygon<f64>, line: &Line2) -> f64 {
             x: line.a[0] + t * (line.b[0] - line.a[0]),
             y: line.a[1] + t * (line.b[1] - line.a[1]),
         };
+        if q.x < lo.x || q.x > hi.x || q.y < lo.y || q.y > hi.y {
+            continue;
+        }
         if cell.contains(&q) {
             inside += step;
         }

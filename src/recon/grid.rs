@@ -18,6 +18,9 @@ pub struct PointGrid {
     ny: usize,
     start: Vec<u32>,
     items: Vec<u32>,
+    /// The points' coordinates in `items` order, so that a cell's points are read
+    /// from one run of memory.
+    coords: Vec<[f64; 3]>,
 }
 
 impl PointGrid {
@@ -55,6 +58,7 @@ impl PointGrid {
             ny,
             start: vec![0; nx * ny + 1],
             items: vec![0; pts.len()],
+            coords: Vec::new(),
         };
         let cells: Vec<usize> = pts.iter().map(|p| grid.cell_of(p[0], p[1])).collect();
         for &c in &cells {
@@ -68,6 +72,7 @@ impl PointGrid {
             grid.items[fill[c] as usize] = i as u32;
             fill[c] += 1;
         }
+        grid.coords = grid.items.iter().map(|&i| pts[i as usize]).collect();
         grid
     }
 
@@ -136,12 +141,13 @@ impl PointGrid {
                             return;
                         }
                     }
-                    for &j in self.bucket(ix, iy) {
+                    let c = iy * self.nx + ix;
+                    let (s, e) = (self.start[c] as usize, self.start[c + 1] as usize);
+                    for (&j, p) in self.items[s..e].iter().zip(&self.coords[s..e]) {
                         let j = j as usize;
                         if j == i {
                             continue;
                         }
-                        let p = pts[j];
                         let (dx, dy) = (p[0] - q[0], p[1] - q[1]);
                         let mut d2 = dx * dx + dy * dy;
                         if use_z {
@@ -195,8 +201,15 @@ fn push_bounded(best: &mut Vec<(f64, usize)>, k: usize, cand: (f64, usize)) {
             _ => return,
         }
     }
-    let pos = best.partition_point(|b| less(b, &cand));
-    best.insert(pos, cand);
+    // Insertion by shifting: k is about ten, and a call to `Vec::insert` (a memmove)
+    // cost more than the few moves.
+    best.push(cand);
+    let mut at = best.len() - 1;
+    while at > 0 && less(&cand, &best[at - 1]) {
+        best[at] = best[at - 1];
+        at -= 1;
+    }
+    best[at] = cand;
 }
 
 #[cfg(test)]

@@ -91,10 +91,33 @@ pub enum PlaneError {
 pub struct Planes {
     pub planes: Vec<RoofPlane>,
     pub label: Vec<usize>,
-    pub neighbours: Vec<Vec<usize>>,
+    pub neighbours: Neighbours,
 }
 
 pub const NONE: usize = usize::MAX;
+
+/// Every point's neighbour list in one allocation (compressed rows: point `i`'s
+/// neighbours are `items[start[i]..start[i + 1]]`). A `Vec` per point cost one
+/// allocation per point and query, a tenth of the plane stage.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Neighbours {
+    start: Vec<usize>,
+    items: Vec<usize>,
+}
+
+impl Neighbours {
+    /// Each point's neighbours, in point order.
+    pub fn iter(&self) -> impl Iterator<Item = &[usize]> + '_ {
+        self.start.windows(2).map(|w| &self.items[w[0]..w[1]])
+    }
+}
+
+impl std::ops::Index<usize> for Neighbours {
+    type Output = [usize];
+    fn index(&self, i: usize) -> &[usize] {
+        &self.items[self.start[i]..self.start[i + 1]]
+    }
+}
 
 impl Planes {
     /// Share of the points that lie on a plane, 0 to 1 (0 without points).
@@ -105,25 +128,30 @@ impl Planes {
 
 /// k nearest neighbours in the xy plane (the point itself excluded), nearest first,
 /// ties by index.
-pub fn knn(pts: &[[f64; 3]], k: usize) -> Vec<Vec<usize>> {
+pub fn knn(pts: &[[f64; 3]], k: usize) -> Neighbours {
     knn_by(pts, k, false)
 }
 
 /// k nearest neighbours in 3D (the point itself excluded), nearest first, ties by index.
-pub fn knn3(pts: &[[f64; 3]], k: usize) -> Vec<Vec<usize>> {
+pub fn knn3(pts: &[[f64; 3]], k: usize) -> Neighbours {
     knn_by(pts, k, true)
 }
 
-fn knn_by(pts: &[[f64; 3]], k: usize, use_z: bool) -> Vec<Vec<usize>> {
+fn knn_by(pts: &[[f64; 3]], k: usize, use_z: bool) -> Neighbours {
     let grid = PointGrid::new(pts);
-    let mut best = Vec::with_capacity(k + 1);
+    let mut best = Vec::with_capacity(4 * k + 16);
     let mut out = Vec::with_capacity(k);
-    (0..pts.len())
-        .map(|i| {
-            grid.knn_into(pts, i, k, use_z, &mut best, &mut out);
-            out.clone()
-        })
-        .collect()
+    let mut nb = Neighbours {
+        start: Vec::with_capacity(pts.len() + 1),
+        items: Vec::with_capacity(pts.len() * k),
+    };
+    nb.start.push(0);
+    for i in 0..pts.len() {
+        grid.knn_into(pts, i, k, use_z, &mut best, &mut out);
+        nb.items.extend_from_slice(&out);
+        nb.start.push(nb.items.len());
+    }
+    nb
 }
 
 /// Least-squares plane of a point set: (centroid, unit normal with z >= 0, smallest
@@ -339,9 +367,20 @@ pub fn detect(pts: &[[f64; 3]], cfg: &PlaneConfig, directions: &[f64]) -> Planes
     // across steps, which is where the lines are.
     let labelled: Vec<usize> = (0..n).filter(|&i| out.label[i] != NONE).collect();
     let sub: Vec<[f64; 3]> = labelled.iter().map(|&i| pts[i]).collect();
-    let mut nb2 = vec![Vec::new(); n];
-    for (k, ns) in knn(&sub, cfg.k).into_iter().enumerate() {
-        nb2[labelled[k]] = ns.into_iter().map(|j| labelled[j]).collect();
+    let sub_nb = knn(&sub, cfg.k);
+    let mut nb2 = Neighbours {
+        start: Vec::with_capacity(n + 1),
+        items: Vec::with_capacity(sub_nb.items.len()),
+    };
+    nb2.start.push(0);
+    let mut next_labelled = 0;
+    for i in 0..n {
+        if labelled.get(next_labelled) == Some(&i) {
+            nb2.items
+                .extend(sub_nb[next_labelled].iter().map(|&j| labelled[j]));
+            next_labelled += 1;
+        }
+        nb2.start.push(nb2.items.len());
     }
     out.neighbours = nb2;
     merge_coplanar(pts, &mut out, cfg);
