@@ -15,8 +15,15 @@
 //!   labels, roof/no-roof boundaries included (PolyFit's term).
 //!
 //! The binary program (Potts model as an ILP: `x[c][l]` binary, one label per cell,
-//! `y[e][l] >= |x[a][l] - x[b][l]|`) goes to HiGHS with a time limit and a relative
-//! gap. Above `max_vars` variables, or when HiGHS fails, the fallback is iterated
+//! `y[e][l] >= |x[a][l] - x[b][l]|`) over each cell's candidate labels is solved by
+//! parts, to the same optimum: labels no optimum can use are dropped (costing more
+//! than the cell's cheapest label plus every edge they could save), cells left with one
+//! candidate are fixed and their edges become label costs of their neighbours, and each
+//! connected part of the other cells is searched exactly (depth first, bounded, the ICM
+//! labelling as the incumbent). Only a part that search cannot settle within a node
+//! budget goes to HiGHS (the LP relaxation, then branch-and-bound if it is fractional)
+//! with a time limit and a relative gap. Above `max_vars` variables in the whole
+//! program, or when HiGHS fails, the fallback is iterated
 //! conditional modes from the best data label (deterministic sweeps in cell order),
 //! which also supplies the answer for single-candidate problems. The no-roof label
 //! is one more label in both.
@@ -69,6 +76,7 @@ pub struct OpenConfig {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Solver {
     Trivial,
+    /// The binary program, by parts (searched, or by HiGHS where the search gives up).
     Highs,
     Greedy,
 }
@@ -389,14 +397,9 @@ fn label_cells(
     if cands.iter().all(|v| v.len() == 1) || nvars > cfg.max_vars {
         return (label, Solver::Greedy);
     }
-    // The LP relaxation is usually integral (always for two labels); only when it is
-    // not does the branch-and-bound run.
-    match solve_ilp(&data, &cands, adj, cfg, false) {
-        Some((l, true)) => (l, Solver::Highs),
-        _ => match solve_ilp(&data, &cands, adj, cfg, true) {
-            Some((l, _)) => (l, Solver::Highs),
-            None => (label, Solver::Greedy),
-        },
+    match solve_program(&data, cands, &nbrs, &label, cfg, SEARCH_NODES) {
+        Some(l) => (l, Solver::Highs),
+        None => (label, Solver::Greedy),
     }
 }
 
@@ -471,21 +474,317 @@ fn candidates(
         .collect()
 }
 
-fn solve_ilp(
+/// Node budget of the exact search on one part of the program; a part it cannot settle
+/// within it goes to HiGHS. Counted in nodes, not time, so the outcome is deterministic.
+const SEARCH_NODES: usize = 20_000;
+
+/// Largest part the exact search tries (its recursion goes one level per cell).
+const SEARCH_CELLS: usize = 256;
+
+/// The program restricted to one connected part of the cells that still have a choice:
+/// the cells with a single candidate are fixed, their edges to the part became costs of
+/// the part's labels.
+struct Part {
+    /// Cell indices in the whole labelling.
+    cells: Vec<usize>,
+    /// Candidate labels per cell of the part (sorted).
+    cands: Vec<Vec<usize>>,
+    /// Cost per candidate: data cost plus `lambda * length` of the edges to fixed cells
+    /// of another label.
+    cost: Vec<Vec<f64>>,
+    /// Edges inside the part, as (a, b, lambda * length) in part indices.
+    edges: Vec<(usize, usize, f64)>,
+}
+
+/// Whether `v` improves on `best` by more than rounding (sums of the same terms in
+/// another order differ in the last bits); ties keep the incumbent.
+fn improves(v: f64, best: f64) -> bool {
+    !best.is_finite() || v < best - 1e-9 * best.abs().max(1.0)
+}
+
+/// The minimum of the binary program over `cands` (data costs `data`, boundary weights
+/// `lambda * length` in `nbrs`), by parts: labels no optimum can use are dropped, the
+/// cells left with one candidate are fixed, and every connected part of the others is
+/// solved on its own (its optimum does not depend on the other parts once the fixed
+/// cells are costs). A part is searched exactly (depth first, bounded, `start` as the
+/// incumbent), and only when that takes more than `nodes` nodes goes to HiGHS: the LP
+/// relaxation, and the branch-and-bound when the LP optimum is fractional. `None` when
+/// HiGHS fails on a part.
+fn solve_program(
     data: &[Vec<f64>],
-    cands: &[Vec<usize>],
-    adj: &[(usize, usize, f64)],
+    mut cands: Vec<Vec<usize>>,
+    nbrs: &[Vec<(usize, f64)>],
+    start: &[usize],
     cfg: &SelectConfig,
-    integer: bool,
-) -> Option<(Vec<usize>, bool)> {
+    nodes: usize,
+) -> Option<Vec<usize>> {
+    if cands.iter().any(Vec::is_empty) {
+        return None;
+    }
+    prune_dominated(data, &mut cands, nbrs);
+    let mut out: Vec<usize> = cands.iter().map(|v| v[0]).collect();
+    for part in parts(data, &cands, nbrs) {
+        let labels = match branch_and_bound(&part, start, nodes) {
+            Some(l) => l,
+            None => match solve_ilp(&part, cfg, false) {
+                Some((l, true)) => l,
+                _ => solve_ilp(&part, cfg, true)?.0,
+            },
+        };
+        for (&c, l) in part.cells.iter().zip(labels) {
+            out[c] = l;
+        }
+    }
+    Some(out)
+}
+
+/// Drops labels no optimum uses, until none goes. Label `l` on cell `c` loses to the
+/// cell's cheapest label `m` (data plus the edges to fixed cells) when it costs more
+/// than `m` plus the weight of the edges to free neighbours that could take `l`: moving
+/// `c` from `l` to `m` cuts at most those edges, so it would lower the cost.
+fn prune_dominated(data: &[Vec<f64>], cands: &mut [Vec<usize>], nbrs: &[Vec<(usize, f64)>]) {
+    loop {
+        let mut changed = false;
+        for c in 0..cands.len() {
+            if cands[c].len() < 2 {
+                continue;
+            }
+            let mut cost: Vec<f64> = cands[c].iter().map(|&l| data[c][l]).collect();
+            let mut reach = vec![0.0; cost.len()];
+            for &(b, w) in &nbrs[c] {
+                let fixed = (cands[b].len() == 1).then(|| cands[b][0]);
+                for (k, &l) in cands[c].iter().enumerate() {
+                    match fixed {
+                        Some(f) if f != l => cost[k] += w,
+                        Some(_) => {}
+                        None if cands[b].binary_search(&l).is_ok() => reach[k] += w,
+                        None => {}
+                    }
+                }
+            }
+            let best = cost.iter().copied().fold(f64::INFINITY, f64::min);
+            let keep: Vec<usize> = cands[c]
+                .iter()
+                .zip(cost.iter().zip(&reach))
+                .filter(|(_, (&v, &r))| !improves(best + r, v))
+                .map(|(&l, _)| l)
+                .collect();
+            if keep.len() < cands[c].len() {
+                cands[c] = keep;
+                changed = true;
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+}
+
+/// The connected parts of the cells with more than one candidate, in cell order.
+fn parts(data: &[Vec<f64>], cands: &[Vec<usize>], nbrs: &[Vec<(usize, f64)>]) -> Vec<Part> {
+    let nc = cands.len();
+    let free = |c: usize| cands[c].len() > 1;
+    let mut local = vec![usize::MAX; nc];
+    let mut out = Vec::new();
+    for s in 0..nc {
+        if !free(s) || local[s] != usize::MAX {
+            continue;
+        }
+        let mut cells = vec![s];
+        local[s] = 0;
+        let mut i = 0;
+        while i < cells.len() {
+            for &(b, _) in &nbrs[cells[i]] {
+                if free(b) && local[b] == usize::MAX {
+                    local[b] = cells.len();
+                    cells.push(b);
+                }
+            }
+            i += 1;
+        }
+        let mut cost = Vec::with_capacity(cells.len());
+        let mut edges = Vec::new();
+        for (i, &c) in cells.iter().enumerate() {
+            let mut row: Vec<f64> = cands[c].iter().map(|&l| data[c][l]).collect();
+            for &(b, w) in &nbrs[c] {
+                if free(b) {
+                    if local[b] > i {
+                        edges.push((i, local[b], w));
+                    }
+                } else {
+                    for (k, &l) in cands[c].iter().enumerate() {
+                        if l != cands[b][0] {
+                            row[k] += w;
+                        }
+                    }
+                }
+            }
+            cost.push(row);
+        }
+        let part_cands = cells.iter().map(|&c| cands[c].clone()).collect();
+        out.push(Part {
+            cells,
+            cands: part_cands,
+            cost,
+            edges,
+        });
+    }
+    out
+}
+
+/// The exact optimum of a part by depth-first branch and bound: cells in breadth-first
+/// order (each meets its placed neighbours' edges early), the cheaper labels first, a
+/// branch cut when its cost so far plus every later cell's cheapest label cannot beat
+/// the incumbent (`start` where all its labels are candidates). `None` when that takes
+/// more than `nodes` nodes.
+fn branch_and_bound(part: &Part, start: &[usize], nodes: usize) -> Option<Vec<usize>> {
+    let n = part.cells.len();
+    if n > SEARCH_CELLS {
+        return None;
+    }
+    let mut nbrs: Vec<Vec<(usize, f64)>> = vec![Vec::new(); n];
+    for &(a, b, w) in &part.edges {
+        nbrs[a].push((b, w));
+        nbrs[b].push((a, w));
+    }
+    let mut order = vec![0];
+    let mut pos = vec![usize::MAX; n];
+    pos[0] = 0;
+    let mut i = 0;
+    while i < order.len() {
+        for &(b, _) in &nbrs[order[i]] {
+            if pos[b] == usize::MAX {
+                pos[b] = order.len();
+                order.push(b);
+            }
+        }
+        i += 1;
+    }
+    let prev: Vec<Vec<(usize, f64)>> = order
+        .iter()
+        .enumerate()
+        .map(|(t, &i)| {
+            nbrs[i]
+                .iter()
+                .filter(|(b, _)| pos[*b] < t)
+                .map(|&(b, w)| (pos[b], w))
+                .collect()
+        })
+        .collect();
+    let mut suffix = vec![0.0; n + 1];
+    for t in (0..n).rev() {
+        let cheapest = part.cost[order[t]]
+            .iter()
+            .copied()
+            .fold(f64::INFINITY, f64::min);
+        suffix[t] = suffix[t + 1] + cheapest;
+    }
+    let mut search = Search {
+        cands: order.iter().map(|&i| part.cands[i].as_slice()).collect(),
+        cost: order.iter().map(|&i| part.cost[i].as_slice()).collect(),
+        prev,
+        suffix,
+        chosen: vec![0; n],
+        best: f64::INFINITY,
+        best_chosen: Vec::new(),
+        nodes: 0,
+        budget: nodes,
+    };
+    let incumbent: Option<Vec<usize>> = order
+        .iter()
+        .map(|&i| part.cands[i].binary_search(&start[part.cells[i]]).ok())
+        .collect();
+    if let Some(ks) = incumbent {
+        let labels: Vec<usize> = ks
+            .iter()
+            .enumerate()
+            .map(|(t, &k)| search.cands[t][k])
+            .collect();
+        search.best = ks
+            .iter()
+            .enumerate()
+            .map(|(t, &k)| search.step_cost(t, &labels, k))
+            .sum();
+        search.best_chosen = labels;
+    }
+    if !search.descend(0, 0.0) {
+        return None;
+    }
+    let mut out = vec![0; n];
+    for (t, &i) in order.iter().enumerate() {
+        out[i] = search.best_chosen[t];
+    }
+    Some(out)
+}
+
+/// State of [`branch_and_bound`], cells in search order.
+struct Search<'a> {
+    cands: Vec<&'a [usize]>,
+    cost: Vec<&'a [f64]>,
+    /// Edges to cells earlier in the order: (position, weight).
+    prev: Vec<Vec<(usize, f64)>>,
+    /// Sum of the cheapest label costs from each position on.
+    suffix: Vec<f64>,
+    chosen: Vec<usize>,
+    best: f64,
+    best_chosen: Vec<usize>,
+    nodes: usize,
+    budget: usize,
+}
+
+impl Search<'_> {
+    /// Cost that candidate `k` at position `t` adds, given `labels` at earlier positions.
+    fn step_cost(&self, t: usize, labels: &[usize], k: usize) -> f64 {
+        let l = self.cands[t][k];
+        self.cost[t][k]
+            + self.prev[t]
+                .iter()
+                .filter(|(s, _)| labels[*s] != l)
+                .map(|(_, w)| w)
+                .sum::<f64>()
+    }
+
+    /// Tries every completion of positions `t..` after a cost of `so_far`; false when
+    /// the node budget ran out.
+    fn descend(&mut self, t: usize, so_far: f64) -> bool {
+        if t == self.chosen.len() {
+            // The bound let only improving completions down here.
+            self.best = so_far;
+            self.best_chosen.clone_from(&self.chosen);
+            return true;
+        }
+        self.nodes += 1;
+        if self.nodes > self.budget {
+            return false;
+        }
+        let mut options: Vec<(f64, usize)> = (0..self.cands[t].len())
+            .map(|k| (self.step_cost(t, &self.chosen, k), self.cands[t][k]))
+            .collect();
+        options.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        for (add, l) in options {
+            if !improves(so_far + add + self.suffix[t + 1], self.best) {
+                break;
+            }
+            self.chosen[t] = l;
+            if !self.descend(t + 1, so_far + add) {
+                return false;
+            }
+        }
+        true
+    }
+}
+
+/// One part as a binary program for HiGHS (`integer` false: its LP relaxation). The
+/// labels and whether the solution was integral.
+fn solve_ilp(part: &Part, cfg: &SelectConfig, integer: bool) -> Option<(Vec<usize>, bool)> {
     let mut pb = RowProblem::default();
     // Column indices are kept alongside the handles (HiGHS numbers columns in order).
-    let mut x: Vec<BTreeMap<usize, (highs::Col, usize)>> = Vec::with_capacity(cands.len());
+    let mut x: Vec<BTreeMap<usize, (highs::Col, usize)>> = Vec::with_capacity(part.cands.len());
     let mut ncols = 0;
-    for (c, cs) in cands.iter().enumerate() {
+    for (cs, costs) in part.cands.iter().zip(&part.cost) {
         let mut m = BTreeMap::new();
-        for &l in cs {
-            let col = pb.add_column_with_integrality(data[c][l], 0.0..=1.0, integer);
+        for (&l, &cost) in cs.iter().zip(costs) {
+            let col = pb.add_column_with_integrality(cost, 0.0..=1.0, integer);
             m.insert(l, (col, ncols));
             ncols += 1;
         }
@@ -498,9 +797,13 @@ fn solve_ilp(
         }
         pb.add_row(1.0..=1.0, &row);
     }
-    for &(a, b, len) in adj {
-        let w = cfg.lambda * len / 2.0;
-        let mut labels: Vec<usize> = cands[a].iter().chain(cands[b].iter()).copied().collect();
+    for &(a, b, weight) in &part.edges {
+        let w = weight / 2.0;
+        let mut labels: Vec<usize> = part.cands[a]
+            .iter()
+            .chain(part.cands[b].iter())
+            .copied()
+            .collect();
         labels.sort_unstable();
         labels.dedup();
         for l in labels {
@@ -538,7 +841,7 @@ fn solve_ilp(
     }
     let sol = solved.get_solution();
     let cols = sol.columns();
-    let mut out = Vec::with_capacity(cands.len());
+    let mut out = Vec::with_capacity(part.cands.len());
     let integral = x.iter().flat_map(|m| m.values()).all(|&(_, i)| {
         let v = cols.get(i).copied().unwrap_or(0.5);
         v.min(1.0 - v).abs() < 1e-6
@@ -771,5 +1074,146 @@ mod tests {
         // (cargo mutants: counting it from both sides doubled every boundary cost).
         let graph = two_unit_squares();
         assert_eq!(cell_adjacency(&graph), vec![(0, 1, 1.0)]);
+    }
+
+    /// A grid of `nx` x `ny` cells, columns and rows of uneven widths.
+    fn grid(nx: usize, ny: usize) -> PlanarGraph {
+        let at = |i: usize| i as f64 + 0.3 * ((i * 7) % 3) as f64;
+        let mut verts = Vec::new();
+        for j in 0..=ny {
+            for i in 0..=nx {
+                verts.push([at(i), at(j)]);
+            }
+        }
+        let v = |i: usize, j: usize| j * (nx + 1) + i;
+        let mut cells = Vec::new();
+        for j in 0..ny {
+            for i in 0..nx {
+                cells.push(Cell {
+                    rings: vec![vec![v(i, j), v(i + 1, j), v(i + 1, j + 1), v(i, j + 1)]],
+                });
+            }
+        }
+        PlanarGraph { verts, cells }
+    }
+
+    /// Deterministic numbers in [0, 1) (a linear congruential generator).
+    struct Lcg(u64);
+
+    impl Lcg {
+        fn next(&mut self) -> f64 {
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (self.0 >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    /// Data costs and candidate sets on a grid: about a third of the cells with one
+    /// candidate, the others with two to all labels, costs close enough for the
+    /// boundaries to matter.
+    fn random_program(
+        graph: &PlanarGraph,
+        nl: usize,
+        seed: u64,
+    ) -> (Vec<Vec<f64>>, Vec<Vec<usize>>) {
+        let mut rng = Lcg(seed);
+        let nc = graph.cells.len();
+        let data: Vec<Vec<f64>> = (0..nc)
+            .map(|_| (0..nl).map(|_| 3.0 * rng.next()).collect())
+            .collect();
+        let cands = (0..nc)
+            .map(|_| {
+                let first = (rng.next() * nl as f64) as usize;
+                if rng.next() < 0.3 {
+                    return vec![first];
+                }
+                (0..nl)
+                    .filter(|&l| l == first || rng.next() < 0.6)
+                    .collect()
+            })
+            .collect();
+        (data, cands)
+    }
+
+    fn labelling_cost(
+        data: &[Vec<f64>],
+        adj: &[(usize, usize, f64)],
+        lambda: f64,
+        labels: &[usize],
+    ) -> f64 {
+        let fit: f64 = labels.iter().enumerate().map(|(c, &l)| data[c][l]).sum();
+        let cut: f64 = adj
+            .iter()
+            .filter(|(a, b, _)| labels[*a] != labels[*b])
+            .map(|(_, _, len)| lambda * len)
+            .sum();
+        fit + cut
+    }
+
+    #[test]
+    fn the_program_solved_by_parts_has_the_cost_of_the_whole_program() {
+        let cfg = SelectConfig {
+            residual_cap_m: 1.0,
+            lambda: 0.9,
+            max_vars: usize::MAX,
+            time_limit_s: 60.0,
+            mip_rel_gap: 0.0,
+            open: None,
+        };
+        let mut parts_seen = 0;
+        for (k, &(nx, ny, nl)) in [(3, 3, 3), (5, 4, 4), (6, 6, 4), (8, 5, 6)]
+            .iter()
+            .enumerate()
+        {
+            let graph = grid(nx, ny);
+            let adj = cell_adjacency(&graph);
+            let nc = graph.cells.len();
+            let mut nbrs: Vec<Vec<(usize, f64)>> = vec![Vec::new(); nc];
+            for &(a, b, l) in &adj {
+                nbrs[a].push((b, l * cfg.lambda));
+                nbrs[b].push((a, l * cfg.lambda));
+            }
+            for seed in 0..6 {
+                let (data, cands) = random_program(&graph, nl, 1000 * k as u64 + seed);
+                let whole = Part {
+                    cells: (0..nc).collect(),
+                    cands: cands.clone(),
+                    cost: (0..nc)
+                        .map(|c| cands[c].iter().map(|&l| data[c][l]).collect())
+                        .collect(),
+                    edges: adj
+                        .iter()
+                        .map(|&(a, b, l)| (a, b, l * cfg.lambda))
+                        .collect(),
+                };
+                let (plain, _) =
+                    solve_ilp(&whole, &cfg, true).expect("HiGHS solves the whole program");
+                let optimum = labelling_cost(&data, &adj, cfg.lambda, &plain);
+                let start: Vec<usize> = cands.iter().map(|v| v[0]).collect();
+                // Searched where the budget allows, and every part through HiGHS.
+                for nodes in [SEARCH_NODES, 0] {
+                    let labels = solve_program(&data, cands.clone(), &nbrs, &start, &cfg, nodes)
+                        .expect("every part solves");
+                    for (c, l) in labels.iter().enumerate() {
+                        assert!(
+                            cands[c].contains(l),
+                            "cell {c} got label {l} outside its candidates"
+                        );
+                    }
+                    let cost = labelling_cost(&data, &adj, cfg.lambda, &labels);
+                    assert!(
+                        (cost - optimum).abs() < 1e-6,
+                        "{nx}x{ny}, {nl} labels, seed {seed}, nodes {nodes}: {cost} against the whole program's {optimum}"
+                    );
+                }
+                let mut pruned = cands.clone();
+                prune_dominated(&data, &mut pruned, &nbrs);
+                parts_seen += parts(&data, &pruned, &nbrs).len();
+            }
+        }
+        // The instances do split (the test would not see a wrong split otherwise).
+        assert!(parts_seen > 24, "only {parts_seen} parts");
     }
 }
