@@ -3,7 +3,9 @@
 //! were re-recorded once after, for the meant changes that followed (val3dity's
 //! straight-vertex cleaning, the face attributes of `geom::model`, issue 20's
 //! mixed-wing stages), and again in session 5 for the merging of graph vertices closer
-//! than 10 cm (`solid::merge_close_vertices`, val3dity 204 at millimetre coordinates).
+//! than 10 cm (`solid::merge_close_vertices`, val3dity 204 at millimetre coordinates),
+//! and for the arrangement's refusal of cells thinner than 3 cm (`arrangement::
+//! MIN_CELL_WIDTH_M`: 1 town and 8 Delft buildings changed).
 //!
 //! Two building sets are reconstructed single-threaded with the default [`Params`]:
 //! a synthetic town with the parameters spelled out in [`town_params`], and the 160
@@ -313,7 +315,7 @@ fn the_delft_buildings_reconstruct_to_the_recorded_bytes() {
 }
 
 // Recorded from commit 7b7caf3 (before the stage refactoring), release profile.
-const TOWN_SHA256: &str = "0f2c93ef8391cd7e6d5d776d20122421b7731db50787a2403a7fa2b9a67188f6";
+const TOWN_SHA256: &str = "1c5a6412cf3ba2f12961b841c36bd66009e4342a949c85c0a172a11cbbe3dc46";
 const TOWN: [(&str, &str); 150] = [
     ("synth-000000", "243c96145aa81ca1"),
     ("synth-000001", "c6d1491729efe1a2"),
@@ -414,7 +416,7 @@ const TOWN: [(&str, &str); 150] = [
     ("synth-000096", "75a0e29246939ab2"),
     ("synth-000097", "c2b31ca47bd3bfe9"),
     ("synth-000098", "301b70905078e7e1"),
-    ("synth-000099", "de53bf2ea28e8cda"),
+    ("synth-000099", "321468db8a1c6312"),
     ("synth-000100", "087b5d06dfe62378"),
     ("synth-000101", "68820d6268ad500a"),
     ("synth-000102", "b9a3b1d459ebc795"),
@@ -466,7 +468,7 @@ const TOWN: [(&str, &str); 150] = [
     ("synth-000148", "db6e29de79e0ca01"),
     ("synth-000149", "9d03337eec5e3065"),
 ];
-const DELFT_SHA256: &str = "93215ea73d285f1c704b2f12e900dbda2c33d834f369cd8792328e53f2ed9138";
+const DELFT_SHA256: &str = "357aa38da20e56cae94701e7d443a691761583bfe34414f58db7af2237e2ea7c";
 const DELFT: [(&str, &str); 160] = [
     ("503100000018603", "fc68f2649368ecf5"),
     ("503100000017303", "c04025c45cf99a7f"),
@@ -477,7 +479,7 @@ const DELFT: [(&str, &str); 160] = [
     ("503100000022861", "7c990c4cf48c69c1"),
     ("503100000004645", "3fd73cec1d94c35b"),
     ("503100000017310", "e117e9c216ef46a2"),
-    ("503100000004637", "3fe37bc7675293e8"),
+    ("503100000004637", "f75b075c5bc87bf5"),
     ("503100000026308", "7e51f6699cc425cf"),
     ("503100000026230", "504e8228c797d92f"),
     ("503100000026153", "b72727e52b920397"),
@@ -507,11 +509,11 @@ const DELFT: [(&str, &str); 160] = [
     ("503100000017415", "896d18fbc7dd33fc"),
     ("503100000032720", "436cd78855b2c7a5"),
     ("503100000018593", "d34ab4a1c49ac206"),
-    ("503100000018591", "b65c750bbd87a123"),
+    ("503100000018591", "cf36af2e792248eb"),
     ("503100000017414", "7b88fc86851af958"),
     ("503100000026227", "1a28986c2046e7c9"),
     ("503100000027891", "6bd83d265014539c"),
-    ("503100000032723", "76155a93e653d03d"),
+    ("503100000032723", "4ec821f0b1d025d0"),
     ("503100000018588", "6a02d82232656fce"),
     ("503100000027890", "25b0ea20e68df2ea"),
     ("503100000017309", "ac805da3524641db"),
@@ -530,7 +532,7 @@ const DELFT: [(&str, &str); 160] = [
     ("503100000022788", "c0683a4d08190589"),
     ("503100000029914", "ca99d7b6958741bb"),
     ("503100000004640", "737d20db9748473a"),
-    ("503100000004048", "d535013ff0a9f433"),
+    ("503100000004048", "8f9f82de1e904873"),
     ("503100000018598", "4ec7d79a6bee20db"),
     ("503100000018600", "2cb851ec6e09085d"),
     ("503100000017408", "6e5f53b0c88724ae"),
@@ -562,7 +564,7 @@ const DELFT: [(&str, &str); 160] = [
     ("503100000018589", "98a3de7e2deb3012"),
     ("503100000027892", "a294635a584e0d95"),
     ("503100000017418", "ac4b34280be9142f"),
-    ("503100000000035", "165d9087af39ae4d"),
+    ("503100000000035", "cc96937b4c990f26"),
     ("503100000017416", "ccad4ebbeb55923e"),
     ("503100000026298", "4ccfdbac5b21f577"),
     ("503100000018599", "ae97b5528507e1ad"),
@@ -576,7 +578,7 @@ const DELFT: [(&str, &str); 160] = [
     ("503100000018602", "5548e41945f19fda"),
     ("503100000022856", "6dc0cbcaabbe531e"),
     ("503100000017308", "2cd338d57cb32fda"),
-    ("503100000026307", "f1d615cceaf3b102"),
+    ("503100000026307", "bc8c756bf305f8a5"),
     ("503100000017407", "d1e63c3f74ceed00"),
     ("503100000004571", "d2e2851407f85d79"),
     ("503100000018608", "7583035826f43c0c"),
@@ -604,7 +606,7 @@ const DELFT: [(&str, &str); 160] = [
     ("503100000017417", "9c9119943d77cd28"),
     ("503100000017501", "2d972d0aafda1259"),
     ("503100000018604", "a261de9a4634d60e"),
-    ("503100000025336", "0f96660be882a3d2"),
+    ("503100000025336", "838436d25dd4da08"),
     ("503100000004644", "d2dddd8c10d99c60"),
     ("503100000026303", "d36771e67c3f7778"),
     ("503100000017316", "7c68ded6faddadd3"),
@@ -620,7 +622,7 @@ const DELFT: [(&str, &str); 160] = [
     ("503100000032725", "2ec58ccdb7c78474"),
     ("503100000022785", "84d5a25e13f6bdf2"),
     ("503100000017319", "f47c0eec8ddaa8de"),
-    ("503100000026155", "6cf16aaacb4d68ab"),
+    ("503100000026155", "4bd9f6194e180c73"),
     ("503100000017320", "481f371cae2e95f4"),
     ("503100000033625", "c003556249d3396a"),
     ("503100000026301", "4aa64d8796a91d38"),

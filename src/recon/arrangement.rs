@@ -3,7 +3,8 @@
 //!
 //! Cutting is a binary space partition: lines in order of importance, each splits every
 //! current cell it runs through (over at least `min(0.8 m, half its length)`) along its
-//! whole supporting line, unless a side would be smaller than `min_cell_area_m2`.
+//! whole supporting line, unless a side would be smaller than `min_cell_area_m2` or
+//! thinner than [`MIN_CELL_WIDTH_M`].
 //! Splits use geo's boolean operations against a half-plane; the resulting polygons are
 //! then reconciled into a [`PlanarGraph`]: vertices closer than [`SNAP_TOL`] are merged,
 //! vertices lying on another cell's edge are inserted into it (no T-junctions), spikes
@@ -18,6 +19,15 @@ use crate::geom::predicates::{ring_area, seg_point_dist, seg_point_param};
 
 /// Vertices closer than this are one vertex, metres.
 pub const SNAP_TOL: f64 = 2e-3;
+/// No split leaves a cell thinner than this (twice its area over its perimeter, the
+/// width of a long strip), metres. Why: a line a few centimetres inside the outline
+/// and almost parallel to it cuts a strip that passes the area test (one Delft
+/// building had five, 1 to 5 cm wide and 40 m long); the strip's ends are vertices
+/// centimetres apart that [`super::solid::merge_close_vertices`] may not join (a
+/// footprint corner and the inner vertex beside it), and the triangles there tilt past
+/// val3dity's 20 degrees once a file rounds them to the millimetre (error 204). Wider
+/// (3.5 cm and up) also refuses cuts Delft's RMSE needs (p90 0.291 -> 0.297 m).
+pub const MIN_CELL_WIDTH_M: f64 = 0.03;
 
 /// One cell: ring 0 counter-clockwise, holes clockwise, as vertex indices.
 #[derive(Debug, Clone, PartialEq)]
@@ -196,7 +206,8 @@ fn chord_inside(cell: &Polygon<f64>, line: &Line2) -> f64 {
 
 /// Splits every cell `line` runs through (over at least `min(0.8 m, half its length)`,
 /// or across the whole cell: a thin strip that a line crosses from side to side is
-/// cut however narrow) unless a side would be smaller than `min_cell_area_m2`.
+/// cut however narrow) unless a side would be smaller than `min_cell_area_m2` or a
+/// piece thinner than [`MIN_CELL_WIDTH_M`].
 fn cut(cells: Vec<Polygon<f64>>, line: &Line2, reach: f64, rules: &CutRules) -> Vec<Polygon<f64>> {
     let min_cell_area_m2 = rules.min_cell_area_m2;
     let mut next = Vec::with_capacity(cells.len() + 2);
@@ -215,12 +226,14 @@ fn cut(cells: Vec<Polygon<f64>>, line: &Line2, reach: f64, rules: &CutRules) -> 
         }
         let (l, r) = split(&cell, line, reach);
         let (al, ar) = (l.unsigned_area(), r.unsigned_area());
-        let smallest =
-            l.0.iter()
-                .chain(r.0.iter())
-                .map(|p| p.unsigned_area())
-                .fold(f64::MAX, f64::min);
-        if al < min_cell_area_m2 || ar < min_cell_area_m2 || smallest < min_cell_area_m2 / 4.0 {
+        let pieces = || l.0.iter().chain(r.0.iter());
+        let smallest = pieces().map(|p| p.unsigned_area()).fold(f64::MAX, f64::min);
+        let thinnest = pieces().map(width).fold(f64::MAX, f64::min);
+        if al < min_cell_area_m2
+            || ar < min_cell_area_m2
+            || smallest < min_cell_area_m2 / 4.0
+            || thinnest < MIN_CELL_WIDTH_M
+        {
             next.push(cell);
             continue;
         }
@@ -228,6 +241,21 @@ fn cut(cells: Vec<Polygon<f64>>, line: &Line2, reach: f64, rules: &CutRules) -> 
         next.extend(r.0);
     }
     next
+}
+
+/// Twice the area of `poly` over its perimeter (holes included): the width of a long
+/// strip, half the base of a long wedge, metres.
+fn width(poly: &Polygon<f64>) -> f64 {
+    let perimeter: f64 = std::iter::once(poly.exterior())
+        .chain(poly.interiors())
+        .flat_map(|r| r.lines())
+        .map(|s| (s.end.x - s.start.x).hypot(s.end.y - s.start.y))
+        .sum();
+    if perimeter > 0.0 {
+        2.0 * poly.unsigned_area() / perimeter
+    } else {
+        0.0
+    }
 }
 
 fn clean_ring(ring: &mut Vec<usize>) {
@@ -430,5 +458,42 @@ mod tests {
         };
         let cells = cut(vec![strip], &line, 100.0, &rules);
         assert_eq!(cells.len(), 2, "{cells:?}");
+    }
+
+    #[test]
+    fn a_line_centimetres_inside_the_outline_cuts_no_strip() {
+        // Delft 503100000000035: a 40 m outline edge and a line 2 cm inside it at one
+        // end, 3 cm at the other (local coordinates typed in from the arrangement).
+        // The 1.03 m2 strip passes the area test; its ends, a footprint corner and the
+        // inner vertex 3 cm from it, failed 204 at mm coordinates.
+        let fp = Polygon::new(
+            LineString::from(vec![
+                (5.56664, 19.12945),
+                (-27.3130, -4.2690),
+                (-24.0, -9.0),
+                (9.0, 14.5),
+                (5.56664, 19.12945),
+            ]),
+            vec![],
+        );
+        let line = Line2 {
+            a: [5.56155, 19.10058],
+            b: [-27.2947, -4.2941],
+        };
+        let rules = CutRules {
+            min_cell_area_m2: 0.3,
+            cross_strips: true,
+        };
+        // Without the width rule the cut is made: both pieces pass the area tests.
+        let (l, r) = split(&fp, &line, 200.0);
+        let strip =
+            l.0.iter()
+                .chain(&r.0)
+                .min_by(|a, b| width(a).total_cmp(&width(b)));
+        let strip = strip.expect("two pieces");
+        assert!(strip.unsigned_area() > rules.min_cell_area_m2, "{strip:?}");
+        assert!(width(strip) < MIN_CELL_WIDTH_M, "{}", width(strip));
+        let cells = cut(vec![fp], &line, 200.0, &rules);
+        assert_eq!(cells.len(), 1, "{cells:?}");
     }
 }
