@@ -241,6 +241,10 @@ fn cut(cells: Vec<Polygon<f64>>, line: &Line2, reach: f64, rules: &CutRules) -> 
             continue;
         }
         let (l, r) = split(&cell, line, reach);
+        let Some((l, r)) = fold_thin_pieces(l, r) else {
+            next.push(cell);
+            continue;
+        };
         let (al, ar) = (l.unsigned_area(), r.unsigned_area());
         let pieces = || l.0.iter().chain(r.0.iter());
         let smallest = pieces().map(|p| p.unsigned_area()).fold(f64::MAX, f64::min);
@@ -257,6 +261,43 @@ fn cut(cells: Vec<Polygon<f64>>, line: &Line2, reach: f64, rules: &CutRules) -> 
         next.extend(r.0);
     }
     next
+}
+
+/// The two sides of a cut with every piece thinner than [`MIN_CELL_WIDTH_M`] joined
+/// to the largest piece across the cut that it touches, or `None` when a thin piece
+/// touches none (the cut is then refused). Why: a line a few centimetres inside an
+/// outline edge cuts off a strip along it whose end vertices the vertex cleaning
+/// cannot join (footprint corners), and val3dity's 204 fails there at mm
+/// coordinates. A thin piece beside larger ones on its side is folded rather than
+/// the whole cut refused, which would lose the line over the rest of the cell.
+fn fold_thin_pieces(
+    l: MultiPolygon<f64>,
+    r: MultiPolygon<f64>,
+) -> Option<(MultiPolygon<f64>, MultiPolygon<f64>)> {
+    use geo::Intersects;
+    let mut sides = [l.0, r.0];
+    for from in 0..2 {
+        let to = 1 - from;
+        let (thin, kept): (Vec<_>, Vec<_>) = std::mem::take(&mut sides[from])
+            .into_iter()
+            .partition(|p| width(p) < MIN_CELL_WIDTH_M);
+        sides[from] = kept;
+        for piece in thin {
+            let host = (0..sides[to].len())
+                .filter(|&i| sides[to][i].intersects(&piece))
+                .max_by(|&a, &b| {
+                    let (aa, ab) = (sides[to][a].unsigned_area(), sides[to][b].unsigned_area());
+                    aa.total_cmp(&ab).then(b.cmp(&a))
+                })?;
+            let joined = sides[to][host].union(&piece);
+            let [one] = joined.0.as_slice() else {
+                return None;
+            };
+            sides[to][host] = one.clone();
+        }
+    }
+    let [l, r] = sides;
+    Some((MultiPolygon(l), MultiPolygon(r)))
 }
 
 /// Twice the area of `poly` over its perimeter (holes included): the width of a long
