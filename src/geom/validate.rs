@@ -40,10 +40,11 @@
 //! are taken as given; a file written with millimetre integers (CityJSON's transform)
 //! is what val3dity reads, and [`quantized`] gives that solid.
 
-use std::collections::{BTreeMap, HashMap};
+use std::collections::BTreeMap;
 use std::fmt;
 
 use nalgebra::{Matrix3, Point3, SymmetricEigen, Vector3};
+use rustc_hash::FxHashMap;
 
 use super::predicates::{face_area_vector, seg_point_dist};
 use super::triangulate;
@@ -164,7 +165,7 @@ struct Snapped {
 /// while it reads a shell.
 fn snap(solid: &Solid, tol: f64) -> Snapped {
     let mut points: Vec<Point3<f64>> = Vec::new();
-    let mut grid: HashMap<[i64; 3], Vec<usize>> = HashMap::new();
+    let mut grid: FxHashMap<[i64; 3], Vec<usize>> = FxHashMap::default();
     let cell = |p: &Point3<f64>| -> [i64; 3] {
         [
             (p.x / tol).floor() as i64,

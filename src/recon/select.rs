@@ -39,9 +39,9 @@
 use std::collections::BTreeMap;
 
 use highs::{HighsModelStatus, RowProblem, Sense};
-use rstar::{primitives::GeomWithData, RTree, AABB};
 
 use super::arrangement::PlanarGraph;
+use super::grid::PointGrid;
 use super::planes::RoofPlane;
 use crate::geom::predicates::point_in_ring;
 
@@ -81,14 +81,9 @@ pub enum Solver {
     Greedy,
 }
 
-/// Indices of the points inside each cell.
+/// Indices of the points inside each cell, in increasing order.
 pub fn points_per_cell(graph: &PlanarGraph, pts: &[[f64; 3]]) -> Vec<Vec<usize>> {
-    let tree: RTree<GeomWithData<[f64; 2], usize>> = RTree::bulk_load(
-        pts.iter()
-            .enumerate()
-            .map(|(i, p)| GeomWithData::new([p[0], p[1]], i))
-            .collect(),
-    );
+    let grid = PointGrid::new(pts);
     (0..graph.cells.len())
         .map(|c| {
             let rings = graph.ring_coords(c);
@@ -99,10 +94,13 @@ pub fn points_per_cell(graph: &PlanarGraph, pts: &[[f64; 3]]) -> Vec<Vec<usize>>
                     hi[k] = hi[k].max(p[k]);
                 }
             }
-            let mut ids: Vec<usize> = tree
-                .locate_in_envelope(&AABB::from_corners(lo, hi))
-                .filter(|g| rings.iter().filter(|r| point_in_ring(*g.geom(), r)).count() % 2 == 1)
-                .map(|g| g.data)
+            let mut ids: Vec<usize> = grid
+                .cells_meeting(lo, hi)
+                .filter(|&i| {
+                    let q = [pts[i][0], pts[i][1]];
+                    (0..2).all(|k| q[k] >= lo[k] && q[k] <= hi[k])
+                        && rings.iter().filter(|r| point_in_ring(q, r)).count() % 2 == 1
+                })
                 .collect();
             ids.sort_unstable();
             ids
