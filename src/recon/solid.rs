@@ -39,6 +39,13 @@ pub const STRAIGHT_TOL: f64 = 5e-3;
 /// Graph vertices joined by an edge shorter than this become one vertex before
 /// extrusion, in metres (see [`merge_close_vertices`]).
 pub const MERGE_TOL: f64 = 0.1;
+/// A vertex where a roof meets another plane, closer than this to an outline edge of
+/// its own cell, gets its foot on that edge as a vertex before extrusion, in metres
+/// (see [`foot_spike_vertices`]).
+pub const SPIKE_TOL: f64 = 0.06;
+/// The smallest distance of such a foot from the edge's ends and from another foot,
+/// in metres: ten times val3dity's snap tolerance.
+const FOOT_GAP: f64 = 0.01;
 
 /// Why a labelled partition could not be extruded.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -690,7 +697,15 @@ pub fn extrude(
     planes: &[RoofPlane],
     ground: &LocalGround,
 ) -> Result<Solid, SolidError> {
-    extrude_with(graph, labels, planes, ground, MERGE_TOL, STRAIGHT_TOL)
+    extrude_with(
+        graph,
+        labels,
+        planes,
+        ground,
+        MERGE_TOL,
+        STRAIGHT_TOL,
+        SPIKE_TOL,
+    )
 }
 
 /// [`extrude`] without [`merge_close_vertices`]: for the labellings where a merge
@@ -701,11 +716,11 @@ pub fn extrude_unmerged(
     planes: &[RoofPlane],
     ground: &LocalGround,
 ) -> Result<Solid, SolidError> {
-    extrude_with(graph, labels, planes, ground, 0.0, STRAIGHT_TOL)
+    extrude_with(graph, labels, planes, ground, 0.0, STRAIGHT_TOL, SPIKE_TOL)
 }
 
-/// [`extrude`] merging the vertices closer than `merge_tol` and dropping those within
-/// `straight_tol` of straight.
+/// [`extrude`] merging the vertices closer than `merge_tol`, dropping those within
+/// `straight_tol` of straight and footing those within `spike_tol` of the outline.
 fn extrude_with(
     graph: &PlanarGraph,
     labels: &[usize],
@@ -713,10 +728,12 @@ fn extrude_with(
     ground: &LocalGround,
     merge_tol: f64,
     straight_tol: f64,
+    spike_tol: f64,
 ) -> Result<Solid, SolidError> {
     let mut graph = graph.clone();
     merge_close_vertices(&mut graph, merge_tol);
     drop_straight_vertices(&mut graph, straight_tol);
+    let feet = foot_spike_vertices(&mut graph, labels, spike_tol);
     split_crossings(&mut graph, labels, planes, merge_tol)?;
     let ex = Extrusion::new(&graph, labels, planes, ground)?;
     let mut faces = ex.roofs();
@@ -737,8 +754,90 @@ fn extrude_with(
     }
     faces.extend(ex.base(rings, &crossings)?);
     let mut solid = Solid { faces };
-    drop_straight_corners(&mut solid, straight_tol);
+    drop_straight_corners(&mut solid, straight_tol, &feet);
     Ok(solid)
+}
+
+/// A point's plan position, by its exact coordinates (as [`VertexKey`]).
+type PlanKey = [u64; 2];
+
+/// Puts on each outline edge of a cell the foot of every vertex of that cell within
+/// `tol` of the edge (and at least [`FOOT_GAP`] from its ends) where the cell meets a
+/// cell of another label, and returns the feet's plan positions.
+///
+/// Why: a cell a few centimetres wide along the outline, of the plane of the roof next
+/// to it, leaves that roof face a thin spike whose inner side is a run of vertices the
+/// walls to the other roofs need (so [`drop_straight_vertices`] keeps them), all on one
+/// contour of the plane. Once a file rounds them to the millimetre one bulges out of
+/// line, and no other vertex of the face is near enough to stop val3dity's constrained
+/// Delaunay triangulation from making a triangle of three of them: it is horizontal, a
+/// roof's slope off the roof (204; Delft 503100000026307, a spike 4 cm wide). A foot
+/// across the spike from each such vertex is inside that triangle's circumcircle, so
+/// the spike is triangulated across instead. The feet lie on the outline, so the
+/// surface does not move; [`drop_straight_corners`] keeps them.
+fn foot_spike_vertices(graph: &mut PlanarGraph, labels: &[usize], tol: f64) -> BTreeSet<PlanKey> {
+    let directed = directed_edges(graph);
+    let mut labels_at: Vec<BTreeSet<Option<usize>>> = vec![BTreeSet::new(); graph.verts.len()];
+    for (c, cell) in graph.cells.iter().enumerate() {
+        for &v in cell.rings.iter().flatten() {
+            labels_at[v].insert(labels.get(c).copied());
+        }
+    }
+    let mut insert: Vec<(usize, usize, usize, Vec<[f64; 2]>)> = Vec::new();
+    for (c, cell) in graph.cells.iter().enumerate() {
+        let label = labels.get(c).copied();
+        let mut own: Vec<usize> = cell.rings.iter().flatten().copied().collect();
+        own.sort_unstable();
+        own.dedup();
+        own.retain(|&v| labels_at[v].iter().any(|&l| l != label));
+        for (ri, ring) in cell.rings.iter().enumerate() {
+            for i in 0..ring.len() {
+                let (u, x) = (ring[i], ring[(i + 1) % ring.len()]);
+                if directed.contains(&(x, u)) {
+                    continue;
+                }
+                let (pu, px) = (graph.verts[u], graph.verts[x]);
+                let d = [px[0] - pu[0], px[1] - pu[1]];
+                let len = d[0].hypot(d[1]);
+                if len < 2.0 * FOOT_GAP {
+                    continue;
+                }
+                let mut ts: Vec<f64> = own
+                    .iter()
+                    .filter(|&&v| v != u && v != x && seg_point_dist(graph.verts[v], pu, px) < tol)
+                    .map(|&v| {
+                        let p = graph.verts[v];
+                        ((p[0] - pu[0]) * d[0] + (p[1] - pu[1]) * d[1]) / len
+                    })
+                    .filter(|&t| t > FOOT_GAP && t < len - FOOT_GAP)
+                    .collect();
+                ts.sort_by(f64::total_cmp);
+                let mut feet: Vec<f64> = Vec::new();
+                for t in ts {
+                    if feet.last().is_none_or(|&l| t - l > FOOT_GAP) {
+                        feet.push(t);
+                    }
+                }
+                if !feet.is_empty() {
+                    let pts = feet
+                        .iter()
+                        .map(|t| [pu[0] + d[0] * t / len, pu[1] + d[1] * t / len])
+                        .collect();
+                    insert.push((c, ri, i, pts));
+                }
+            }
+        }
+    }
+    let mut keys = BTreeSet::new();
+    // Later edges first, so the earlier positions in a ring stay put.
+    for (c, ri, i, pts) in insert.into_iter().rev() {
+        let first = graph.verts.len();
+        keys.extend(pts.iter().map(|p| [p[0].to_bits(), p[1].to_bits()]));
+        graph.verts.extend(pts.iter().copied());
+        let ring = &mut graph.cells[c].rings[ri];
+        ring.splice(i + 1..i + 1, first..graph.verts.len());
+    }
+    keys
 }
 
 /// A vertex of the solid, by its exact coordinates (shared vertices are bitwise equal).
@@ -754,8 +853,9 @@ fn vertex_key(p: &Point3<f64>) -> VertexKey {
 /// neighbours in the solid's edges, within `tol` of the segment between them, is
 /// dropped from every ring that has it (the two faces along that straight edge), so
 /// the shell stays closed. Neighbouring vertices are not dropped in the same pass, and
-/// no ring is left with fewer than three vertices.
-fn drop_straight_corners(solid: &mut Solid, tol: f64) {
+/// no ring is left with fewer than three vertices. Vertices over a plan position in
+/// `keep` (the feet of [`foot_spike_vertices`]) stay.
+fn drop_straight_corners(solid: &mut Solid, tol: f64, keep: &BTreeSet<PlanKey>) {
     loop {
         let mut nbrs: BTreeMap<VertexKey, BTreeSet<VertexKey>> = BTreeMap::new();
         let mut uses: BTreeMap<VertexKey, Vec<(usize, usize)>> = BTreeMap::new();
@@ -782,7 +882,7 @@ fn drop_straight_corners(solid: &mut Solid, tol: f64) {
                 [a, b] => [a, b],
                 _ => continue,
             };
-            if dropped.contains(a) || dropped.contains(b) {
+            if dropped.contains(a) || dropped.contains(b) || keep.contains(&[k[0], k[1]]) {
                 continue;
             }
             let (Some(p), Some(pa), Some(pb)) = (at.get(k), at.get(a), at.get(b)) else {
@@ -1339,8 +1439,85 @@ mod tests {
         let mut kept = graph.clone();
         drop_straight_vertices(&mut kept, 0.0);
         assert_eq!(kept, graph);
-        let s = extrude_with(&graph, &[0, 1], &planes, &flat_ground(), 0.0, 0.0).expect("extrudes");
+        let s = extrude_with(&graph, &[0, 1], &planes, &flat_ground(), 0.0, 0.0, 0.0)
+            .expect("extrudes");
         assert!(codes(&s).is_empty(), "{:?}", validate(&s));
+        assert!(codes(&quantized(&s, 1e-3)).contains(&204));
+    }
+
+    /// Delft 503100000026307 at millimetres (local to (84929, 447603)): a 53 degree roof
+    /// (label 0) along the eave T -> E keeps a spike 4 cm wide whose inner side is a run
+    /// of vertices on one contour, `r1` to `r4`, where the walls to the lower flat roofs
+    /// behind (labels 1 and 2) meet it. They are in line; rounded to the millimetre,
+    /// `r3` moves 0.6 mm out of it, away from the eave.
+    fn spike() -> (PlanarGraph, [RoofPlane; 3]) {
+        let verts = vec![
+            [0.159, 0.393],       // 0 T, eave start
+            [8.252, 8.452],       // 1 E, eave end
+            [6.841, 9.869],       // 2
+            [-1.252, 1.81],       // 3
+            [2.078, 2.355202],    // 4 r1
+            [2.248, 2.528],       // 5 r2
+            [2.379419, 2.661582], // 6 r3
+            [2.491, 2.775],       // 7 r4
+            [0.692, 3.747],       // 8
+            [0.864, 3.918],       // 9
+            [0.997, 4.05],        // 10
+        ];
+        let cell = |ring: &[usize]| Cell {
+            rings: vec![ring.to_vec()],
+        };
+        let graph = PlanarGraph {
+            verts,
+            cells: vec![
+                cell(&[0, 1, 2, 7, 6, 5, 4]),
+                cell(&[0, 4, 8, 3]),
+                cell(&[4, 5, 9, 8]),
+                cell(&[5, 6, 10, 9]),
+                cell(&[6, 7, 2, 10]),
+            ],
+        };
+        let slope = RoofPlane {
+            c: [2.248, 2.528, 10.015],
+            g: [-0.946, 0.9307],
+            inliers: Vec::new(),
+        };
+        (graph, [slope, RoofPlane::flat(3.0), RoofPlane::flat(5.0)])
+    }
+
+    const SPIKE_LABELS: [usize; 5] = [0, 1, 2, 1, 2];
+
+    #[test]
+    fn a_thin_spike_along_the_outline_is_valid_at_millimetres() {
+        let (graph, planes) = spike();
+        let s = extrude(&graph, &SPIKE_LABELS, &planes, &flat_ground()).expect("extrudes");
+        assert!(codes(&s).is_empty(), "{:?}", validate(&s));
+        let mm = quantized(&s, 1e-3);
+        assert!(codes(&mm).is_empty(), "{:?}", validate(&mm));
+        // The roof along the eave has T, E and the feet of r1 to r4.
+        let sloped = s
+            .faces
+            .iter()
+            .filter(|f| f.exterior.iter().all(|p| p.z > 6.0));
+        let on_eave = sloped
+            .flat_map(|f| f.exterior.iter())
+            .filter(|p| seg_point_dist([p.x, p.y], [0.159, 0.393], [8.252, 8.452]) < 1e-9);
+        assert_eq!(on_eave.count(), 6);
+    }
+
+    #[test]
+    fn without_the_feet_the_spike_fails_204_at_millimetres() {
+        let (graph, planes) = spike();
+        let s = extrude_with(
+            &graph,
+            &SPIKE_LABELS,
+            &planes,
+            &flat_ground(),
+            MERGE_TOL,
+            STRAIGHT_TOL,
+            0.0,
+        )
+        .expect("extrudes");
         assert!(codes(&quantized(&s, 1e-3)).contains(&204));
     }
 
