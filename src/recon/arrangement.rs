@@ -15,7 +15,7 @@ use geo::{Area, BooleanOps, Contains, Coord, LineString, MultiPolygon, Polygon};
 use rstar::{primitives::GeomWithData, RTree, AABB};
 
 use super::lines::Line2;
-use crate::geom::predicates::{ring_area, seg_point_dist, seg_point_param};
+use crate::geom::predicates::{point_in_ring, ring_area, seg_point_dist, seg_point_param};
 
 /// Vertices closer than this are one vertex, metres.
 pub const SNAP_TOL: f64 = 2e-3;
@@ -300,6 +300,89 @@ fn fold_thin_pieces(
     Some((MultiPolygon(l), MultiPolygon(r)))
 }
 
+/// Splits every cell pinched to a neck narrower than [`MIN_CELL_WIDTH_M`] between two
+/// of its vertices into the two cells the neck joins, along the neck. Why: a cut is
+/// refused where its line runs through a cell for a few centimetres only, so a line
+/// passing 2 cm beside a footprint corner leaves one cell of two regions, a strip of
+/// the main roof and an annex's face (synth-000177), and the selection can give that
+/// cell one plane only: the strip took the annex's plane, 5 m too low. Cells thinner
+/// than that width are not made at all ([`cut`]), so a neck that thin is no
+/// boundary the reconstruction can mean. Both new cells use existing vertices: no
+/// neighbour's edges change.
+pub fn split_necks(graph: &mut PlanarGraph) {
+    let mut c = 0;
+    while c < graph.cells.len() {
+        match neck_split(graph, c) {
+            Some((a, b)) => {
+                graph.cells[c] = a;
+                graph.cells.push(b);
+            }
+            None => c += 1,
+        }
+    }
+}
+
+/// Cell `c` split at its narrowest neck between two vertices (closer than
+/// [`MIN_CELL_WIDTH_M`], the chord between them inside the cell, both parts
+/// counter-clockwise and no thinner than that width), or `None`.
+fn neck_split(graph: &PlanarGraph, c: usize) -> Option<(Cell, Cell)> {
+    let rings = &graph.cells[c].rings;
+    let ring = rings.first()?;
+    let n = ring.len();
+    let coords: Vec<[f64; 2]> = ring.iter().map(|&v| graph.verts[v]).collect();
+    let ring_width = |r: &[usize]| {
+        let perimeter: f64 = (0..r.len())
+            .map(|k| {
+                let (p, q) = (graph.verts[r[k]], graph.verts[r[(k + 1) % r.len()]]);
+                (q[0] - p[0]).hypot(q[1] - p[1])
+            })
+            .sum();
+        let area = ring_area(r, &graph.verts);
+        if perimeter > 0.0 && area > 0.0 {
+            2.0 * area / perimeter
+        } else {
+            0.0
+        }
+    };
+    let mut best: Option<(f64, Vec<usize>, Vec<usize>)> = None;
+    for i in 0..n {
+        for j in i + 2..n {
+            if n - (j - i) < 2 || ring[i] == ring[j] {
+                continue;
+            }
+            let (p, q) = (coords[i], coords[j]);
+            let d = (q[0] - p[0]).hypot(q[1] - p[1]);
+            if d >= MIN_CELL_WIDTH_M || best.as_ref().is_some_and(|b| b.0 <= d) {
+                continue;
+            }
+            let mid = [(p[0] + q[0]) / 2.0, (p[1] + q[1]) / 2.0];
+            if !point_in_ring(mid, &coords) {
+                continue;
+            }
+            let a: Vec<usize> = ring[i..=j].to_vec();
+            let b: Vec<usize> = ring[j..].iter().chain(&ring[..=i]).copied().collect();
+            if ring_width(&a) < MIN_CELL_WIDTH_M || ring_width(&b) < MIN_CELL_WIDTH_M {
+                continue;
+            }
+            best = Some((d, a, b));
+        }
+    }
+    let (_, a, b) = best?;
+    let a_coords: Vec<[f64; 2]> = a.iter().map(|&v| graph.verts[v]).collect();
+    let (mut ca, mut cb) = (Cell { rings: vec![a] }, Cell { rings: vec![b] });
+    for hole in &rings[1..] {
+        let inside_a = hole
+            .first()
+            .is_some_and(|&v| point_in_ring(graph.verts[v], &a_coords));
+        if inside_a {
+            ca.rings.push(hole.clone());
+        } else {
+            cb.rings.push(hole.clone());
+        }
+    }
+    Some((ca, cb))
+}
+
 /// Twice the area of `poly` over its perimeter (holes included): the width of a long
 /// strip, half the base of a long wedge, metres.
 fn width(poly: &Polygon<f64>) -> f64 {
@@ -450,6 +533,49 @@ pub fn reconcile(polys: &[Polygon<f64>]) -> Result<PlanarGraph, ArrangementError
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_cell_pinched_to_a_two_centimetre_neck_is_split_there() {
+        // Two halves joined between (1, 0.99) and (1, 1.01), as where a hip line
+        // passed 2 cm beside a footprint corner (synth-000177).
+        let verts = vec![
+            [0.0, 0.0],
+            [1.0, 0.99],
+            [2.0, 0.0],
+            [2.0, 2.0],
+            [1.0, 1.01],
+            [0.0, 2.0],
+        ];
+        let mut g = PlanarGraph {
+            verts,
+            cells: vec![Cell {
+                rings: vec![vec![0, 1, 2, 3, 4, 5]],
+            }],
+        };
+        split_necks(&mut g);
+        assert_eq!(g.cells.len(), 2, "{g:?}");
+        for c in 0..2 {
+            assert!((g.cell_area(c) - 1.01).abs() < 1e-9, "{g:?}");
+        }
+        // A notch 2 cm wide from outside is no neck: the chord is outside the cell.
+        let mut u = PlanarGraph {
+            verts: vec![
+                [0.0, 0.0],
+                [2.0, 0.0],
+                [2.0, 2.0],
+                [1.01, 2.0],
+                [1.01, 0.5],
+                [0.99, 0.5],
+                [0.99, 2.0],
+                [0.0, 2.0],
+            ],
+            cells: vec![Cell {
+                rings: vec![(0..8).collect()],
+            }],
+        };
+        split_necks(&mut u);
+        assert_eq!(u.cells.len(), 1, "{u:?}");
+    }
 
     #[test]
     fn line_by_line_partition_equals_the_plain_one_when_every_cut_is_good() {

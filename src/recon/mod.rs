@@ -1020,20 +1020,23 @@ impl<'a> Roofs<'a> {
 /// Stage 4: `footprint` cut by `lines`, most important first, into cells sharing
 /// edges. A partition that does not reconcile is rebuilt line by line, skipping the
 /// lines whose cut breaks it (halving the line set instead lost whole roofs to one bad
-/// line at a footprint sliver).
+/// line at a footprint sliver). Cells pinched to a neck are then split at it
+/// ([`arrangement::split_necks`]).
 fn arrange(
     footprint: &MultiPolygon<f64>,
     lines: &[lines::Line2],
     cfg: &ArrangementConfig,
 ) -> Result<PlanarGraph, ArrangementError> {
     let cells = arrangement::partition(footprint, lines, &cfg.rules);
-    match arrangement::reconcile(&cells) {
-        Ok(g) => Ok(g),
+    let mut graph = match arrangement::reconcile(&cells) {
+        Ok(g) => g,
         Err(e) => {
             tracing::debug!(error = %e, "arrangement rebuilt line by line");
-            arrangement::partition_line_by_line(footprint, lines, &cfg.rules).map_err(|_| e)
+            arrangement::partition_line_by_line(footprint, lines, &cfg.rules).map_err(|_| e)?
         }
-    }
+    };
+    arrangement::split_necks(&mut graph);
+    Ok(graph)
 }
 
 /// Stage 5: labels the cells of `graph`: roof points and the ground evidence `yard`
