@@ -65,32 +65,33 @@ fn run(density: f64, noise: f64) -> (Summary, Summary) {
 
 #[test]
 fn at_8_pts_per_m2_mixed_wing_buildings_keep_their_own_roofs() {
-    // Published: median 6.4 mm, mean 36.0 mm, 98.7 % under 0.30 m; mixed wings (163)
-    // 98.2 % (with the parameters of 2026-12-17 that took Delft's median from 0.181 to
-    // 0.160 m; they were 5.8 mm, 33.5 mm, 99.0 % and 98.8 %).
+    // Published: median 6.2 mm, mean 34.1 mm, 99.0 % under 0.30 m; mixed wings (163)
+    // 98.8 % (session 8: thin pieces of a cut folded across it and cells pinched at a
+    // neck split there; session 7 was 6.4 mm, 36.0 mm, 98.7 %, 98.2 %).
     let (all, mixed) = run(8.0, 0.04);
     // Measured 2026-12-17 (the figures above, on the stock with pitched annexes);
-    // margins 1.1 mm, 5.0 mm, 0.7 points (2 of 300 buildings) and 1.3 points (2 of
-    // 163). A change that moves a figure moves its limit in the same commit, saying why.
+    // margins 1.3 mm, 4.9 mm, 1.0 points (3 of 300 buildings) and 1.9 points (3 of
+    // 163); the mean's limit moved from 41 mm with the figure. A change that moves a
+    // figure moves its limit in the same commit, saying why.
     assert!(
         all.median <= 0.0075,
-        "median {:.4} m (published 0.0064)",
+        "median {:.4} m (published 0.0062)",
         all.median
     );
     assert!(
-        all.mean <= 0.041,
-        "mean {:.4} m (published 0.0360)",
+        all.mean <= 0.039,
+        "mean {:.4} m (published 0.0341)",
         all.mean
     );
     assert!(
         all.under >= 0.980,
-        "{:.1}% under 0.30 m (published 98.7)",
+        "{:.1}% under 0.30 m (published 99.0)",
         100.0 * all.under
     );
     assert!(mixed.count >= 150, "{} mixed-wing buildings", mixed.count);
     assert!(
         mixed.under >= 0.969,
-        "mixed {:.1}% (published 98.2)",
+        "mixed {:.1}% (published 98.8)",
         100.0 * mixed.under
     );
 }
