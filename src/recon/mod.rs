@@ -13,7 +13,9 @@
 //! 4. [`arrangement`]: the footprint cut by the lines into cells sharing edges
 //!    ([`ArrangementConfig`]);
 //! 5. [`select`]: one plane or "no roof" per cell, data fit + boundary length + roof
-//!    preference, HiGHS (or greedy) ([`select::SelectConfig`], [`select::OpenConfig`]);
+//!    preference, solved exactly by parts (branch and bound; HiGHS for a part the
+//!    search cannot settle; greedy past the size cap) ([`select::SelectConfig`],
+//!    [`select::OpenConfig`]);
 //! 6. [`repair`]: the roofed cells extruded ([`solid`]: roofs lifted, walls where
 //!    heights differ, base on the terrain) and validated
 //!    ([`crate::geom::validate`]), cells relabelled at a fault;
