@@ -134,22 +134,21 @@ impl FaceGeom {
 
 /// 3D distance of each point to the nearest face of the solid (walls included).
 pub fn distances(solid: &Solid, points: &[Point3<f64>]) -> Vec<f64> {
-    let geoms: Vec<FaceGeom> = solid.faces.iter().filter_map(prepare).collect();
     // Roofs first: they are usually nearest, which prunes the rest by bounding box.
-    let mut order: Vec<usize> = (0..geoms.len()).collect();
-    order.sort_by_key(|&i| {
-        solid
-            .faces
-            .get(i)
-            .map(|f| f.kind != SurfaceKind::Roof)
-            .unwrap_or(true)
-    });
+    let (roofs, others): (Vec<&Face>, Vec<&Face>) = solid
+        .faces
+        .iter()
+        .partition(|f| f.kind == SurfaceKind::Roof);
+    let geoms: Vec<FaceGeom> = roofs
+        .into_iter()
+        .chain(others)
+        .filter_map(prepare)
+        .collect();
     points
         .iter()
         .map(|p| {
             let mut best = f64::MAX;
-            for &i in &order {
-                let g = &geoms[i];
+            for g in &geoms {
                 if bbox_dist(p, &g.lo, &g.hi) >= best {
                     continue;
                 }
