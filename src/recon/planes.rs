@@ -97,8 +97,8 @@ pub struct Planes {
 pub const NONE: usize = usize::MAX;
 
 /// Every point's neighbour list in one allocation (compressed rows: point `i`'s
-/// neighbours are `items[start[i]..start[i + 1]]`). A `Vec` per point cost one
-/// allocation per point and query, a tenth of the plane stage.
+/// neighbours are `items[start[i]..start[i + 1]]`), instead of one allocation per
+/// point and query.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Neighbours {
     start: Vec<usize>,
@@ -106,6 +106,20 @@ pub struct Neighbours {
 }
 
 impl Neighbours {
+    /// Empty lists with room for `rows` points and `items` links in all.
+    fn with_capacity(rows: usize, items: usize) -> Self {
+        let mut start = Vec::with_capacity(rows + 1);
+        start.push(0);
+        Neighbours {
+            start,
+            items: Vec::with_capacity(items),
+        }
+    }
+    /// Appends the next point's neighbours.
+    fn push_row(&mut self, row: impl IntoIterator<Item = usize>) {
+        self.items.extend(row);
+        self.start.push(self.items.len());
+    }
     /// Each point's neighbours, in point order.
     pub fn iter(&self) -> impl Iterator<Item = &[usize]> + '_ {
         self.start.windows(2).map(|w| &self.items[w[0]..w[1]])
@@ -141,15 +155,10 @@ fn knn_by(pts: &[[f64; 3]], k: usize, use_z: bool) -> Neighbours {
     let grid = PointGrid::new(pts);
     let mut best = Vec::with_capacity(4 * k + 16);
     let mut out = Vec::with_capacity(k);
-    let mut nb = Neighbours {
-        start: Vec::with_capacity(pts.len() + 1),
-        items: Vec::with_capacity(pts.len() * k),
-    };
-    nb.start.push(0);
+    let mut nb = Neighbours::with_capacity(pts.len(), pts.len() * k);
     for i in 0..pts.len() {
         grid.knn_into(pts, i, k, use_z, &mut best, &mut out);
-        nb.items.extend_from_slice(&out);
-        nb.start.push(nb.items.len());
+        nb.push_row(out.iter().copied());
     }
     nb
 }
@@ -368,19 +377,15 @@ pub fn detect(pts: &[[f64; 3]], cfg: &PlaneConfig, directions: &[f64]) -> Planes
     let labelled: Vec<usize> = (0..n).filter(|&i| out.label[i] != NONE).collect();
     let sub: Vec<[f64; 3]> = labelled.iter().map(|&i| pts[i]).collect();
     let sub_nb = knn(&sub, cfg.k);
-    let mut nb2 = Neighbours {
-        start: Vec::with_capacity(n + 1),
-        items: Vec::with_capacity(sub_nb.items.len()),
-    };
-    nb2.start.push(0);
+    let mut nb2 = Neighbours::with_capacity(n, sub_nb.items.len());
     let mut next_labelled = 0;
     for i in 0..n {
         if labelled.get(next_labelled) == Some(&i) {
-            nb2.items
-                .extend(sub_nb[next_labelled].iter().map(|&j| labelled[j]));
+            nb2.push_row(sub_nb[next_labelled].iter().map(|&j| labelled[j]));
             next_labelled += 1;
+        } else {
+            nb2.push_row([]);
         }
-        nb2.start.push(nb2.items.len());
     }
     out.neighbours = nb2;
     merge_coplanar(pts, &mut out, cfg);
