@@ -330,19 +330,14 @@ fn neck_split(graph: &PlanarGraph, c: usize) -> Option<(Cell, Cell)> {
     let ring = rings.first()?;
     let n = ring.len();
     let coords: Vec<[f64; 2]> = ring.iter().map(|&v| graph.verts[v]).collect();
-    let ring_width = |r: &[usize]| {
-        let perimeter: f64 = (0..r.len())
-            .map(|k| {
-                let (p, q) = (graph.verts[r[k]], graph.verts[r[(k + 1) % r.len()]]);
-                (q[0] - p[0]).hypot(q[1] - p[1])
-            })
-            .sum();
-        let area = ring_area(r, &graph.verts);
-        if perimeter > 0.0 && area > 0.0 {
-            2.0 * area / perimeter
-        } else {
-            0.0
-        }
+    // Counter-clockwise (a part on the inside of the chord) and wide enough.
+    let wide = |r: &[usize]| {
+        let coords: Vec<(f64, f64)> = r
+            .iter()
+            .map(|&v| (graph.verts[v][0], graph.verts[v][1]))
+            .collect();
+        ring_area(r, &graph.verts) > 0.0
+            && width(&Polygon::new(LineString::from(coords), vec![])) >= MIN_CELL_WIDTH_M
     };
     let mut best: Option<(f64, Vec<usize>, Vec<usize>)> = None;
     for i in 0..n {
@@ -361,7 +356,7 @@ fn neck_split(graph: &PlanarGraph, c: usize) -> Option<(Cell, Cell)> {
             }
             let a: Vec<usize> = ring[i..=j].to_vec();
             let b: Vec<usize> = ring[j..].iter().chain(&ring[..=i]).copied().collect();
-            if ring_width(&a) < MIN_CELL_WIDTH_M || ring_width(&b) < MIN_CELL_WIDTH_M {
+            if !wide(&a) || !wide(&b) {
                 continue;
             }
             best = Some((d, a, b));
