@@ -157,7 +157,7 @@ fn main() -> Result<()> {
                         .exterior
                         .iter()
                         .map(|p| {
-                            format!("({:.1},{:.1},{:.2})", p.x - r.min().x, p.y - r.min().y, p.z)
+                            format!("({:.4},{:.4},{:.2})", p.x - r.min().x, p.y - r.min().y, p.z)
                         })
                         .collect();
                     println!(
@@ -168,6 +168,14 @@ fn main() -> Result<()> {
                         zs.join(" ")
                     );
                 }
+            }
+            for poly in &b.footprint.0 {
+                let ring: Vec<String> = poly
+                    .exterior()
+                    .coords()
+                    .map(|c| format!("({:.4},{:.4})", c.x - r.min().x, c.y - r.min().y))
+                    .collect();
+                println!("footprint {}", ring.join(" "));
             }
             for d in &b.details {
                 println!(

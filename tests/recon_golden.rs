@@ -8,7 +8,10 @@
 //! MIN_CELL_WIDTH_M`: a thin piece of a cut is folded across it, or the cut refused),
 //! and for the feet that inner vertices within 6 cm of the outline get on it
 //! (`solid::SPIKE_TOL`: a thin roof spike is triangulated across, val3dity 204 at
-//! millimetre coordinates; 6 town and 19 Delft buildings gain outline vertices).
+//! millimetre coordinates; 6 town and 19 Delft buildings gain outline vertices),
+//! and in session 9 for the footprint corners kept where a line meets the outline
+//! millimetres beside them (`solid::MAX_STRAIGHT_TURN_SIN`; 5 town buildings and 1
+//! Delft building change).
 //!
 //! Two building sets are reconstructed single-threaded with the default [`Params`]:
 //! a synthetic town with the parameters spelled out in [`town_params`], and the 160
@@ -318,16 +321,16 @@ fn the_delft_buildings_reconstruct_to_the_recorded_bytes() {
 }
 
 // Recorded from commit 7b7caf3 (before the stage refactoring), release profile.
-const TOWN_SHA256: &str = "59c02228d4b392eeb4074861618ace09846032a20a0173a1ef93c483aca89b24";
+const TOWN_SHA256: &str = "6c6813eddeaa35eee882c6fafdc81a561a27c5d0ffcc96ce67854f876c5450cb";
 const TOWN: [(&str, &str); 150] = [
     ("synth-000000", "243c96145aa81ca1"),
     ("synth-000001", "c6d1491729efe1a2"),
     ("synth-000002", "cc86bf2145173df3"),
     ("synth-000003", "83c0349550b34248"),
-    ("synth-000004", "aea5d49c851d1b38"),
+    ("synth-000004", "ee10fd656ec4ce43"),
     ("synth-000005", "3eec52c0a423b9c2"),
     ("synth-000006", "e021948acfe7332c"),
-    ("synth-000007", "1fbd5b85f1bc3910"),
+    ("synth-000007", "f2a99072b1428f04"),
     ("synth-000008", "76260ebea441ca77"),
     ("synth-000009", "fa3172149c80adba"),
     ("synth-000010", "f23454d2c4c8d8d1"),
@@ -338,7 +341,7 @@ const TOWN: [(&str, &str); 150] = [
     ("synth-000015", "b34a46e940e0dd55"),
     ("synth-000016", "22dbf35521aa37b4"),
     ("synth-000017", "fb3c7615bda3c2be"),
-    ("synth-000018", "e02d090a7fb16764"),
+    ("synth-000018", "91700bfb228e68b2"),
     ("synth-000019", "8120e9e42ef6b89b"),
     ("synth-000020", "0948cb71bfe7ff6d"),
     ("synth-000021", "17e3e2cd6d285df8"),
@@ -434,7 +437,7 @@ const TOWN: [(&str, &str); 150] = [
     ("synth-000111", "0afa5b526b4013ce"),
     ("synth-000112", "4628038daafea18e"),
     ("synth-000113", "5373970f234640b8"),
-    ("synth-000114", "7f2c2e4fa343e17c"),
+    ("synth-000114", "6446281436cc447e"),
     ("synth-000115", "59e20c08f4f03d09"),
     ("synth-000116", "0fe24141dd9640b6"),
     ("synth-000117", "433181c38e2b7537"),
@@ -460,7 +463,7 @@ const TOWN: [(&str, &str); 150] = [
     ("synth-000137", "e2b436c1641f30ab"),
     ("synth-000138", "049b611c30e5adfa"),
     ("synth-000139", "82f66192a079b99a"),
-    ("synth-000140", "19e5e214aca58162"),
+    ("synth-000140", "2be8eeb50381beca"),
     ("synth-000141", "48fb7869576442c7"),
     ("synth-000142", "76ff2fcdaea1d87d"),
     ("synth-000143", "f72996cf8f47e903"),
@@ -471,7 +474,7 @@ const TOWN: [(&str, &str); 150] = [
     ("synth-000148", "db6e29de79e0ca01"),
     ("synth-000149", "9d03337eec5e3065"),
 ];
-const DELFT_SHA256: &str = "10e9f1b4fff0e26baa52f3f2dd1baa4fae4cbd7976bace3182052f2ec537562b";
+const DELFT_SHA256: &str = "fb68a7478c3bee040d9ef7c77f125b8b03c87a2a9606a7f37d2d4a80f29b5079";
 const DELFT: [(&str, &str); 160] = [
     ("503100000018603", "fc68f2649368ecf5"),
     ("503100000017303", "97897c191c42c2ad"),
@@ -530,7 +533,7 @@ const DELFT: [(&str, &str); 160] = [
     ("503100000026304", "c0a762fb3cb98213"),
     ("503100000018594", "512d10af73b1f95a"),
     ("503100000026306", "5b4eb7e1632b98fd"),
-    ("503100000022859", "ccd558517a6dcea8"),
+    ("503100000022859", "ac814f8af7914441"),
     ("503100000022786", "c8636cf8b5abef65"),
     ("503100000022788", "f6f21f8a78ac068e"),
     ("503100000029914", "ca99d7b6958741bb"),

@@ -39,6 +39,9 @@ pub const STRAIGHT_TOL: f64 = 5e-3;
 /// Graph vertices joined by an edge shorter than this become one vertex before
 /// extrusion, in metres (see [`merge_close_vertices`]).
 pub const MERGE_TOL: f64 = 0.1;
+/// A path that turns at a vertex by more than this (the sine of the angle, 30
+/// degrees) has a corner there, however close the vertex is to its neighbours.
+pub const MAX_STRAIGHT_TURN_SIN: f64 = 0.5;
 /// A vertex where a roof meets another plane, closer than this to an outline edge of
 /// its own cell, gets its foot on that edge as a vertex before extrusion, in metres
 /// (see [`foot_spike_vertices`]).
@@ -154,7 +157,7 @@ pub fn drop_straight_vertices(graph: &mut PlanarGraph, tol: f64) {
                 continue;
             };
             let (pa, pv, pb) = (graph.verts[a], graph.verts[v], graph.verts[b]);
-            if nbrs[a].contains(&b) || seg_point_dist(pv, pa, pb) >= tol {
+            if nbrs[a].contains(&b) || !runs_straight(pv, pa, pb, tol) {
                 continue;
             }
             let rings_using_v = graph.cells.iter().flat_map(|c| c.rings.iter());
@@ -311,11 +314,28 @@ fn straight_on_outline(graph: &PlanarGraph, directed: &BTreeSet<(usize, usize)>,
     };
     let (into, out) = (outline_ends(1), outline_ends(0));
     match (into.as_slice(), out.as_slice()) {
-        ([p], [n]) => {
-            seg_point_dist(graph.verts[v], graph.verts[*p], graph.verts[*n]) < STRAIGHT_TOL
-        }
+        ([p], [n]) => runs_straight(
+            graph.verts[v],
+            graph.verts[*p],
+            graph.verts[*n],
+            STRAIGHT_TOL,
+        ),
         _ => false,
     }
+}
+
+/// Whether a path from `a` through `v` to `b` runs straight through `v`: `v` within
+/// `tol` of the segment `a b` and the path turning there by less than
+/// [`MAX_STRAIGHT_TURN_SIN`]. Why the turn: a corner whose next vertex is 2.6 mm
+/// away (where a hip line meets the outline beside it) is within millimetres of the
+/// segment to that vertex, yet dropping it, or merging it into that vertex, cuts the
+/// corner off the footprint (synth-000010). A path that turns back (a spike) turns
+/// by a small sine too, and goes.
+fn runs_straight(v: [f64; 2], a: [f64; 2], b: [f64; 2], tol: f64) -> bool {
+    let (u, w) = ([v[0] - a[0], v[1] - a[1]], [b[0] - v[0], b[1] - v[1]]);
+    let lengths = u[0].hypot(u[1]) * w[0].hypot(w[1]);
+    let turn_sin = (u[0] * w[1] - u[1] * w[0]).abs() / lengths;
+    seg_point_dist(v, a, b) < tol && (lengths == 0.0 || turn_sin < MAX_STRAIGHT_TURN_SIN)
 }
 
 fn dist2(a: [f64; 2], b: [f64; 2]) -> f64 {
@@ -1339,6 +1359,39 @@ mod tests {
                 cell(&[4, 5, 6, 3]),
             ],
         }
+    }
+
+    #[test]
+    fn a_footprint_corner_survives_a_line_that_meets_the_outline_beside_it() {
+        // A line from 2.6 mm beside corner (0, 0) across the square, as a hip line of
+        // synth-000010 met its outline: the corner is within millimetres of the
+        // segment to that vertex, yet it is the footprint's, and must stay.
+        let cell = |ring: &[usize]| Cell {
+            rings: vec![ring.to_vec()],
+        };
+        let graph = PlanarGraph {
+            verts: vec![
+                [0., 0.],
+                [0.0026, 0.],
+                [10., 0.],
+                [10., 10.],
+                [5., 10.],
+                [0., 10.],
+            ],
+            cells: vec![cell(&[0, 1, 4, 5]), cell(&[1, 2, 3, 4])],
+        };
+        let mut merged = graph.clone();
+        merge_close_vertices(&mut merged, MERGE_TOL);
+        drop_straight_vertices(&mut merged, STRAIGHT_TOL);
+        let used: BTreeSet<usize> = merged.cells.iter().flat_map(|c| c.rings.concat()).collect();
+        assert!(used.contains(&0), "{merged:?}");
+        assert!(
+            !used.contains(&1),
+            "the line's end joins the corner: {merged:?}"
+        );
+        let mut dropped = graph;
+        drop_straight_vertices(&mut dropped, STRAIGHT_TOL);
+        assert!(dropped.cells[0].rings[0].contains(&0), "{dropped:?}");
     }
 
     #[test]
