@@ -65,13 +65,15 @@ fn run(density: f64, noise: f64) -> (Summary, Summary) {
 
 #[test]
 fn at_8_pts_per_m2_mixed_wing_buildings_keep_their_own_roofs() {
-    // Published: median 6.2 mm, mean 34.1 mm, 99.0 % under 0.30 m; mixed wings (163)
-    // 98.8 % (session 8: thin pieces of a cut folded across it and cells pinched at a
-    // neck split there; session 7 was 6.4 mm, 36.0 mm, 98.7 %, 98.2 %).
+    // Published: median 6.2 mm, mean 32.6 mm, 99.0 % under 0.30 m; mixed wings (163)
+    // 98.8 % (session 9: footprint corners kept where a line meets the outline
+    // millimetres beside them; session 8 was 34.1 mm with thin pieces of a cut folded
+    // across it and cells pinched at a neck split there; session 7 was 6.4 mm,
+    // 36.0 mm, 98.7 %, 98.2 %).
     let (all, mixed) = run(8.0, 0.04);
     // Measured 2026-12-17 (the figures above, on the stock with pitched annexes);
     // margins 1.3 mm, 4.9 mm, 1.0 points (3 of 300 buildings) and 1.9 points (3 of
-    // 163); the mean's limit moved from 41 mm with the figure. A change that moves a
+    // 163); the mean's limit moved from 41 to 39 and then 37.5 mm with the figure. A change that moves a
     // figure moves its limit in the same commit, saying why.
     assert!(
         all.median <= 0.0075,
@@ -79,8 +81,8 @@ fn at_8_pts_per_m2_mixed_wing_buildings_keep_their_own_roofs() {
         all.median
     );
     assert!(
-        all.mean <= 0.039,
-        "mean {:.4} m (published 0.0341)",
+        all.mean <= 0.0375,
+        "mean {:.4} m (published 0.0326)",
         all.mean
     );
     assert!(

@@ -72,12 +72,14 @@ fn reconstruct_town(town: &Town) -> Vec<Scored> {
 
 /// 8 pts/m2: median roof-height RMSE measured 5.4 mm (was 4.9); margin 1.1 mm.
 const MEDIAN_8: f64 = 0.0065;
-/// 8 pts/m2: mean roof-height RMSE measured 41.1 mm (was 33.6); margin 5.9 mm.
-const MEAN_8: f64 = 0.047;
-/// 8 pts/m2: share under 0.30 m measured 96.7 % (145 of 150, was 147; most over are
-/// terrace houses whose dormers the model has and the truth roof has not: 98.0 %
+/// 8 pts/m2: mean roof-height RMSE measured 39.6 mm (was 41.1 before the footprint
+/// corners a line meets millimetres beside were kept, `solid::MAX_STRAIGHT_TURN_SIN`;
+/// 33.6 before that); margin 5.9 mm.
+const MEAN_8: f64 = 0.0455;
+/// 8 pts/m2: share under 0.30 m measured 97.3 % (146 of 150, was 145; most over are
+/// terrace houses whose dormers the model has and the truth roof has not: 98.7 %
 /// against the LoD2.2 roof with dormers); margin 1.4 points (2 buildings).
-const UNDER_8: f64 = 0.953;
+const UNDER_8: f64 = 0.959;
 /// 8 pts/m2: footprint IoU median measured 1.0000; margin 0.001.
 const IOU_8: f64 = 0.999;
 /// 8 pts/m2: roof type right for 108 of 110 single-wing buildings (98.2 %, was 109);
