@@ -333,9 +333,10 @@ fn straight_on_outline(graph: &PlanarGraph, directed: &BTreeSet<(usize, usize)>,
 /// by a small sine too, and goes.
 fn runs_straight(v: [f64; 2], a: [f64; 2], b: [f64; 2], tol: f64) -> bool {
     let (u, w) = ([v[0] - a[0], v[1] - a[1]], [b[0] - v[0], b[1] - v[1]]);
+    // |u x w| = |u| |w| sin(turn), compared without dividing by the lengths.
+    let cross = (u[0] * w[1] - u[1] * w[0]).abs();
     let lengths = u[0].hypot(u[1]) * w[0].hypot(w[1]);
-    let turn_sin = (u[0] * w[1] - u[1] * w[0]).abs() / lengths;
-    seg_point_dist(v, a, b) < tol && (lengths == 0.0 || turn_sin < MAX_STRAIGHT_TURN_SIN)
+    seg_point_dist(v, a, b) < tol && (lengths == 0.0 || cross < MAX_STRAIGHT_TURN_SIN * lengths)
 }
 
 fn dist2(a: [f64; 2], b: [f64; 2]) -> f64 {
