@@ -65,24 +65,25 @@ fn run(density: f64, noise: f64) -> (Summary, Summary) {
 
 #[test]
 fn at_8_pts_per_m2_mixed_wing_buildings_keep_their_own_roofs() {
-    // Published: median 6.2 mm, mean 32.6 mm, 99.0 % under 0.30 m; mixed wings (163)
-    // 98.8 % (session 9: footprint corners kept where a line meets the outline
-    // millimetres beside them; session 8 was 34.1 mm with thin pieces of a cut folded
-    // across it and cells pinched at a neck split there; session 7 was 6.4 mm,
-    // 36.0 mm, 98.7 %, 98.2 %).
+    // Published: median 6.4 mm, mean 34.8 mm, 99.0 % under 0.30 m; mixed wings (163)
+    // 98.8 % (session 10: step edges count only the links that cross them, so more
+    // dormers are modelled, which the roof truth leaves out: against the LoD2.2 roof
+    // the mean fell from 24.2 to 21.4 mm; session 9 was 6.2 mm, 32.6 mm with footprint
+    // corners kept where a line meets the outline millimetres beside them; session 8
+    // was 34.1 mm; session 7 was 6.4 mm, 36.0 mm, 98.7 %, 98.2 %).
     let (all, mixed) = run(8.0, 0.04);
     // Measured 2026-12-17 (the figures above, on the stock with pitched annexes);
-    // margins 1.3 mm, 4.9 mm, 1.0 points (3 of 300 buildings) and 1.9 points (3 of
-    // 163); the mean's limit moved from 41 to 39 and then 37.5 mm with the figure. A change that moves a
+    // margins 1.1 mm, 4.7 mm, 1.0 points (3 of 300 buildings) and 1.9 points (3 of
+    // 163); the mean's limit moved from 41 to 39, 37.5 and 39.5 mm with the figure. A change that moves a
     // figure moves its limit in the same commit, saying why.
     assert!(
         all.median <= 0.0075,
-        "median {:.4} m (published 0.0062)",
+        "median {:.4} m (published 0.0064)",
         all.median
     );
     assert!(
-        all.mean <= 0.0375,
-        "mean {:.4} m (published 0.0326)",
+        all.mean <= 0.0395,
+        "mean {:.4} m (published 0.0348)",
         all.mean
     );
     assert!(
@@ -100,18 +101,18 @@ fn at_8_pts_per_m2_mixed_wing_buildings_keep_their_own_roofs() {
 
 #[test]
 fn at_4_and_2_pts_per_m2_every_building_is_valid_and_most_hold() {
-    // Published: 4 pts/m2 99.0 % (mixed 98.2 %), 2 pts/m2 96.7 % (mixed 95.1 %), measured
-    // 2026-12-17 on the stock with pitched annexes; margins 1.0 point at 2 pts/m2 (3 of
-    // 300) and 1.2 points (2 of 163).
+    // Published: 4 pts/m2 98.3 % (mixed 97.5 %), 2 pts/m2 97.3 % (mixed 96.3 %), measured
+    // 2026-12-17 (session 10, step edges from crossing links); margins 1.3 points at
+    // 2 pts/m2 (4 of 300) and 1.8 points (3 of 163).
     for density in [4.0, 2.0] {
         let (all, mixed) = run(density, 0.06);
         assert!(
-            all.under >= 0.957,
+            all.under >= 0.960,
             "{density} pts/m2: {:.1}% under 0.30 m",
             100.0 * all.under
         );
         assert!(
-            mixed.under >= 0.939,
+            mixed.under >= 0.945,
             "{density} pts/m2: mixed {:.1}%",
             100.0 * mixed.under
         );

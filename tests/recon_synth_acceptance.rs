@@ -70,26 +70,27 @@ fn reconstruct_town(town: &Town) -> Vec<Scored> {
 // and cost this stock two terrace houses and a pyramid (a thin wedge at the apex on
 // the opposite hip's plane); the limits moved with them.
 
-/// 8 pts/m2: median roof-height RMSE measured 5.4 mm (was 4.9); margin 1.1 mm.
+/// 8 pts/m2: median roof-height RMSE measured 5.5 mm (was 5.4, and 4.9); margin 1.0 mm.
 const MEDIAN_8: f64 = 0.0065;
-/// 8 pts/m2: mean roof-height RMSE measured 39.6 mm (was 41.1 before the footprint
-/// corners a line meets millimetres beside were kept, `solid::MAX_STRAIGHT_TURN_SIN`;
-/// 33.6 before that); margin 5.9 mm.
-const MEAN_8: f64 = 0.0455;
-/// 8 pts/m2: share under 0.30 m measured 97.3 % (146 of 150, was 145; most over are
-/// terrace houses whose dormers the model has and the truth roof has not: 98.7 %
+/// 8 pts/m2: mean roof-height RMSE measured 44.2 mm (was 39.6 before step edges
+/// counted only the links crossing them, `lines::MIN_CROSS_SIN`: more dormers are
+/// modelled, which this truth leaves out; against the LoD2.2 roof with dormers the
+/// mean is 18.8 mm and every building is under 0.30 m); margin 5.8 mm.
+const MEAN_8: f64 = 0.0500;
+/// 8 pts/m2: share under 0.30 m measured 96.7 % (145 of 150, was 146; those over are
+/// terrace houses whose dormers the model has and the truth roof has not: 100 %
 /// against the LoD2.2 roof with dormers); margin 1.4 points (2 buildings).
-const UNDER_8: f64 = 0.959;
+const UNDER_8: f64 = 0.953;
 /// 8 pts/m2: footprint IoU median measured 1.0000; margin 0.001.
 const IOU_8: f64 = 0.999;
-/// 8 pts/m2: roof type right for 108 of 110 single-wing buildings (98.2 %, was 109);
-/// margin 0.9 points (one more building).
-const TYPE_RIGHT_8: f64 = 0.972;
+/// 8 pts/m2: roof type right for 110 of 110 single-wing buildings (was 108);
+/// margin 0.9 points (one building).
+const TYPE_RIGHT_8: f64 = 0.990;
 /// 2 pts/m2, 6 cm noise: median measured 11.1 mm (was 10.9); margin 1.9 mm.
 const MEDIAN_2: f64 = 0.013;
-/// 2 pts/m2, 6 cm noise: share under 0.30 m measured 94.0 % (141 of 150, was 144);
+/// 2 pts/m2, 6 cm noise: share under 0.30 m measured 96.0 % (144 of 150, was 141);
 /// margin 1.4 points (2 buildings).
-const UNDER_2: f64 = 0.926;
+const UNDER_2: f64 = 0.946;
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);

@@ -108,12 +108,13 @@ async fn every_delft_footprint_gets_a_valid_lod22_solid_closer_to_its_points_tha
         "Delft via import and work: {} buildings, rmse median {median:.4} m, p90 {p90:.4} m",
         rmse.len()
     );
-    // Measured 2026-12-17 (README, figures): median 0.160 m, p90 0.290 m (roofer: 0.195
-    // and 0.358), with the smaller planes and cheaper boundaries of that day (they were
-    // 0.183 and 0.307); margins 10 and 20 mm. A change that moves a figure moves its
-    // limit in the same commit, saying why.
-    const MEDIAN_LIMIT: f64 = 0.17;
-    const P90_LIMIT: f64 = 0.31;
+    // Measured 2026-12-17 (README, figures): median 0.146 m, p90 0.276 m (roofer: 0.195
+    // and 0.358), since step edges count only the links crossing them (session 10; they
+    // were 0.160 and 0.290, and 0.183 and 0.307 before the smaller planes and cheaper
+    // boundaries); margins 14 and 24 mm. A change that moves a figure moves its limit in
+    // the same commit, saying why.
+    const MEDIAN_LIMIT: f64 = 0.16;
+    const P90_LIMIT: f64 = 0.30;
     assert!(
         median < MEDIAN_LIMIT,
         "rmse median {median:.3} m (limit {MEDIAN_LIMIT}, roofer 0.195)"

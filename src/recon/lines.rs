@@ -5,8 +5,10 @@
 //! The midpoints of those links trace their common boundary. When the planes'
 //! intersection line runs along that boundary (median distance under
 //! `max(0.5 m, 2 spacing)`) and the two planes agree in height there, the line is the
-//! exact intersection (so the roofs meet without a wall); otherwise the midpoints give
-//! one or more step edges (sequential best-supported straight lines, cut at gaps).
+//! exact intersection (so the roofs meet without a wall), and the links lying farther
+//! than that from it (a dormer's walls on the slope it sits on) still give step edges;
+//! otherwise the midpoints give one or more step edges (sequential best-supported
+//! straight lines, counting only the links that cross them, cut at gaps).
 //! Step edges are snapped to the footprint's dominant directions when within the snap
 //! angle (a robust snapping in place of the regularization QP; sloped planes were
 //! already regularized so their intersections inherit the directions) and moved
@@ -70,6 +72,11 @@ fn line_through(points: &[[f64; 2]], dir: [f64; 2], through: [f64; 2], extend: f
     }
 }
 
+/// A link counts towards a step edge only when it crosses it at this sine or more
+/// (15 degrees): beside a box dormer the links run a metre along its side walls, and
+/// counted along the ridge they made a band holding more midpoints than either wall.
+const MIN_CROSS_SIN: f64 = 0.258_819;
+
 /// Step edges along a plane boundary: sequentially the straight line (in a dominant
 /// or the principal direction) that carries the most boundary midpoints within 0.25 m,
 /// cut into runs at gaps over 1.5 m; a pair of planes can meet along several edges.
@@ -79,6 +86,11 @@ fn line_through(points: &[[f64; 2]], dir: [f64; 2], through: [f64; 2], extend: f
 /// is taken halfway between the inner quantiles of the two sides' link ends: a
 /// midpoint median wanders by about spacing / sqrt(links), the gap between the sides'
 /// inner points shrinks like spacing / links.
+///
+/// Only the links that cross a candidate line (`MIN_CROSS_SIN`) count for it and are
+/// taken by it; those running along it stay for the lines they do cross (a dormer's
+/// side walls across the band along its front). Every link in the band still helps
+/// place the edge: its two ends lie on the two sides whichever way it runs.
 fn step_lines(
     mids: &[[f64; 2]],
     ends: &[([f64; 2], [f64; 2])],
@@ -92,6 +104,11 @@ fn step_lines(
     let mut left_ids: Vec<usize> = (0..mids.len()).collect();
     let mut left: Vec<[f64; 2]> = mids.to_vec();
     let snap = cfg.snap_angle_deg.to_radians();
+    let crosses = |k: usize, d: [f64; 2]| {
+        let (a, b) = ends[k];
+        let v = [b[0] - a[0], b[1] - a[1]];
+        (v[0] * d[1] - v[1] * d[0]).abs() >= MIN_CROSS_SIN * v[0].hypot(v[1])
+    };
     for _ in 0..6 {
         if left.len() < cfg.min_links {
             break;
@@ -118,7 +135,14 @@ fn step_lines(
         let mut best: Option<(usize, [f64; 2], f64)> = None;
         for d in &dirs {
             let nrm = [-d[1], d[0]];
-            let mut offs: Vec<f64> = left.iter().map(|m| m[0] * nrm[0] + m[1] * nrm[1]).collect();
+            let mut offs: Vec<f64> = left_ids
+                .iter()
+                .filter(|&&k| crosses(k, *d))
+                .map(|&k| mids[k][0] * nrm[0] + mids[k][1] * nrm[1])
+                .collect();
+            if offs.is_empty() {
+                continue;
+            }
             offs.sort_by(f64::total_cmp);
             let mut lo = 0;
             for hi in 0..offs.len() {
@@ -137,13 +161,18 @@ fn step_lines(
         }
         let nrm = [-d[1], d[0]];
         let off_of = |m: &[f64; 2]| m[0] * nrm[0] + m[1] * nrm[1];
+        let band_ids: Vec<usize> = left_ids
+            .iter()
+            .copied()
+            .filter(|&k| (off_of(&mids[k]) - o).abs() <= TOL)
+            .collect();
         let (inl_ids, rest_ids): (Vec<usize>, Vec<usize>) = left_ids
             .iter()
-            .partition(|&&k| (off_of(&mids[k]) - o).abs() <= TOL);
+            .partition(|&&k| (off_of(&mids[k]) - o).abs() <= TOL && crosses(k, d));
         left_ids = rest_ids;
         left = left_ids.iter().map(|&k| mids[k]).collect();
         let inl: Vec<[f64; 2]> = inl_ids.iter().map(|&k| mids[k]).collect();
-        let o = edge_offset(&inl_ids, mids, ends, &off_of);
+        let o = edge_offset(&band_ids, mids, ends, &off_of);
         // Runs along the line.
         let mut along: Vec<f64> = inl.iter().map(|m| m[0] * d[0] + m[1] * d[1]).collect();
         along.sort_by(f64::total_cmp);
@@ -524,17 +553,28 @@ pub fn detect(
         let mut chosen = None;
         if gap < cfg.step_min_m {
             if let Some((p0, d)) = intersection(pa, pb) {
-                let mut ds: Vec<f64> = mids
+                let ds: Vec<f64> = mids
                     .iter()
                     .map(|m| ((m[0] - p0[0]) * d[1] - (m[1] - p0[1]) * d[0]).abs())
                     .collect();
-                ds.sort_by(f64::total_cmp);
-                if ds[ds.len() / 2] < near {
+                let mut sorted = ds.clone();
+                sorted.sort_by(f64::total_cmp);
+                if sorted[sorted.len() / 2] < near {
                     chosen = Some(RoofLine {
                         line: line_through(&mids, d, p0, cfg.spacing_m),
                         support: mids.len(),
                         intersection: true,
                     });
+                    // The links the intersection leaves unexplained (a dormer's
+                    // front and side walls against the slope it sits on) can
+                    // still trace step edges.
+                    let far: Vec<usize> = (0..mids.len()).filter(|&k| ds[k] >= near).collect();
+                    if far.len() >= cfg.min_links {
+                        let far_mids: Vec<[f64; 2]> = far.iter().map(|&k| mids[k]).collect();
+                        let far_ends: Vec<([f64; 2], [f64; 2])> =
+                            far.iter().map(|&k| ends[k]).collect();
+                        out.extend(step_lines(&far_mids, &far_ends, directions, anchors, cfg));
+                    }
                 }
             }
         }
