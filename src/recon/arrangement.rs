@@ -13,6 +13,7 @@
 
 use geo::{Area, BooleanOps, Contains, Coord, LineString, MultiPolygon, Polygon};
 use rstar::{primitives::GeomWithData, RTree, AABB};
+use rustc_hash::FxHashMap;
 
 use super::lines::Line2;
 use crate::geom::predicates::{point_in_ring, ring_area, seg_point_dist, seg_point_param};
@@ -423,20 +424,42 @@ fn clean_ring(ring: &mut Vec<usize>) {
 /// Reconciles polygons that tile a region into a planar graph.
 pub fn reconcile(polys: &[Polygon<f64>]) -> Result<PlanarGraph, ArrangementError> {
     let mut verts: Vec<[f64; 2]> = Vec::new();
-    let mut tree: RTree<GeomWithData<[f64; 2], usize>> = RTree::new();
+    // Vertices by grid cell of side SNAP_TOL: any vertex within SNAP_TOL of a point
+    // lies in the 3 x 3 cells around it. (An R-tree grown by single inserts was three
+    // quarters of this function's time, and the line-by-line partition calls it once
+    // per line.)
+    let cell_of = |p: [f64; 2]| {
+        (
+            (p[0] / SNAP_TOL).floor() as i64,
+            (p[1] / SNAP_TOL).floor() as i64,
+        )
+    };
+    let mut grid: FxHashMap<(i64, i64), Vec<usize>> = FxHashMap::default();
     let snap = |p: [f64; 2],
                 verts: &mut Vec<[f64; 2]>,
-                tree: &mut RTree<GeomWithData<[f64; 2], usize>>|
+                grid: &mut FxHashMap<(i64, i64), Vec<usize>>|
      -> usize {
-        if let Some(g) = tree.nearest_neighbor(&p) {
-            let q = g.geom();
-            if (q[0] - p[0]).hypot(q[1] - p[1]) < SNAP_TOL {
-                return g.data;
+        let (cx, cy) = cell_of(p);
+        let mut nearest: Option<(f64, usize)> = None;
+        for gx in cx - 1..=cx + 1 {
+            for gy in cy - 1..=cy + 1 {
+                for &id in grid.get(&(gx, gy)).into_iter().flatten() {
+                    let q = verts[id];
+                    let d = (q[0] - p[0]).hypot(q[1] - p[1]);
+                    if nearest.is_none_or(|(b, _)| d < b) {
+                        nearest = Some((d, id));
+                    }
+                }
+            }
+        }
+        if let Some((d, id)) = nearest {
+            if d < SNAP_TOL {
+                return id;
             }
         }
         let id = verts.len();
         verts.push(p);
-        tree.insert(GeomWithData::new(p, id));
+        grid.entry((cx, cy)).or_default().push(id);
         id
     };
     let mut rings_of: Vec<Vec<Vec<usize>>> = Vec::new();
@@ -451,7 +474,7 @@ pub fn reconcile(polys: &[Polygon<f64>]) -> Result<PlanarGraph, ArrangementError
                 coords.len()
             };
             for c in &coords[..n] {
-                r.push(snap([c.x, c.y], &mut verts, &mut tree));
+                r.push(snap([c.x, c.y], &mut verts, &mut grid));
             }
             clean_ring(&mut r);
             rings.push(r);
@@ -459,6 +482,13 @@ pub fn reconcile(polys: &[Polygon<f64>]) -> Result<PlanarGraph, ArrangementError
         rings_of.push(rings);
     }
     // T-junctions: put every vertex lying on an edge into that edge.
+    let tree: RTree<GeomWithData<[f64; 2], usize>> = RTree::bulk_load(
+        verts
+            .iter()
+            .enumerate()
+            .map(|(id, &p)| GeomWithData::new(p, id))
+            .collect(),
+    );
     for rings in &mut rings_of {
         for ring in rings.iter_mut() {
             let mut out = Vec::with_capacity(ring.len());
