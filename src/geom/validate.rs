@@ -682,12 +682,15 @@ fn check_edges(snapped: &Snapped, errors: &mut Vec<ValidationError>) {
             &snapped.points[snapped.by_rank[*a]],
             &snapped.points[snapped.by_rank[*b]],
         );
+        let n = uses.len();
+        // A good edge (two uses, opposite ways) is most of them: no name to format.
+        if n == 2 && uses[0].1 != uses[1].1 {
+            continue;
+        }
         let mid = Some([(pa.x + pb.x) / 2.0, (pa.y + pb.y) / 2.0]);
         let name = format!("{}-{}", fmt_pt(pa), fmt_pt(pb));
-        let n = uses.len();
         let fwd = uses.iter().filter(|u| u.1).count();
         let (code, face, message) = match n {
-            2 if uses[0].1 != uses[1].1 => continue,
             2 => (
                 307,
                 uses[1].0,
