@@ -511,9 +511,11 @@ fn mixed_wing_buildings_keep_each_wing_at_its_own_height() {
     // + shed), most 0.001-0.006 m; margin 13 mm. A change that moves the figure moves
     // the limit in the same commit, saying why.
     const CASE_RMSE_LIMIT: f64 = 0.02;
-    // The box dormer (session 10): 0.004 m axis-aligned, 0.072 m at 33 degrees, where
-    // the dormer's own part is 0.26 m off (one side wall is not cut); margin 18 mm.
-    const DORMER_RMSE_LIMIT: f64 = 0.09;
+    // The box dormer at 33 degrees (session 10): 0.072 m, the dormer's own part 0.26 m
+    // off (its west side wall is cut about 0.12 m inside); margin 18 mm. Axis-aligned
+    // it is 0.004 m and held to the common limit (0.023 m before step edges counted
+    // only the links crossing them).
+    const ROTATED_DORMER_RMSE_LIMIT: f64 = 0.09;
     let mut failures = Vec::new();
     let mut worst = 0.0f64;
     for (k, case) in cases().iter().enumerate() {
@@ -542,8 +544,8 @@ fn mixed_wing_buildings_keep_each_wing_at_its_own_height() {
             per_wing
         );
         worst = worst.max(rmse);
-        let limit = if case.name.contains("dormer") {
-            DORMER_RMSE_LIMIT
+        let limit = if case.name.contains("dormer") && case.rot_deg != 0.0 {
+            ROTATED_DORMER_RMSE_LIMIT
         } else {
             CASE_RMSE_LIMIT
         };
@@ -556,7 +558,7 @@ fn mixed_wing_buildings_keep_each_wing_at_its_own_height() {
         }
     }
     eprintln!(
-        "worst roof rmse {worst:.4} m (limits {CASE_RMSE_LIMIT}, dormer {DORMER_RMSE_LIMIT})"
+        "worst roof rmse {worst:.4} m (limits {CASE_RMSE_LIMIT}, rotated dormer {ROTATED_DORMER_RMSE_LIMIT})"
     );
     assert!(failures.is_empty(), "{failures:#?}");
 }
