@@ -78,8 +78,9 @@ fn line_through(points: &[[f64; 2]], dir: [f64; 2], through: [f64; 2], extend: f
 const MIN_CROSS_SIN: f64 = 0.258_819;
 
 /// Step edges along a plane boundary: sequentially the straight line (in a dominant
-/// or the principal direction) that carries the most boundary midpoints within 0.25 m,
-/// cut into runs at gaps over 1.5 m; a pair of planes can meet along several edges.
+/// or the principal direction) that carries the most midpoints, within 0.25 m, of
+/// links crossing it, cut into runs at gaps over 1.5 m; a pair of planes can meet
+/// along several edges.
 ///
 /// `ends[k]` are the two linked points (on the first and on the second plane) whose
 /// midpoint is `mids[k]`. The edge lies between the two sides' points, so its offset
