@@ -103,7 +103,6 @@ fn step_lines(
     const GAP: f64 = 1.5;
     let mut out = Vec::new();
     let mut left_ids: Vec<usize> = (0..mids.len()).collect();
-    let mut left: Vec<[f64; 2]> = mids.to_vec();
     let snap = cfg.snap_angle_deg.to_radians();
     let crosses = |k: usize, d: [f64; 2]| {
         let (a, b) = ends[k];
@@ -111,16 +110,17 @@ fn step_lines(
         (v[0] * d[1] - v[1] * d[0]).abs() >= MIN_CROSS_SIN * v[0].hypot(v[1])
     };
     for _ in 0..6 {
-        if left.len() < cfg.min_links {
+        if left_ids.len() < cfg.min_links {
             break;
         }
-        let n = left.len() as f64;
+        let left = left_ids.iter().map(|&k| &mids[k]);
+        let n = left_ids.len() as f64;
         let c = [
-            left.iter().map(|m| m[0]).sum::<f64>() / n,
-            left.iter().map(|m| m[1]).sum::<f64>() / n,
+            left.clone().map(|m| m[0]).sum::<f64>() / n,
+            left.clone().map(|m| m[1]).sum::<f64>() / n,
         ];
         let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
-        for m in &left {
+        for m in left {
             let (dx, dy) = (m[0] - c[0], m[1] - c[1]);
             sxx += dx * dx;
             sxy += dx * dy;
@@ -167,11 +167,13 @@ fn step_lines(
             .copied()
             .filter(|&k| (off_of(&mids[k]) - o).abs() <= TOL)
             .collect();
-        let (inl_ids, rest_ids): (Vec<usize>, Vec<usize>) = left_ids
+        let inl_ids: Vec<usize> = band_ids
             .iter()
-            .partition(|&&k| (off_of(&mids[k]) - o).abs() <= TOL && crosses(k, d));
-        left_ids = rest_ids;
-        left = left_ids.iter().map(|&k| mids[k]).collect();
+            .copied()
+            .filter(|&k| crosses(k, d))
+            .collect();
+        // `inl_ids` keeps `left_ids` order (ascending ids), so it can be searched.
+        left_ids.retain(|k| inl_ids.binary_search(k).is_err());
         let inl: Vec<[f64; 2]> = inl_ids.iter().map(|&k| mids[k]).collect();
         let o = edge_offset(&band_ids, mids, ends, &off_of);
         // Runs along the line.
