@@ -65,25 +65,26 @@ fn run(density: f64, noise: f64) -> (Summary, Summary) {
 
 #[test]
 fn at_8_pts_per_m2_mixed_wing_buildings_keep_their_own_roofs() {
-    // Published: median 6.4 mm, mean 34.8 mm, 99.0 % under 0.30 m; mixed wings (163)
-    // 98.8 % (session 10: step edges count only the links that cross them, so more
-    // dormers are modelled, which the roof truth leaves out: against the LoD2.2 roof
-    // the mean fell from 24.2 to 21.4 mm; session 9 was 6.2 mm, 32.6 mm with footprint
-    // corners kept where a line meets the outline millimetres beside them; session 8
-    // was 34.1 mm; session 7 was 6.4 mm, 36.0 mm, 98.7 %, 98.2 %).
+    // Published: median 3.3 mm, mean 31.2 mm, 99.0 % under 0.30 m; mixed wings (163)
+    // 98.8 % (session 11: planes merge only when each one's points fit the joint plane
+    // about as well as their own, and small roof box tops are left out: flat roofs a
+    // step apart keep their own heights; session 10 was 6.4 mm, 34.8 mm with step
+    // edges counting only the links that cross them; session 9 was 6.2 mm, 32.6 mm;
+    // session 7 was 6.4 mm, 36.0 mm, 98.7 %, 98.2 %).
     let (all, mixed) = run(8.0, 0.04);
     // Measured 2026-12-17 (the figures above, on the stock with pitched annexes);
-    // margins 1.1 mm, 4.7 mm, 1.0 points (3 of 300 buildings) and 1.9 points (3 of
-    // 163); the mean's limit moved from 41 to 39, 37.5 and 39.5 mm with the figure. A change that moves a
-    // figure moves its limit in the same commit, saying why.
+    // margins 1.2 mm, 4.8 mm, 1.0 points (3 of 300 buildings) and 1.9 points (3 of
+    // 163); the mean's limit moved from 41 to 39, 37.5, 39.5 and 36 mm with the
+    // figure. A change that moves a figure moves its limit in the same commit, saying
+    // why.
     assert!(
-        all.median <= 0.0075,
-        "median {:.4} m (published 0.0064)",
+        all.median <= 0.0045,
+        "median {:.4} m (published 0.0033)",
         all.median
     );
     assert!(
-        all.mean <= 0.0395,
-        "mean {:.4} m (published 0.0348)",
+        all.mean <= 0.0360,
+        "mean {:.4} m (published 0.0312)",
         all.mean
     );
     assert!(

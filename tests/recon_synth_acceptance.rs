@@ -70,13 +70,16 @@ fn reconstruct_town(town: &Town) -> Vec<Scored> {
 // and cost this stock two terrace houses and a pyramid (a thin wedge at the apex on
 // the opposite hip's plane); the limits moved with them.
 
-/// 8 pts/m2: median roof-height RMSE measured 5.5 mm (was 5.4, and 4.9); margin 1.0 mm.
-const MEDIAN_8: f64 = 0.0065;
-/// 8 pts/m2: mean roof-height RMSE measured 44.2 mm (was 39.6 before step edges
-/// counted only the links crossing them, `lines::MIN_CROSS_SIN`: more dormers are
-/// modelled, which this truth leaves out; against the LoD2.2 roof with dormers the
-/// mean is 18.8 mm and every building is under 0.30 m); margin 5.8 mm.
-const MEAN_8: f64 = 0.0500;
+/// 8 pts/m2: median roof-height RMSE measured 5.1 mm (was 5.5 before planes merged
+/// only when each one's points fit the joint plane, `planes::MERGE_RESIDUAL_GROWTH`,
+/// and 5.4, and 4.9); margin 0.9 mm.
+const MEDIAN_8: f64 = 0.0060;
+/// 8 pts/m2: mean roof-height RMSE measured 42.2 mm (was 44.2 before the merging
+/// above, and 39.6 before step edges counted only the links crossing them,
+/// `lines::MIN_CROSS_SIN`: more dormers are modelled, which this truth leaves out;
+/// against the LoD2.2 roof with dormers the mean is 16.7 mm and every building is
+/// under 0.30 m); margin 5.8 mm.
+const MEAN_8: f64 = 0.0480;
 /// 8 pts/m2: share under 0.30 m measured 96.7 % (145 of 150, was 146; those over are
 /// terrace houses whose dormers the model has and the truth roof has not: 100 %
 /// against the LoD2.2 roof with dormers); margin 1.4 points (2 buildings).
@@ -86,8 +89,8 @@ const IOU_8: f64 = 0.999;
 /// 8 pts/m2: roof type right for 110 of 110 single-wing buildings (was 108);
 /// margin 0.9 points (one building).
 const TYPE_RIGHT_8: f64 = 0.990;
-/// 2 pts/m2, 6 cm noise: median measured 11.1 mm (was 10.9); margin 1.9 mm.
-const MEDIAN_2: f64 = 0.013;
+/// 2 pts/m2, 6 cm noise: median measured 10.8 mm (was 11.1, and 10.9); margin 1.9 mm.
+const MEDIAN_2: f64 = 0.0127;
 /// 2 pts/m2, 6 cm noise: share under 0.30 m measured 96.0 % (144 of 150, was 141);
 /// margin 1.4 points (2 buildings).
 const UNDER_2: f64 = 0.946;

@@ -435,8 +435,40 @@ pub fn adjacency(pl: &Planes) -> Vec<(usize, usize, usize)> {
     m.into_iter().map(|((a, b), c)| (a, b, c)).collect()
 }
 
+/// A plane whose own points lie farther from the joint plane than from their own, by
+/// more than this factor (plus `MERGE_RESIDUAL_FLOOR_M` a point), is not part of it:
+/// the two are parallel but offset (two flat roofs a step apart, a hip face and the
+/// parallel face of a lower wing) or tilted apart. The mean residual over both parts
+/// alone hides a small or offset part behind a large one.
+const MERGE_RESIDUAL_GROWTH: f64 = 1.5;
+
+/// Residuals that small are exact planes, whose ratio is rounding, m a point.
+const MERGE_RESIDUAL_FLOOR_M: f64 = 0.001;
+
+/// A plane with fewer inliers than this many times `min_points` counts as small when
+/// two planes disagree (`MERGE_RESIDUAL_GROWTH`): the ratio of a small sample's
+/// residuals says little (at 2 pts/m2 a hip face of a wing has few points), so a
+/// small plane that disagrees still merges, but for the next rule.
+const SMALL_PLANE_FACTOR: usize = 6;
+
+/// A small plane with at most this share (1 / 4) of its neighbour's inliers that
+/// disagrees with it is the top of a roof box or chimney on it: its points are left
+/// unlabelled, since the LoD2.2 roof leaves such superstructures out. Merged, they
+/// pulled the roof's height towards the box; kept, they took cells beyond the box.
+const SUPERSTRUCTURE_SHARE: usize = 4;
+
+/// Sum of the absolute distances of a plane's inliers to it, m.
+fn residual_sum(pts: &[[f64; 3]], p: &RoofPlane) -> f64 {
+    p.inliers.iter().map(|&i| p.dist(pts[i]).abs()).sum()
+}
+
+/// Merges neighbouring planes of nearly the same orientation whose joint fit is within
+/// half the plane distance on average and, for each, not much worse than its own
+/// (`MERGE_RESIDUAL_GROWTH`); drops the small tops of superstructures
+/// (`SUPERSTRUCTURE_SHARE`) that disagree with the plane they stand on.
 fn merge_coplanar(pts: &[[f64; 3]], pl: &mut Planes, cfg: &PlaneConfig) {
     let cos_m = cfg.merge_angle_deg.to_radians().cos();
+    let small = SMALL_PLANE_FACTOR * cfg.min_points;
     loop {
         let mut merged = false;
         for (a, b, count) in adjacency(pl) {
@@ -456,6 +488,33 @@ fn merge_coplanar(pts: &[[f64; 3]], pl: &mut Planes, cfg: &PlaneConfig) {
             let mean = all.iter().map(|&i| p.dist(pts[i]).abs()).sum::<f64>() / all.len() as f64;
             if mean > cfg.epsilon_m / 2.0 {
                 continue;
+            }
+            let (fewer, more) = if pa.inliers.len() < pb.inliers.len() {
+                (a, b)
+            } else {
+                (b, a)
+            };
+            let (n_fewer, n_more) = (
+                pl.planes[fewer].inliers.len(),
+                pl.planes[more].inliers.len(),
+            );
+            let disagree = [pa, pb].iter().any(|q| {
+                let joint: f64 = q.inliers.iter().map(|&i| p.dist(pts[i]).abs()).sum();
+                let floor = MERGE_RESIDUAL_FLOOR_M * q.inliers.len() as f64;
+                joint > MERGE_RESIDUAL_GROWTH * residual_sum(pts, q) + floor
+            });
+            if disagree {
+                if n_fewer >= small {
+                    continue;
+                }
+                if n_fewer * SUPERSTRUCTURE_SHARE <= n_more {
+                    for &i in &pl.planes[fewer].inliers {
+                        pl.label[i] = NONE;
+                    }
+                    pl.planes[fewer].inliers.clear();
+                    merged = true;
+                    break;
+                }
             }
             for &i in &pl.planes[b].inliers {
                 pl.label[i] = a;
@@ -610,6 +669,56 @@ mod tests {
             // v is an eigenvector of the smallest eigenvalue: |A v - l v| small.
             assert!((rot * v - v * l).norm() < 1e-7, "case {case}");
             assert!((v.norm() - 1.0).abs() < 1e-9);
+        }
+    }
+
+    /// A 12 x 9 m flat roof on a 0.3 m grid at `z(x, y)`, with uniform noise of
+    /// +-7 cm (4 cm standard deviation) from a fixed seed.
+    fn noisy_roof(z: impl Fn(f64, f64) -> f64) -> Vec<[f64; 3]> {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let mut pts = Vec::new();
+        for i in 0..40 {
+            for j in 0..30 {
+                let (x, y) = (i as f64 * 0.3, j as f64 * 0.3);
+                pts.push([x, y, z(x, y) + 0.07 * (2.0 * rng.random::<f64>() - 1.0)]);
+            }
+        }
+        pts
+    }
+
+    #[test]
+    fn two_flat_roofs_a_step_apart_stay_two_planes_at_their_heights() {
+        // Their joint plane is within half the plane distance on average (the mean
+        // alone merged them, at the height in between), but each side's points lie
+        // 0.15 m from it against 0.035 m from their own.
+        let pts = noisy_roof(|x, _| if x < 6.0 { 10.0 } else { 10.3 });
+        let pl = detect(&pts, &cfg(), &[0.0]);
+        // Steep slivers along the step may come too; the roofs are the large planes.
+        let mut heights: Vec<f64> = pl
+            .planes
+            .iter()
+            .filter(|p| p.inliers.len() >= 100)
+            .map(|p| p.z(3.0, 4.5))
+            .collect();
+        heights.sort_by(f64::total_cmp);
+        assert_eq!(heights.len(), 2, "{heights:?}");
+        assert!((heights[0] - 10.0).abs() < 0.01, "{heights:?}");
+        assert!((heights[1] - 10.3).abs() < 0.01, "{heights:?}");
+    }
+
+    #[test]
+    fn a_roof_box_top_is_left_out_of_the_roof_it_stands_on() {
+        // A 1.5 x 1.5 m box 1.2 m above the roof: 25 points, a sixth of a small plane.
+        let on_box = |x: f64, y: f64| (4.4..5.9).contains(&x) && (3.5..5.0).contains(&y);
+        let pts = noisy_roof(|x, y| if on_box(x, y) { 11.2 } else { 10.0 });
+        let pl = detect(&pts, &cfg(), &[0.0]);
+        assert_eq!(pl.planes.len(), 1);
+        assert!((pl.planes[0].z(0.0, 0.0) - 10.0).abs() < 0.005);
+        for (i, p) in pts.iter().enumerate() {
+            if on_box(p[0], p[1]) {
+                assert_eq!(pl.label[i], NONE, "box point {i} on the roof");
+            }
         }
     }
 
