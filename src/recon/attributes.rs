@@ -118,9 +118,14 @@ fn bbox_dist(p: &Point3<f64>, lo: &Point3<f64>, hi: &Point3<f64>) -> f64 {
 }
 
 impl FaceGeom {
-    fn dist(&self, p: &Point3<f64>) -> f64 {
+    /// The distance of `p` to the face, or `best` when the distance to the face's
+    /// plane, a lower bound, is already no less.
+    fn dist_below(&self, p: &Point3<f64>, best: f64) -> f64 {
         let d = p - self.p0;
         let h = d.dot(&self.n);
+        if h.abs() >= best {
+            return best;
+        }
         let q = [d.dot(&self.u), d.dot(&self.v)];
         if inside(q, &self.rings2d) {
             return h.abs();
@@ -152,7 +157,7 @@ pub fn distances(solid: &Solid, points: &[Point3<f64>]) -> Vec<f64> {
                 if bbox_dist(p, &g.lo, &g.hi) >= best {
                     continue;
                 }
-                best = best.min(g.dist(p));
+                best = best.min(g.dist_below(p, best));
             }
             best
         })
