@@ -16,7 +16,7 @@
 //! (`lines::MIN_CROSS_SIN`; 84 town and 133 Delft buildings change), and in
 //! session 11 for planes that merge only when each one's points fit the joint plane
 //! about as well as their own, and for small superstructure tops left out
-//! (`planes::MERGE_RESIDUAL_GROWTH`, `planes::SUPERSTRUCTURE_SHARE`; 27 town and 19
+//! (`planes::MERGE_RESIDUAL_GROWTH`, `planes::SUPERSTRUCTURE_MAX_RATIO`; 27 town and 19
 //! Delft buildings change).
 //!
 //! Two building sets are reconstructed single-threaded with the default [`Params`]:

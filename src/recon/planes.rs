@@ -86,7 +86,9 @@ pub enum PlaneError {
 }
 
 /// The detected planes, a plane label per point (`usize::MAX` for none) and the 2D
-/// neighbour lists of the labelled points (empty for the others).
+/// neighbour lists of the points region growing labelled (empty for the others; the
+/// points of a superstructure top that merging left out keep theirs, and every user
+/// skips unlabelled ends).
 #[derive(Debug, Clone)]
 pub struct Planes {
     pub planes: Vec<RoofPlane>,
@@ -448,14 +450,18 @@ const MERGE_RESIDUAL_FLOOR_M: f64 = 0.001;
 /// A plane with fewer inliers than this many times `min_points` counts as small when
 /// two planes disagree (`MERGE_RESIDUAL_GROWTH`): the ratio of a small sample's
 /// residuals says little (at 2 pts/m2 a hip face of a wing has few points), so a
-/// small plane that disagrees still merges, but for the next rule.
+/// small plane that disagrees still merges, except under `SUPERSTRUCTURE_MAX_RATIO`.
 const SMALL_PLANE_FACTOR: usize = 6;
 
-/// A small plane with at most this share (1 / 4) of its neighbour's inliers that
-/// disagrees with it is the top of a roof box or chimney on it: its points are left
-/// unlabelled, since the LoD2.2 roof leaves such superstructures out. Merged, they
-/// pulled the roof's height towards the box; kept, they took cells beyond the box.
-const SUPERSTRUCTURE_SHARE: usize = 4;
+/// A small plane whose neighbour has at least this many times its inliers, and that
+/// disagrees with it, is taken for the top of a roof box or chimney on it: its points
+/// are left unlabelled, since the LoD2.2 roof leaves such superstructures out.
+/// Merged, they pulled the roof's height towards the box; kept, they took cells
+/// beyond the box. The side is not checked: a small part just below a large one (a
+/// porch) is left out too, where it merged before, and its cells take the large
+/// plane or a neighbour's either way. Dropping only the parts above cost
+/// Amsterdam-West 0.208 -> 0.211 m median and the legacy stock 42.2 -> 43.2 mm mean.
+const SUPERSTRUCTURE_MAX_RATIO: usize = 4;
 
 /// Sum of the absolute distances of a plane's inliers to it, m.
 fn residual_sum(pts: &[[f64; 3]], p: &RoofPlane) -> f64 {
@@ -465,7 +471,12 @@ fn residual_sum(pts: &[[f64; 3]], p: &RoofPlane) -> f64 {
 /// Merges neighbouring planes of nearly the same orientation whose joint fit is within
 /// half the plane distance on average and, for each, not much worse than its own
 /// (`MERGE_RESIDUAL_GROWTH`); drops the small tops of superstructures
-/// (`SUPERSTRUCTURE_SHARE`) that disagree with the plane they stand on.
+/// (`SUPERSTRUCTURE_MAX_RATIO`) that disagree with the plane they stand on. Pairs are
+/// taken in `adjacency` order (sorted), so a small plane that agrees with one
+/// neighbour and disagrees with another may be dropped before it would merge; the
+/// order is fixed, so the result is still deterministic. A plane's own residuals
+/// include the points `expand` gave it, up to the plane distance away, so they are
+/// if anything large, which makes a disagreement less likely, not more.
 fn merge_coplanar(pts: &[[f64; 3]], pl: &mut Planes, cfg: &PlaneConfig) {
     let cos_m = cfg.merge_angle_deg.to_radians().cos();
     let small = SMALL_PLANE_FACTOR * cfg.min_points;
@@ -507,7 +518,7 @@ fn merge_coplanar(pts: &[[f64; 3]], pl: &mut Planes, cfg: &PlaneConfig) {
                 if n_fewer >= small {
                     continue;
                 }
-                if n_fewer * SUPERSTRUCTURE_SHARE <= n_more {
+                if n_fewer * SUPERSTRUCTURE_MAX_RATIO <= n_more {
                     for &i in &pl.planes[fewer].inliers {
                         pl.label[i] = NONE;
                     }
@@ -691,7 +702,8 @@ mod tests {
     fn two_flat_roofs_a_step_apart_stay_two_planes_at_their_heights() {
         // Their joint plane is within half the plane distance on average (the mean
         // alone merged them, at the height in between), but each side's points lie
-        // 0.15 m from it against 0.035 m from their own.
+        // several centimetres farther from it (it tilts across the step) than the
+        // 0.035 m from their own, beyond 1.5 times that.
         let pts = noisy_roof(|x, _| if x < 6.0 { 10.0 } else { 10.3 });
         let pl = detect(&pts, &cfg(), &[0.0]);
         // Steep slivers along the step may come too; the roofs are the large planes.
@@ -709,7 +721,8 @@ mod tests {
 
     #[test]
     fn a_roof_box_top_is_left_out_of_the_roof_it_stands_on() {
-        // A 1.5 x 1.5 m box 1.2 m above the roof: 25 points, a sixth of a small plane.
+        // A 1.5 x 1.5 m box 1.2 m above the roof: 25 points, under a small plane's 90
+        // (6 x `min_points`) and under a quarter of the roof's ~1175.
         let on_box = |x: f64, y: f64| (4.4..5.9).contains(&x) && (3.5..5.0).contains(&y);
         let pts = noisy_roof(|x, y| if on_box(x, y) { 11.2 } else { 10.0 });
         let pl = detect(&pts, &cfg(), &[0.0]);
