@@ -415,6 +415,81 @@ fn boxes_apart(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> bool {
         || c[1].max(d[1]) < a[1].min(b[1])
 }
 
+/// The triangles [`triangulate::polygon`] gives a ring of three vertices or a strictly
+/// convex ring of four, without building a triangulation (most faces are wall quads
+/// and triangles; the constrained triangulation was a tenth of reconstruction), or
+/// `None` for any other ring or when the Delaunay diagonal of a quad is not clear-cut
+/// (four nearly cocircular corners, a rectangle: the triangulation decides). The
+/// triangles are counter-clockwise, as the triangulation's are.
+fn small_polygon_triangles(rings2d: &[Vec<[f64; 2]>]) -> Option<Vec<[usize; 3]>> {
+    let [ring] = rings2d else { return None };
+    let cross = |a: [f64; 2], b: [f64; 2], c: [f64; 2]| {
+        (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+    };
+    // Turns smaller than this, against the ring's extent, count as straight.
+    let extent = ring
+        .iter()
+        .flat_map(|p| [(p[0] - ring[0][0]).abs(), (p[1] - ring[0][1]).abs()])
+        .fold(0.0, f64::max);
+    let eps = 1e-9 * extent * extent;
+    match ring.len() {
+        3 => {
+            let c = cross(ring[0], ring[1], ring[2]);
+            if c > eps {
+                Some(vec![[0, 1, 2]])
+            } else if c < -eps {
+                Some(vec![[0, 2, 1]])
+            } else {
+                None
+            }
+        }
+        4 => {
+            let turns: Vec<f64> = (0..4)
+                .map(|i| cross(ring[i], ring[(i + 1) % 4], ring[(i + 2) % 4]))
+                .collect();
+            let ccw = if turns.iter().all(|&t| t > eps) {
+                true
+            } else if turns.iter().all(|&t| t < -eps) {
+                false
+            } else {
+                return None;
+            };
+            // In-circle determinant of p3 against (p0, p1, p2), positive inside when
+            // (p0, p1, p2) is counter-clockwise.
+            let [a, b, c, d] = [ring[0], ring[1], ring[2], ring[3]];
+            let row = |p: [f64; 2]| {
+                let (x, y) = (p[0] - d[0], p[1] - d[1]);
+                (x, y, x * x + y * y)
+            };
+            let (ax, ay, aw) = row(a);
+            let (bx, by, bw) = row(b);
+            let (cx, cy, cw) = row(c);
+            let det =
+                ax * (by * cw - bw * cy) - ay * (bx * cw - bw * cx) + aw * (bx * cy - by * cx);
+            let det = if ccw { det } else { -det };
+            let size = [a, b, c]
+                .iter()
+                .map(|p| (p[0] - d[0]).powi(2) + (p[1] - d[1]).powi(2))
+                .fold(0.0, f64::max);
+            if det.abs() <= 1e-6 * size * size {
+                return None;
+            }
+            // p3 inside the circle of (p0, p1, p2): the diagonal is 1-3, else 0-2.
+            let tris = if det > 0.0 {
+                [[0, 1, 3], [1, 2, 3]]
+            } else {
+                [[0, 1, 2], [0, 2, 3]]
+            };
+            Some(if ccw {
+                tris.to_vec()
+            } else {
+                tris.iter().map(|t| [t[0], t[2], t[1]]).collect()
+            })
+        }
+        _ => None,
+    }
+}
+
 /// The largest angle between the unit normals of two triangles of a face, in degrees
 /// (204); `None` when the projection does not triangulate.
 fn normals_deviation(
@@ -423,7 +498,10 @@ fn normals_deviation(
     pts: &[Point3<f64>],
 ) -> Option<f64> {
     let flat: Vec<usize> = ids.iter().flatten().copied().collect();
-    let tris = triangulate::polygon(rings2d).ok()?;
+    let tris = match small_polygon_triangles(rings2d) {
+        Some(t) => t,
+        None => triangulate::polygon(rings2d).ok()?,
+    };
     let normals: Vec<Vector3<f64>> = tris
         .iter()
         .filter_map(|t| {
@@ -808,6 +886,61 @@ fn shares_id(a: &[usize], b: &[usize]) -> bool {
 mod tests {
     use super::*;
     use crate::geom::SurfaceKind;
+
+    /// Triangles as sets of counter-clockwise index triples, each rotated to start
+    /// at its smallest index.
+    fn canonical(tris: &[[usize; 3]]) -> Vec<[usize; 3]> {
+        let mut out: Vec<[usize; 3]> = tris
+            .iter()
+            .map(|t| {
+                let k = (0..3).min_by_key(|&k| t[k]).unwrap_or(0);
+                [t[k], t[(k + 1) % 3], t[(k + 2) % 3]]
+            })
+            .collect();
+        out.sort_unstable();
+        out
+    }
+
+    #[test]
+    fn small_faces_get_the_triangles_of_the_constrained_triangulation() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let mut quads_decided = 0;
+        for case in 0..4000 {
+            let n = 3 + case % 2;
+            // Corners at increasing angles around a centre (convex), at random radii
+            // (not always convex), in either orientation; a rectangle now and then.
+            let mut ring: Vec<[f64; 2]> = if case % 50 == 0 {
+                vec![[0.0, 0.0], [7.5, 0.0], [7.5, 3.2], [0.0, 3.2]]
+            } else {
+                let mut angles: Vec<f64> = (0..n)
+                    .map(|_| rng.random::<f64>() * std::f64::consts::TAU)
+                    .collect();
+                angles.sort_by(f64::total_cmp);
+                angles
+                    .iter()
+                    .map(|a| {
+                        let r = 1.0 + 9.0 * rng.random::<f64>();
+                        [85_000.0 + r * a.cos(), 446_000.0 + r * a.sin()]
+                    })
+                    .collect()
+            };
+            if case % 3 == 0 {
+                ring.reverse();
+            }
+            let rings = vec![ring];
+            let Some(fast) = small_polygon_triangles(&rings) else {
+                continue;
+            };
+            quads_decided += usize::from(n == 4);
+            let cdt = triangulate::polygon(&rings).expect("a simple ring");
+            assert_eq!(canonical(&fast), canonical(&cdt), "case {case}: {rings:?}");
+        }
+        assert!(
+            quads_decided > 1000,
+            "{quads_decided} quads took the fast path"
+        );
+    }
 
     fn p(x: f64, y: f64, z: f64) -> Point3<f64> {
         Point3::new(x, y, z)
