@@ -415,13 +415,22 @@ fn boxes_apart(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> bool {
         || c[1].max(d[1]) < a[1].min(b[1])
 }
 
+/// The triangles of a small face without a triangulation.
+#[derive(Debug)]
+enum SmallTriangles {
+    /// Those [`triangulate::polygon`] gives.
+    Exact(Vec<[usize; 3]>),
+    /// A quad with nearly cocircular corners (a rectangle): either diagonal is
+    /// Delaunay, and the triangulation takes one of the two.
+    EitherDiagonal([[usize; 3]; 2], [[usize; 3]; 2]),
+}
+
 /// The triangles [`triangulate::polygon`] gives a ring of three vertices or a strictly
 /// convex ring of four, without building a triangulation (most faces are wall quads
 /// and triangles; the constrained triangulation was a tenth of reconstruction), or
-/// `None` for any other ring or when the Delaunay diagonal of a quad is not clear-cut
-/// (four nearly cocircular corners, a rectangle: the triangulation decides). The
-/// triangles are counter-clockwise, as the triangulation's are.
-fn small_polygon_triangles(rings2d: &[Vec<[f64; 2]>]) -> Option<Vec<[usize; 3]>> {
+/// `None` for any other ring. The triangles are counter-clockwise, as the
+/// triangulation's are.
+fn small_polygon_triangles(rings2d: &[Vec<[f64; 2]>]) -> Option<SmallTriangles> {
     let [ring] = rings2d else { return None };
     let cross = |a: [f64; 2], b: [f64; 2], c: [f64; 2]| {
         (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
@@ -436,9 +445,9 @@ fn small_polygon_triangles(rings2d: &[Vec<[f64; 2]>]) -> Option<Vec<[usize; 3]>>
         3 => {
             let c = cross(ring[0], ring[1], ring[2]);
             if c > eps {
-                Some(vec![[0, 1, 2]])
+                Some(SmallTriangles::Exact(vec![[0, 1, 2]]))
             } else if c < -eps {
-                Some(vec![[0, 2, 1]])
+                Some(SmallTriangles::Exact(vec![[0, 2, 1]]))
             } else {
                 None
             }
@@ -471,19 +480,24 @@ fn small_polygon_triangles(rings2d: &[Vec<[f64; 2]>]) -> Option<Vec<[usize; 3]>>
                 .iter()
                 .map(|p| (p[0] - d[0]).powi(2) + (p[1] - d[1]).powi(2))
                 .fold(0.0, f64::max);
-            if det.abs() <= 1e-6 * size * size {
-                return None;
-            }
-            // p3 inside the circle of (p0, p1, p2): the diagonal is 1-3, else 0-2.
-            let tris = if det > 0.0 {
-                [[0, 1, 3], [1, 2, 3]]
-            } else {
-                [[0, 1, 2], [0, 2, 3]]
+            let oriented = |tris: [[usize; 3]; 2]| {
+                if ccw {
+                    tris
+                } else {
+                    tris.map(|t| [t[0], t[2], t[1]])
+                }
             };
-            Some(if ccw {
-                tris.to_vec()
+            let (across_13, across_02) = (
+                oriented([[0, 1, 3], [1, 2, 3]]),
+                oriented([[0, 1, 2], [0, 2, 3]]),
+            );
+            Some(if det.abs() <= 1e-6 * size * size {
+                SmallTriangles::EitherDiagonal(across_13, across_02)
+            } else if det > 0.0 {
+                // p3 inside the circle of (p0, p1, p2): the diagonal is 1-3.
+                SmallTriangles::Exact(across_13.to_vec())
             } else {
-                tris.iter().map(|t| [t[0], t[2], t[1]]).collect()
+                SmallTriangles::Exact(across_02.to_vec())
             })
         }
         _ => None,
@@ -491,32 +505,46 @@ fn small_polygon_triangles(rings2d: &[Vec<[f64; 2]>]) -> Option<Vec<[usize; 3]>>
 }
 
 /// The largest angle between the unit normals of two triangles of a face, in degrees
-/// (204); `None` when the projection does not triangulate.
+/// (204); `None` when the projection does not triangulate. For a quad whose two
+/// diagonals are both Delaunay, the larger of the two angles when it is within
+/// `within_deg` (then so is the triangulation's, and the check passes either way);
+/// beyond it, the triangulation's.
 fn normals_deviation(
     ids: &[Vec<usize>],
     rings2d: &[Vec<[f64; 2]>],
     pts: &[Point3<f64>],
+    within_deg: f64,
 ) -> Option<f64> {
     let flat: Vec<usize> = ids.iter().flatten().copied().collect();
+    let worst_deg = |tris: &[[usize; 3]]| {
+        let normals: Vec<Vector3<f64>> = tris
+            .iter()
+            .filter_map(|t| {
+                let [a, b, c] = t.map(|k| pts[flat[k]]);
+                (b - a).cross(&(c - a)).try_normalize(0.0)
+            })
+            .collect();
+        let mut worst: f64 = 0.0;
+        for i in 0..normals.len() {
+            for j in (i + 1)..normals.len() {
+                let (p, q) = (normals[i], normals[j]);
+                worst = worst.max(p.cross(&q).norm().atan2(p.dot(&q)));
+            }
+        }
+        worst.to_degrees()
+    };
     let tris = match small_polygon_triangles(rings2d) {
-        Some(t) => t,
+        Some(SmallTriangles::Exact(t)) => t,
+        Some(SmallTriangles::EitherDiagonal(a, b)) => {
+            let worst = worst_deg(&a).max(worst_deg(&b));
+            if worst <= within_deg {
+                return Some(worst);
+            }
+            triangulate::polygon(rings2d).ok()?
+        }
         None => triangulate::polygon(rings2d).ok()?,
     };
-    let normals: Vec<Vector3<f64>> = tris
-        .iter()
-        .filter_map(|t| {
-            let [a, b, c] = t.map(|k| pts[flat[k]]);
-            (b - a).cross(&(c - a)).try_normalize(0.0)
-        })
-        .collect();
-    let mut worst: f64 = 0.0;
-    for i in 0..normals.len() {
-        for j in (i + 1)..normals.len() {
-            let (p, q) = (normals[i], normals[j]);
-            worst = worst.max(p.cross(&q).norm().atan2(p.dot(&q)));
-        }
-    }
-    Some(worst.to_degrees())
+    Some(worst_deg(&tris))
 }
 
 /// Face geometry prepared for the pairwise intersection test (306).
@@ -679,7 +707,7 @@ pub fn validate_with(solid: &Solid, tol: &Tolerances) -> Vec<ValidationError> {
         let Some(rings2d) = check_face(fi, ids, &snapped.points, tol, &mut errors) else {
             continue;
         };
-        if let Some(dev) = normals_deviation(ids, &rings2d, &snapped.points) {
+        if let Some(dev) = normals_deviation(ids, &rings2d, &snapped.points, tol.planarity_n_deg) {
             if dev > tol.planarity_n_deg {
                 errors.push(face_error(
                     204,
@@ -905,7 +933,7 @@ mod tests {
     fn small_faces_get_the_triangles_of_the_constrained_triangulation() {
         use rand::{Rng, SeedableRng};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
-        let mut quads_decided = 0;
+        let (mut quads_decided, mut rectangles) = (0, 0);
         for case in 0..4000 {
             let n = 3 + case % 2;
             // Corners at increasing angles around a centre (convex), at random radii
@@ -929,17 +957,28 @@ mod tests {
                 ring.reverse();
             }
             let rings = vec![ring];
-            let Some(fast) = small_polygon_triangles(&rings) else {
-                continue;
-            };
-            quads_decided += usize::from(n == 4);
-            let cdt = triangulate::polygon(&rings).expect("a simple ring");
-            assert_eq!(canonical(&fast), canonical(&cdt), "case {case}: {rings:?}");
+            let cdt = || canonical(&triangulate::polygon(&rings).expect("a simple ring"));
+            match small_polygon_triangles(&rings) {
+                Some(SmallTriangles::Exact(fast)) => {
+                    quads_decided += usize::from(n == 4);
+                    assert_eq!(canonical(&fast), cdt(), "case {case}: {rings:?}");
+                }
+                Some(SmallTriangles::EitherDiagonal(a, b)) => {
+                    rectangles += 1;
+                    let got = cdt();
+                    assert!(
+                        got == canonical(&a) || got == canonical(&b),
+                        "case {case}: {rings:?}"
+                    );
+                }
+                None => {}
+            }
         }
         assert!(
             quads_decided > 1000,
             "{quads_decided} quads took the fast path"
         );
+        assert_eq!(rectangles, 80, "the rectangles have two Delaunay diagonals");
     }
 
     fn p(x: f64, y: f64, z: f64) -> Point3<f64> {
