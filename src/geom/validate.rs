@@ -432,9 +432,6 @@ enum SmallTriangles {
 /// triangulation's are.
 fn small_polygon_triangles(rings2d: &[Vec<[f64; 2]>]) -> Option<SmallTriangles> {
     let [ring] = rings2d else { return None };
-    let cross = |a: [f64; 2], b: [f64; 2], c: [f64; 2]| {
-        (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
-    };
     // Turns smaller than this, against the ring's extent, count as straight.
     let extent = ring
         .iter()
@@ -443,7 +440,7 @@ fn small_polygon_triangles(rings2d: &[Vec<[f64; 2]>]) -> Option<SmallTriangles> 
     let eps = 1e-9 * extent * extent;
     match ring.len() {
         3 => {
-            let c = cross(ring[0], ring[1], ring[2]);
+            let c = orient(ring[0], ring[1], ring[2]);
             if c > eps {
                 Some(SmallTriangles::Exact(vec![[0, 1, 2]]))
             } else if c < -eps {
@@ -454,7 +451,7 @@ fn small_polygon_triangles(rings2d: &[Vec<[f64; 2]>]) -> Option<SmallTriangles> 
         }
         4 => {
             let turns: Vec<f64> = (0..4)
-                .map(|i| cross(ring[i], ring[(i + 1) % 4], ring[(i + 2) % 4]))
+                .map(|i| orient(ring[i], ring[(i + 1) % 4], ring[(i + 2) % 4]))
                 .collect();
             let ccw = if turns.iter().all(|&t| t > eps) {
                 true

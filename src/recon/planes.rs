@@ -463,9 +463,9 @@ const SMALL_PLANE_FACTOR: usize = 6;
 /// Amsterdam-West 0.208 -> 0.211 m median and the legacy stock 42.2 -> 43.2 mm mean.
 const SUPERSTRUCTURE_MAX_RATIO: usize = 4;
 
-/// Sum of the absolute distances of a plane's inliers to it, m.
-fn residual_sum(pts: &[[f64; 3]], p: &RoofPlane) -> f64 {
-    p.inliers.iter().map(|&i| p.dist(pts[i]).abs()).sum()
+/// Sum of the absolute distances of the points `ids` to `plane`, m.
+fn residual_sum(pts: &[[f64; 3]], ids: &[usize], plane: &RoofPlane) -> f64 {
+    ids.iter().map(|&i| plane.dist(pts[i]).abs()).sum()
 }
 
 /// Merges neighbouring planes of nearly the same orientation whose joint fit is within
@@ -496,23 +496,16 @@ fn merge_coplanar(pts: &[[f64; 3]], pl: &mut Planes, cfg: &PlaneConfig) {
             let Some((p, _)) = refit(pts, &all) else {
                 continue;
             };
-            let mean = all.iter().map(|&i| p.dist(pts[i]).abs()).sum::<f64>() / all.len() as f64;
+            let mean = residual_sum(pts, &all, &p) / all.len() as f64;
             if mean > cfg.epsilon_m / 2.0 {
                 continue;
             }
-            let (fewer, more) = if pa.inliers.len() < pb.inliers.len() {
-                (a, b)
-            } else {
-                (b, a)
-            };
-            let (n_fewer, n_more) = (
-                pl.planes[fewer].inliers.len(),
-                pl.planes[more].inliers.len(),
-            );
+            let (na, nb) = (pa.inliers.len(), pb.inliers.len());
+            let (fewer, n_fewer, n_more) = if na < nb { (a, na, nb) } else { (b, nb, na) };
             let disagree = [pa, pb].iter().any(|q| {
-                let joint: f64 = q.inliers.iter().map(|&i| p.dist(pts[i]).abs()).sum();
                 let floor = MERGE_RESIDUAL_FLOOR_M * q.inliers.len() as f64;
-                joint > MERGE_RESIDUAL_GROWTH * residual_sum(pts, q) + floor
+                residual_sum(pts, &q.inliers, &p)
+                    > MERGE_RESIDUAL_GROWTH * residual_sum(pts, &q.inliers, q) + floor
             });
             if disagree {
                 if n_fewer >= small {
