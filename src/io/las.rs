@@ -5,8 +5,9 @@
 //! hold the points the header promises) and the CRS records; [`LasSource::next_chunk`]
 //! and [`LasSource::read_chunks`] then decode the points in chunks into one reused
 //! buffer, so memory stays bounded whatever the file size. LAS 1.0-1.4 and point
-//! formats 0-10 are decoded by the `las` crate (LAZ through `laz`, in parallel with
-//! the `laz-parallel` feature). Points keep x, y, z, the ASPRS class (the low five
+//! formats 0-10 are decoded by the `las` crate (LAZ through `laz`); parallel LAZ
+//! decoding is tetto's own, chunk by chunk on rayon's pool, so that the stack guard
+//! (below) covers it. Points keep x, y, z, the ASPRS class (the low five
 //! bits for formats 0-5, the full byte for 6-10), return number and number of returns.
 //!
 //! # Coordinate reference system
@@ -53,15 +54,16 @@
 //! bytes, say) can keep producing that code, so the recursion only ends when the
 //! stack does. A stack overflow aborts the process; `catch_unwind` cannot stop it.
 //! The guard: the decoder reads its input one byte at a time through a reader that
-//! measures how far the stack has grown below the `next_chunk` call, and fails the
-//! read (so the decoder unwinds with an error, [`LasError::Corrupt`]) beyond
-//! [`LAZ_STACK_BUDGET`]. That only works when the decoder reads from the file, i.e.
-//! sequential decoding; so LAZ files of the point formats that use this decoder
-//! (1, 3, 4, 5: LAS 1.0-1.3 formats with a GPS time) are always decoded sequentially,
-//! whatever `parallel` says. Formats 6-10 use the layered decoder, which reads each
+//! measures how far the stack has grown below the point where decoding started on
+//! that thread, and fails the read (so the decoder unwinds with an error,
+//! [`LasError::Corrupt`]) beyond [`LAZ_STACK_BUDGET`]. Parallel decoding is tetto's
+//! own (`laz_chunks`), not `las`'s: each chunk is decoded on a rayon thread through
+//! the guard, with the guard's base set on that thread, so sequential and parallel
+//! decoding are guarded alike. That covers the point-wise decoder of formats 0-5 (a
+//! GPS time in 1, 3, 4 and 5). Formats 6-10 use the layered decoder, which reads each
 //! chunk's layers into memory first and recurses the same way (`las/point6.rs`); for
-//! them there is no hook and the abort remains possible until `laz` bounds the
-//! recursion.
+//! them there is no read to check and the abort remains possible until `laz` bounds
+//! the recursion.
 
 use std::cell::Cell;
 use std::fmt;
@@ -74,6 +76,9 @@ use las::crs::GeoTiffData;
 use las::{PointData, PointDataBuilder, Reader, ReaderOptions};
 
 use crate::geom::LidarPoint;
+
+mod laz_chunks;
+use laz_chunks::LazChunks;
 
 /// Where the CRS in [`CrsInfo`] came from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -266,6 +271,12 @@ pub struct LasSource {
     pub offset: [f64; 3],
     pub crs: CrsInfo,
     reader: Reader,
+    /// The parallel LAZ decoder; `None` for LAS and for sequential decoding, which
+    /// go through `reader`.
+    laz: Option<LazChunks>,
+    /// Decoded records of `laz` not yet handed out, and how many bytes of them were.
+    pending: Vec<u8>,
+    pending_at: usize,
     read: u64,
     raw: PointData,
     points: Vec<LidarPoint>,
@@ -369,16 +380,9 @@ pub fn open_with(path: impl AsRef<Path>, parallel: bool) -> Result<LasSource, La
     }
     file.seek(SeekFrom::Start(0)).map_err(io_err)?;
 
-    // See the module doc: the GPS-time decoder of these formats can only be guarded
-    // when it reads from the file, i.e. sequentially.
-    let guarded_gps = raw.point_data_record_format & 0xc0 != 0
-        && matches!(raw.point_data_record_format & 0x3f, 1 | 3 | 4 | 5);
-    let parallel = parallel && !guarded_gps;
-    let options = ReaderOptions::default().with_laz_parallelism(if parallel {
-        las::LazParallelism::Yes
-    } else {
-        las::LazParallelism::No
-    });
+    // Parallel LAZ decoding is `laz_chunks`'s (see the module doc); `las`'s reader
+    // reads the header and, for sequential decoding, the points.
+    let options = ReaderOptions::default().with_laz_parallelism(las::LazParallelism::No);
     let reader = catch_unwind(AssertUnwindSafe(|| {
         Reader::with_options(StackGuard(BufReader::with_capacity(1 << 20, file)), options)
     }))
@@ -428,6 +432,20 @@ pub fn open_with(path: impl AsRef<Path>, parallel: bool) -> Result<LasSource, La
     let t = header.transforms();
     let crs = crs_of(header, &path);
     let raw_points = PointDataBuilder::new().for_header(header).build();
+    let laz = if compressed && parallel {
+        let corrupt = |reason: String| LasError::Corrupt {
+            path: path.clone(),
+            read: 0,
+            declared: point_count,
+            reason,
+        };
+        let vlr = header.laz_vlr().map_err(|e| corrupt(error_chain(&e)))?;
+        let file = File::open(&path).map_err(io_err)?;
+        let start = u64::from(raw.offset_to_point_data);
+        Some(LazChunks::open(file, vlr, start, point_count, file_len).map_err(corrupt)?)
+    } else {
+        None
+    };
     Ok(LasSource {
         version: (header.version().major, header.version().minor),
         point_format,
@@ -441,6 +459,9 @@ pub fn open_with(path: impl AsRef<Path>, parallel: bool) -> Result<LasSource, La
         offset: [t.x.offset, t.y.offset, t.z.offset],
         crs,
         reader,
+        laz,
+        pending: Vec::new(),
+        pending_at: 0,
         read: 0,
         raw: raw_points,
         points: Vec::new(),
@@ -462,6 +483,9 @@ impl LasSource {
             return Ok(None);
         }
         let want = left.min(chunk.max(1) as u64);
+        if self.laz.is_some() {
+            return self.next_laz_chunk(want).map(Some);
+        }
         let reader = &mut self.reader;
         let raw = &mut self.raw;
         DECODE_BASE.with(|b| b.set(stack_address()));
@@ -477,17 +501,68 @@ impl LasSource {
                 reason,
             })?;
         if got < want {
-            return Err(LasError::Corrupt {
-                path: self.path.clone(),
-                read: self.read + got,
-                declared: self.point_count,
-                reason: "the point data ends early".into(),
-            });
+            return Err(self.ends_early(self.read + got));
         }
         self.points.clear();
-        decode_records(&self.raw, &mut self.points);
+        let format = self.raw.format();
+        let record_len = self.raw.record_len();
+        decode_records(
+            self.raw.raw_bytes(),
+            record_len,
+            format.is_extended,
+            self.raw.transforms(),
+            &mut self.points,
+        );
         self.read += got;
         Ok(Some(&self.points))
+    }
+
+    /// [`LasSource::next_chunk`] through the parallel LAZ decoder: hands out `want`
+    /// points of the decoded batch, decoding the next batch (at least `want` points'
+    /// worth of whole chunks) when the last one is used up.
+    fn next_laz_chunk(&mut self, want: u64) -> Result<&[LidarPoint], LasError> {
+        let Some(laz) = self.laz.as_mut() else {
+            return Err(self.ends_early(self.read));
+        };
+        let record_len = laz.record_len();
+        if self.pending_at == self.pending.len() {
+            self.pending_at = 0;
+            let got = laz
+                .decode_next(want, self.read, &mut self.pending)
+                .map_err(|e| LasError::Corrupt {
+                    path: self.path.clone(),
+                    read: e.first_point,
+                    declared: self.point_count,
+                    reason: e.reason,
+                })?;
+            if got == 0 {
+                return Err(self.ends_early(self.read));
+            }
+        }
+        let left = (self.pending.len() - self.pending_at) / record_len;
+        let take = left.min(want as usize);
+        let bytes = &self.pending[self.pending_at..self.pending_at + take * record_len];
+        self.points.clear();
+        let format = self.raw.format();
+        decode_records(
+            bytes,
+            record_len,
+            format.is_extended,
+            self.raw.transforms(),
+            &mut self.points,
+        );
+        self.pending_at += take * record_len;
+        self.read += take as u64;
+        Ok(&self.points)
+    }
+
+    fn ends_early(&self, read: u64) -> LasError {
+        LasError::Corrupt {
+            path: self.path.clone(),
+            read,
+            declared: self.point_count,
+            reason: "the point data ends early".into(),
+        }
     }
 
     /// Streams all remaining points through `f`, `chunk` points at a time, in file
@@ -509,19 +584,24 @@ impl LasSource {
     }
 }
 
-/// Converts raw point records to [`LidarPoint`]s in one pass over the bytes.
+/// Converts raw point records (`record_len` bytes each, `extended` for formats 6-10)
+/// to [`LidarPoint`]s in one pass over the bytes.
 ///
 /// Offsets are the LAS record layout shared by all formats: x, y, z as i32 at 0, 4,
 /// 8; the return byte at 14 (3+3 bits in formats 0-5, 4+4 bits in 6-10); the class
 /// in the low 5 bits of byte 15 (0-5) or byte 16 (6-10). Values equal those of
 /// `PointData::x()`, `classification()`, etc., which walk the bytes once per column.
-fn decode_records(raw: &PointData, out: &mut Vec<LidarPoint>) {
-    let t = raw.transforms();
-    let extended = raw.format().is_extended;
-    let record_len = raw.record_len().max(17);
+fn decode_records(
+    bytes: &[u8],
+    record_len: usize,
+    extended: bool,
+    t: &las::Vector<las::Transform>,
+    out: &mut Vec<LidarPoint>,
+) {
+    let record_len = record_len.max(17);
     let i32_at = |r: &[u8], o: usize| i32::from_le_bytes([r[o], r[o + 1], r[o + 2], r[o + 3]]);
-    out.reserve(raw.len());
-    for r in raw.raw_bytes().chunks_exact(record_len) {
+    out.reserve(bytes.len() / record_len);
+    for r in bytes.chunks_exact(record_len) {
         let returns = r[14];
         let (return_number, number_of_returns, class) = if extended {
             (returns & 0x0f, returns >> 4, r[16])
@@ -996,7 +1076,14 @@ mod tests {
             let mut reader = las::Reader::from_path(&p).unwrap();
             let pd = reader.read_points(20_000).unwrap();
             let mut ours = Vec::new();
-            decode_records(&pd, &mut ours);
+            let extended = pd.format().is_extended;
+            decode_records(
+                pd.raw_bytes(),
+                pd.record_len(),
+                extended,
+                pd.transforms(),
+                &mut ours,
+            );
             assert_eq!(ours.len(), 20_000);
             let theirs: Vec<LidarPoint> = pd
                 .points()
@@ -1165,6 +1252,50 @@ mod tests {
                 "{e}"
             );
             assert!(e.to_string().contains("garbled.laz"));
+        }
+    }
+
+    /// tetto's parallel LAZ decoder (`laz_chunks`) hands out the same points, in the
+    /// same order, as `las`'s sequential reader, whatever the request size: point
+    /// formats 1 and 3 (point-wise, GPS time) and 6 (layered), several chunks each.
+    #[test]
+    fn parallel_laz_decoding_gives_the_sequential_points() {
+        let files = [
+            "delft-3dfier-ahn3-bgt/ahn3/ahn3_cropped_2.laz",
+            "format-edge-cases/pdal_autzen_trim.laz",
+            "france-ignlidarhd-lidarprod/870000_6618000.subset.postCompletion.laz",
+        ];
+        for rel in files {
+            let Some(p) = data(rel) else {
+                continue;
+            };
+            let all =
+                |parallel: bool, chunk: usize| {
+                    let mut s = open_with(&p, parallel).unwrap();
+                    let mut pts = Vec::new();
+                    s.read_chunks(chunk, |c| {
+                        pts.extend(c.iter().map(|q| {
+                            (q.x, q.y, q.z, q.class, q.return_number, q.number_of_returns)
+                        }));
+                        Ok::<(), LasError>(())
+                    })
+                    .unwrap();
+                    (s.point_format, s.point_count, pts)
+                };
+            let (format, count, sequential) = all(false, 1_000_000);
+            assert_eq!(sequential.len() as u64, count, "{rel}");
+            // LASzip's default chunk holds 50,000 points.
+            assert!(
+                count > 50_000,
+                "{rel}: {count} points fill more than one chunk"
+            );
+            for chunk in [1_000_000, 50_000, 7_777] {
+                let (_, _, parallel) = all(true, chunk);
+                assert!(
+                    parallel == sequential,
+                    "{rel} (format {format}), chunk {chunk}"
+                );
+            }
         }
     }
 
