@@ -36,4 +36,54 @@ impl Raster {
             Some(v)
         }
     }
+
+    /// The cells that touch the box `min`-`max` grown by `margin` (CRS units) on every
+    /// side, as a grid of their own on the same lattice (its origin moves by whole
+    /// cells); `None` when the grown box misses the grid.
+    ///
+    /// ```
+    /// use tetto::geom::Raster;
+    /// let r = Raster {
+    ///     origin_x: 0.0, origin_y: 10.0, cell_x: 1.0, cell_y: 1.0,
+    ///     width: 10, height: 10, nodata: None, values: (0..100).map(f64::from).collect(),
+    /// };
+    /// let w = r.window([2.5, 2.5], [3.5, 4.5], 0.0).unwrap();
+    /// // columns 2..4 (x 2-4), rows 5..8 (y 5 down to 2)
+    /// assert_eq!((w.width, w.height, w.origin_x, w.origin_y), (2, 3, 2.0, 5.0));
+    /// assert_eq!(w.get(0, 0), r.get(2, 5));
+    /// assert!(r.window([20.0, 0.0], [21.0, 1.0], 5.0).is_none());
+    /// ```
+    pub fn window(&self, min: [f64; 2], max: [f64; 2], margin: f64) -> Option<Raster> {
+        if self.width.checked_mul(self.height) != Some(self.values.len()) {
+            // Not a grid: whoever checks tiles says so (`DtmMosaic`).
+            return Some(self.clone());
+        }
+        let span = |lo: f64, hi: f64, n: usize| -> Option<(usize, usize)> {
+            let (a, b) = (lo.floor().max(0.0), hi.ceil().min(n as f64));
+            (a.is_finite() && b.is_finite() && a < b).then_some((a as usize, b as usize))
+        };
+        let (c0, c1) = span(
+            (min[0] - margin - self.origin_x) / self.cell_x,
+            (max[0] + margin - self.origin_x) / self.cell_x,
+            self.width,
+        )?;
+        let (r0, r1) = span(
+            (self.origin_y - max[1] - margin) / self.cell_y,
+            (self.origin_y - min[1] + margin) / self.cell_y,
+            self.height,
+        )?;
+        let (width, height) = (c1 - c0, r1 - r0);
+        let mut values = Vec::with_capacity(width * height);
+        for r in r0..r1 {
+            values.extend_from_slice(&self.values[r * self.width + c0..r * self.width + c1]);
+        }
+        Some(Raster {
+            origin_x: self.origin_x + c0 as f64 * self.cell_x,
+            origin_y: self.origin_y - r0 as f64 * self.cell_y,
+            width,
+            height,
+            values,
+            ..*self
+        })
+    }
 }

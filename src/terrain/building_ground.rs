@@ -91,6 +91,11 @@ pub struct BuildingGround {
     pub dtm_unusable: Option<String>,
 }
 
+/// How far around the footprint's bounding box the DTM is merged and filled, m: the
+/// wall bases and the ground points near the walls lie well within it, and hole
+/// filling has a rim of data around any building that stands on surveyed ground.
+pub const DTM_WINDOW_MARGIN_M: f64 = 10.0;
+
 /// The ground under `footprint` from the decoded DTM `tiles` near it (may be empty)
 /// and the building's `points` (ground-class ones fill DTM holes or stand in for it).
 ///
@@ -109,10 +114,29 @@ pub fn building_ground(
             .filter(|p| p.class == class::GROUND)
             .copied()
             .collect();
-        let mosaic = if ground_points.is_empty() {
-            DtmMosaic::new(tiles)
+        let mosaic_of = |tiles: Vec<Raster>| {
+            if ground_points.is_empty() {
+                DtmMosaic::new(tiles)
+            } else {
+                DtmMosaic::with_ground_points(tiles, &ground_points)
+            }
+        };
+        // The mosaic of the tiles' cells near the footprint, not of whole tiles: merging
+        // and filling four 256 x 256 tiles for a 10 m house cost more than its
+        // reconstruction. Only when that window has no data to fill from do the
+        // whole tiles count.
+        let windows: Vec<Raster> = footprint_box(footprint)
+            .map(|(min, max)| {
+                tiles
+                    .iter()
+                    .filter_map(|t| t.window(min, max, DTM_WINDOW_MARGIN_M))
+                    .collect()
+            })
+            .unwrap_or_default();
+        let mosaic = if windows.is_empty() {
+            mosaic_of(tiles)
         } else {
-            DtmMosaic::with_ground_points(tiles, &ground_points)
+            mosaic_of(windows).or_else(|_| mosaic_of(tiles))
         };
         match mosaic {
             Ok(m) => {
@@ -263,6 +287,47 @@ mod tests {
         assert_eq!((g.source, g.filled), (GroundSource::Fallback, None));
         assert_eq!(g.ground.height(0.0, 0.0), 7.5);
         assert!(building_ground(&fp, &[pt(f64::NAN)], Vec::new()).is_err());
+    }
+
+    /// A 1 m tile, 100 x 100 cells, rising 0.1 m per cell eastwards, with the cells
+    /// within `hole` m of (50, 50) missing.
+    fn tile_with_hole(hole: f64) -> Raster {
+        let mut values = Vec::new();
+        for r in 0..100 {
+            for c in 0..100 {
+                let (x, y) = (c as f64 + 0.5, 99.5 - r as f64);
+                let inside = (x - 50.0).abs() < hole && (y - 50.0).abs() < hole;
+                values.push(if inside { -9999.0 } else { 0.1 * x });
+            }
+        }
+        Raster {
+            origin_x: 0.0,
+            origin_y: 100.0,
+            cell_x: 1.0,
+            cell_y: 1.0,
+            width: 100,
+            height: 100,
+            nodata: Some(-9999.0),
+            values,
+        }
+    }
+
+    /// The DTM is merged and filled near the footprint only; a hole wider than that
+    /// window is filled from the whole tile, not handed to the ground points.
+    #[test]
+    fn the_dtm_near_the_footprint_is_used_and_a_wider_hole_is_filled_from_the_tile() {
+        let fp = MultiPolygon(vec![polygon![
+            (x: 46.0, y: 46.0), (x: 54.0, y: 46.0), (x: 54.0, y: 54.0), (x: 46.0, y: 54.0),
+            (x: 46.0, y: 46.0)
+        ]]);
+        for hole in [6.0, 4.0 + DTM_WINDOW_MARGIN_M + 2.0] {
+            let g = building_ground(&fp, &[], vec![tile_with_hole(hole)]).unwrap();
+            assert_eq!(g.source, GroundSource::Dtm, "hole {hole}");
+            assert!(g.filled.is_some_and(|n| n > 0), "hole {hole}");
+            // The fill across the hole follows the slope.
+            let z = g.ground.height(50.0, 50.0);
+            assert!((z - 5.0).abs() < 0.05, "hole {hole}: {z}");
+        }
     }
 
     #[test]
