@@ -208,6 +208,8 @@ fn main() -> Result<()> {
     let mut open: Vec<String> = Vec::new();
     let mut ground_inside: Vec<(usize, String, f64)> = Vec::new();
     let mut stages: Vec<[f64; 9]> = Vec::new();
+    // (total ms, id, points, planes, cells, index in `stages`) for the slowest line.
+    let mut slow: Vec<(f64, String, usize, usize, usize, usize)> = Vec::new();
     // (points, summed squared distance) per distance band.
     let mut bands = [(0usize, 0.0f64); BANDS_M.len() + 1];
     // Summed squares of the points beyond 0.3 m: [inside, within EDGE_M of the edge].
@@ -279,6 +281,14 @@ fn main() -> Result<()> {
                 }] += 1;
                 *solvers.entry(rec.attributes.solver).or_default() += 1;
                 let e = &rec.attributes.timings;
+                slow.push((
+                    dt,
+                    id.clone(),
+                    crop.len(),
+                    rec.attributes.planes_detected,
+                    rec.attributes.cells,
+                    stages.len(),
+                ));
                 stages.push(
                     [
                         e.points,
@@ -518,5 +528,25 @@ fn main() -> Result<()> {
         })
         .collect();
     println!("stage ms median/mean: {}", per.join("  "));
+    slow.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let slowest: Vec<String> = slow
+        .iter()
+        .take(3)
+        .map(|(ms, id, n, planes, cells, k)| {
+            let mut by_stage: Vec<(f64, &str)> =
+                stages[*k][..8].iter().copied().zip(names).collect();
+            by_stage.sort_by(|a, b| b.0.total_cmp(&a.0));
+            let top: Vec<String> = by_stage
+                .iter()
+                .take(2)
+                .map(|(t, name)| format!("{name} {t:.1}"))
+                .collect();
+            format!(
+                "{id} {ms:.1} ms ({n} pts, {planes} planes, {cells} cells; {})",
+                top.join(", ")
+            )
+        })
+        .collect();
+    println!("slowest: {}", slowest.join(", "));
     Ok(())
 }
