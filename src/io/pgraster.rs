@@ -1,7 +1,7 @@
 //! PostGIS raster WKB: the bytes `raster2pgsql` loads and `ST_AsBinary(rast)` /
 //! `rast::bytea` return (PostGIS RFC2, format version 0).
 //!
-//! [`encode`] writes one little-endian, one-band 64BF tile; [`decode`] reads the first
+//! [`encode`] writes one little-endian, one-band 32BF or 64BF tile; [`decode`] reads the first
 //! band of any in-db raster PostGIS writes (either byte order, pixel types 1BB to 64BF),
 //! and [`tiles`] cuts a grid into tiles the way `raster2pgsql -t WxH` does (from the
 //! upper-left corner, edge tiles smaller, no padding). `db` uses these to store and load
@@ -115,7 +115,10 @@ pub enum PgRasterError {
     TooLarge { width: usize, height: usize },
 }
 
-/// Encodes `tile` as little-endian raster WKB with one 64BF band in SRID `srid`.
+/// Encodes `tile` as little-endian raster WKB with one band in SRID `srid`: 32BF when
+/// every value and the nodata value are float32 values exactly (a float32 or integer
+/// GeoTIFF's are; `raster2pgsql` keeps a file's pixel type too), else 64BF. Either way
+/// [`decode`] gives back the same values; 32BF takes half the room in `tetto.dtm`.
 ///
 /// NaN cells are written as the nodata value when the raster has one. The tile must be at
 /// most 65535 cells on each side (use [`tiles`] first); a larger tile is an error.
@@ -129,7 +132,14 @@ pub fn encode(tile: &Raster, srid: i32) -> Result<Vec<u8>, PgRasterError> {
     };
     let width = u16::try_from(tile.width).map_err(|_| too_large())?;
     let height = u16::try_from(tile.height).map_err(|_| too_large())?;
-    let mut out = Vec::with_capacity(HEADER_LEN + 9 + 8 * tile.values.len());
+    let exact_f32 = |v: f64| v.is_nan() || f64::from(v as f32) == v;
+    let single = tile.nodata.is_none_or(exact_f32) && tile.values.iter().all(|&v| exact_f32(v));
+    let (pixel_type, size) = if single {
+        (PixelType::Float32, 4)
+    } else {
+        (PixelType::Float64, 8)
+    };
+    let mut out = Vec::with_capacity(HEADER_LEN + 1 + size * (1 + tile.values.len()));
     out.push(1);
     out.extend_from_slice(&0u16.to_le_bytes());
     out.extend_from_slice(&1u16.to_le_bytes());
@@ -146,19 +156,25 @@ pub fn encode(tile: &Raster, srid: i32) -> Result<Vec<u8>, PgRasterError> {
     out.extend_from_slice(&srid.to_le_bytes());
     out.extend_from_slice(&width.to_le_bytes());
     out.extend_from_slice(&height.to_le_bytes());
-    let flags = PixelType::Float64 as u8
+    let flags = pixel_type as u8
         | if tile.nodata.is_some() {
             FLAG_HAS_NODATA
         } else {
             0
         };
     out.push(flags);
-    let nodata = tile.nodata.unwrap_or(0.0);
-    out.extend_from_slice(&nodata.to_le_bytes());
     let fill = tile.nodata.unwrap_or(f64::NAN);
-    for &v in &tile.values {
-        let v = if v.is_nan() { fill } else { v };
-        out.extend_from_slice(&v.to_le_bytes());
+    let cells = tile
+        .values
+        .iter()
+        .map(|&v| if v.is_nan() { fill } else { v });
+    let nodata = tile.nodata.unwrap_or(0.0);
+    for v in std::iter::once(nodata).chain(cells) {
+        if single {
+            out.extend_from_slice(&(v as f32).to_le_bytes());
+        } else {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
     }
     Ok(out)
 }
@@ -368,6 +384,29 @@ mod tests {
         }
     }
 
+    /// Values a float32 holds exactly (a float32 GeoTIFF's) are stored as 32BF, in
+    /// half the bytes, and decode to the same values; one value that is not keeps the
+    /// tile 64BF.
+    #[test]
+    fn float32_values_are_stored_as_32bf_and_come_back_the_same() {
+        let mut r = grid(5, 3, Some(-9999.0));
+        for v in &mut r.values {
+            *v = f64::from(*v as f32);
+        }
+        r.values[4] = f64::NAN;
+        let bytes = encode(&r, 28992).unwrap();
+        assert_eq!(bytes[HEADER_LEN] & PIXTYPE_MASK, PixelType::Float32 as u8);
+        assert_eq!(bytes.len(), HEADER_LEN + 1 + 4 * 16);
+        let (back, _) = decode(&bytes).unwrap();
+        assert_eq!(back.values[..4], r.values[..4]);
+        assert_eq!(back.get(4, 0), None);
+        assert_eq!(back.values[5..], r.values[5..]);
+        r.values[7] = 0.1;
+        let bytes = encode(&r, 28992).unwrap();
+        assert_eq!(bytes[HEADER_LEN] & PIXTYPE_MASK, PixelType::Float64 as u8);
+        assert_eq!(decode(&bytes).unwrap().0.values[7], 0.1);
+    }
+
     #[test]
     fn encode_writes_the_rfc2_header_byte_for_byte() {
         let r = Raster {
@@ -378,7 +417,7 @@ mod tests {
             width: 2,
             height: 1,
             nodata: Some(-1.0),
-            values: vec![1.0, f64::NAN],
+            values: vec![1.1, f64::NAN],
         };
         let bytes = encode(&r, 10).unwrap();
         let hex: String = bytes.iter().map(|b| format!("{b:02X}")).collect();
@@ -397,7 +436,7 @@ mod tests {
             "0100",             // height 1
             "4B",               // has nodata | 64BF
             "000000000000F0BF", // nodata -1
-            "000000000000F03F", // 1.0
+            "9A9999999999F13F", // 1.1 (not a float32 value: 64BF)
             "000000000000F0BF", // NaN cell written as nodata
         );
         assert_eq!(hex, expected);
