@@ -432,19 +432,35 @@ pub fn open_with(path: impl AsRef<Path>, parallel: bool) -> Result<LasSource, La
     let t = header.transforms();
     let crs = crs_of(header, &path);
     let raw_points = PointDataBuilder::new().for_header(header).build();
-    let laz = if compressed && parallel {
-        let corrupt = |reason: String| LasError::Corrupt {
-            path: path.clone(),
-            read: 0,
-            declared: point_count,
-            reason,
-        };
-        let vlr = header.laz_vlr().map_err(|e| corrupt(error_chain(&e)))?;
-        let file = File::open(&path).map_err(io_err)?;
-        let start = u64::from(raw.offset_to_point_data);
-        Some(LazChunks::open(file, vlr, start, point_count, file_len).map_err(corrupt)?)
+    let corrupt = |reason: String| LasError::Corrupt {
+        path: path.clone(),
+        read: 0,
+        declared: point_count,
+        reason,
+    };
+    let laz_vlr = if compressed {
+        Some(header.laz_vlr().map_err(|e| corrupt(error_chain(&e)))?)
     } else {
         None
+    };
+    // The decoders write records of the LAZ items' size into buffers of the header's
+    // record length: the two must agree.
+    if let Some(vlr) = &laz_vlr {
+        let record_len = u64::from(raw.point_data_record_length);
+        if vlr.items_size() != record_len {
+            return Err(corrupt(format!(
+                "the LAZ items describe {}-byte points, the header {record_len}-byte ones",
+                vlr.items_size()
+            )));
+        }
+    }
+    let laz = match laz_vlr.filter(|_| parallel) {
+        Some(vlr) => {
+            let file = File::open(&path).map_err(io_err)?;
+            let start = u64::from(raw.offset_to_point_data);
+            LazChunks::open(file, vlr, start, point_count, file_len).map_err(corrupt)?
+        }
+        None => None,
     };
     Ok(LasSource {
         version: (header.version().major, header.version().minor),
@@ -1296,6 +1312,28 @@ mod tests {
                     "{rel} (format {format}), chunk {chunk}"
                 );
             }
+        }
+    }
+
+    /// A LAZ header whose record length is not the LAZ items' size is refused at open,
+    /// in both modes: the decoders would write records of one size into buffers of the
+    /// other.
+    #[test]
+    fn laz_items_that_disagree_with_the_record_length_are_an_error() {
+        let Some(p) = data("delft-3dfier-ahn3-bgt/ahn3/ahn3_cropped_2.laz") else {
+            return;
+        };
+        let mut bytes = std::fs::read(&p).unwrap();
+        let len = u16::from_le_bytes([bytes[105], bytes[106]]);
+        bytes[105..107].copy_from_slice(&(len + 2).to_le_bytes());
+        let dir = tempfile::tempdir().unwrap();
+        let t = dir.path().join("record.laz");
+        std::fs::write(&t, &bytes).unwrap();
+        for parallel in [true, false] {
+            let e = open_with(&t, parallel).unwrap_err();
+            assert!(matches!(e, LasError::Corrupt { .. }), "{e}");
+            assert!(e.to_string().contains("record.laz"), "{e}");
+            assert!(e.to_string().contains("LAZ items"), "{e}");
         }
     }
 

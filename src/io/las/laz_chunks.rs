@@ -43,18 +43,25 @@ pub(super) struct ChunkError {
     pub(super) reason: String,
 }
 
+/// The most points one chunk may hold for parallel decoding, which decodes whole
+/// chunks (LASzip writes 50,000; COPC chunks hold up to some hundred thousand). A file
+/// whose table lists a larger chunk is decoded sequentially, request by request, so
+/// that a corrupt count cannot make one batch allocate without bound.
+const MAX_PARALLEL_CHUNK_POINTS: u64 = 1 << 22;
+
 impl LazChunks {
     /// Reads the chunk table of the LAZ data that starts at `data_start` and keeps the
     /// chunks that hold the header's `point_count` points (a fixed-size table counts a
     /// full chunk for the last one too). A chunk that would end past the file's end is
-    /// an error here, before anything is decoded.
+    /// an error here, before anything is decoded. `Ok(None)`: a chunk holds more than
+    /// [`MAX_PARALLEL_CHUNK_POINTS`]; decode the file sequentially.
     pub(super) fn open(
         mut file: File,
         vlr: LazVlr,
         data_start: u64,
         point_count: u64,
         file_len: u64,
-    ) -> Result<LazChunks, String> {
+    ) -> Result<Option<LazChunks>, String> {
         file.seek(SeekFrom::Start(data_start))
             .map_err(|e| e.to_string())?;
         let table = ChunkTable::read_from(BufReader::new(&mut file), &vlr)
@@ -72,6 +79,9 @@ impl LazChunks {
                 ));
             }
             let points = entry.point_count.min(left);
+            if points > MAX_PARALLEL_CHUNK_POINTS {
+                return Ok(None);
+            }
             chunks.push(Chunk {
                 start,
                 bytes: entry.byte_count,
@@ -80,12 +90,12 @@ impl LazChunks {
             left -= points;
             start = end;
         }
-        Ok(LazChunks {
+        Ok(Some(LazChunks {
             file,
             vlr,
             chunks,
             next: 0,
-        })
+        }))
     }
 
     /// Bytes of one decoded point record.
@@ -124,7 +134,7 @@ impl LazChunks {
                 first_point: at,
                 reason: e.to_string(),
             })?;
-            inputs.push((at, c.points, data));
+            inputs.push((at, data));
             at += c.points;
         }
         let mut outputs = Vec::with_capacity(batch.len());
@@ -138,7 +148,7 @@ impl LazChunks {
         inputs
             .into_par_iter()
             .zip(outputs)
-            .try_for_each(|((first_point, _, data), out)| {
+            .try_for_each(|((first_point, data), out)| {
                 decode_chunk(vlr, data, out).map_err(|reason| ChunkError {
                     first_point,
                     reason,
