@@ -9,7 +9,7 @@
 # footprints, import dtm --from-points, import points, work --until-empty, with
 # --threads reconstruction threads (default 2). Printed per run: each step's wall time,
 # the total and the per-building median and p95 of `tetto.building.elapsed_ms`; then
-# the median total over the runs. roofer runs with -j threads+1 (its reader takes one
+# the median total over the runs. roofer runs with --jobs threads+1 (its reader takes one
 # thread), the same files and SRID; its per-building figure is the median `rf_t_run`
 # of its output. Without roofer the script says so and prints tetto's figures alone.
 # ROOFER_ARGS adds arguments to roofer's command line.
@@ -98,7 +98,7 @@ for run in $(seq "$runs"); do
     out=$(mktemp -d)
     start=$(now)
     # shellcheck disable=SC2086 # ROOFER_ARGS is a list of arguments
-    roofer -j $((threads + 1)) --srs "EPSG:$srid" --id-attribute "$ref_field" ${ROOFER_ARGS:-} \
+    roofer --jobs $((threads + 1)) --srs "EPSG:$srid" --id-attribute "$ref_field" ${ROOFER_ARGS:-} \
         "${laz[@]}" "$footprints" "$out" >"$here/target/bench-compare-roofer.log" 2>&1 ||
         { tail -20 "$here/target/bench-compare-roofer.log" >&2; die "roofer failed"; }
     total=$(since "$start")
@@ -110,5 +110,5 @@ for run in $(seq "$runs"); do
     rm -rf "$out"
 done
 roofer_wall=$(median "${roofer_totals[@]}")
-echo "roofer: median whole run $roofer_wall s over $runs runs (-j $((threads + 1)))"
+echo "roofer: median whole run $roofer_wall s over $runs runs (--jobs $((threads + 1)))"
 awk -v a="$tetto_wall" -v b="$roofer_wall" 'BEGIN { printf "ratio tetto / roofer: %.2f\n", a / b }'
