@@ -274,9 +274,6 @@ pub struct LasSource {
     /// The parallel LAZ decoder; `None` for LAS and for sequential decoding, which
     /// go through `reader`.
     laz: Option<LazChunks>,
-    /// Decoded records of `laz` not yet handed out, and how many bytes of them were.
-    pending: Vec<u8>,
-    pending_at: usize,
     read: u64,
     raw: PointData,
     points: Vec<LidarPoint>,
@@ -476,8 +473,6 @@ pub fn open_with(path: impl AsRef<Path>, parallel: bool) -> Result<LasSource, La
         crs,
         reader,
         laz,
-        pending: Vec::new(),
-        pending_at: 0,
         read: 0,
         raw: raw_points,
         points: Vec::new(),
@@ -499,86 +494,47 @@ impl LasSource {
             return Ok(None);
         }
         let want = left.min(chunk.max(1) as u64);
-        if self.laz.is_some() {
-            return self.next_laz_chunk(want).map(Some);
-        }
-        let reader = &mut self.reader;
-        let raw = &mut self.raw;
-        DECODE_BASE.with(|b| b.set(stack_address()));
-        let got = catch_unwind(AssertUnwindSafe(|| reader.fill_points(want, raw)));
-        DECODE_BASE.with(|b| b.set(0));
-        let got = got
-            .map_err(|panic| panic_message(&*panic))
-            .and_then(|r| r.map_err(|e| error_chain(&e)))
-            .map_err(|reason| LasError::Corrupt {
-                path: self.path.clone(),
-                read: self.read,
-                declared: self.point_count,
-                reason,
-            })?;
-        if got < want {
-            return Err(self.ends_early(self.read + got));
-        }
-        self.points.clear();
-        let format = self.raw.format();
-        let record_len = self.raw.record_len();
-        decode_records(
-            self.raw.raw_bytes(),
-            record_len,
-            format.is_extended,
-            self.raw.transforms(),
-            &mut self.points,
-        );
-        self.read += got;
-        Ok(Some(&self.points))
-    }
-
-    /// [`LasSource::next_chunk`] through the parallel LAZ decoder: hands out `want`
-    /// points of the decoded batch, decoding the next batch (at least `want` points'
-    /// worth of whole chunks) when the last one is used up.
-    fn next_laz_chunk(&mut self, want: u64) -> Result<&[LidarPoint], LasError> {
-        let Some(laz) = self.laz.as_mut() else {
-            return Err(self.ends_early(self.read));
-        };
-        let record_len = laz.record_len();
-        if self.pending_at == self.pending.len() {
-            self.pending_at = 0;
-            let got = laz
-                .decode_next(want, self.read, &mut self.pending)
-                .map_err(|e| LasError::Corrupt {
-                    path: self.path.clone(),
-                    read: e.first_point,
-                    declared: self.point_count,
-                    reason: e.reason,
-                })?;
-            if got == 0 {
-                return Err(self.ends_early(self.read));
-            }
-        }
-        let left = (self.pending.len() - self.pending_at) / record_len;
-        let take = left.min(want as usize);
-        let bytes = &self.pending[self.pending_at..self.pending_at + take * record_len];
-        self.points.clear();
-        let format = self.raw.format();
-        decode_records(
-            bytes,
-            record_len,
-            format.is_extended,
-            self.raw.transforms(),
-            &mut self.points,
-        );
-        self.pending_at += take * record_len;
-        self.read += take as u64;
-        Ok(&self.points)
-    }
-
-    fn ends_early(&self, read: u64) -> LasError {
-        LasError::Corrupt {
+        let corrupt = |read: u64, reason: String| LasError::Corrupt {
             path: self.path.clone(),
             read,
             declared: self.point_count,
-            reason: "the point data ends early".into(),
-        }
+            reason,
+        };
+        let ends_early = |read: u64| corrupt(read, "the point data ends early".into());
+        // The parallel decoder hands out what is left of its batch, at most `want`
+        // points; the sequential reader fills `want` unless the data ends.
+        let (bytes, record_len) = match self.laz.as_mut() {
+            Some(laz) => {
+                let record_len = laz.record_len();
+                let bytes = laz
+                    .next(want, self.read)
+                    .map_err(|e| corrupt(e.first_point, e.reason))?;
+                if bytes.is_empty() {
+                    return Err(ends_early(self.read));
+                }
+                (bytes, record_len)
+            }
+            None => {
+                let (reader, raw) = (&mut self.reader, &mut self.raw);
+                let got = guarded(|| reader.fill_points(want, raw).map_err(|e| error_chain(&e)))
+                    .map_err(|reason| corrupt(self.read, reason))?;
+                if got < want {
+                    return Err(ends_early(self.read + got));
+                }
+                (self.raw.raw_bytes(), self.raw.record_len())
+            }
+        };
+        self.points.clear();
+        let extended = self.raw.format().is_extended;
+        decode_records(
+            bytes,
+            record_len,
+            extended,
+            self.raw.transforms(),
+            &mut self.points,
+        );
+        self.read += self.points.len() as u64;
+        Ok(Some(&self.points))
     }
 
     /// Streams all remaining points through `f`, `chunk` points at a time, in file
@@ -654,8 +610,17 @@ fn stack_address() -> usize {
     std::hint::black_box(&marker) as *const u8 as usize
 }
 
-/// The file as the LAS/LAZ reader sees it. While `next_chunk` decodes on this thread,
-/// every read first checks the stack depth against [`LAZ_STACK_BUDGET`] and fails
+/// Runs `decode` with the stack guard armed on this thread (its base is here; see the
+/// module doc), a panic inside the decoder coming back as its message.
+fn guarded<T>(decode: impl FnOnce() -> Result<T, String>) -> Result<T, String> {
+    DECODE_BASE.with(|b| b.set(stack_address()));
+    let decoded = catch_unwind(AssertUnwindSafe(decode));
+    DECODE_BASE.with(|b| b.set(0));
+    decoded.map_err(|panic| panic_message(&*panic))?
+}
+
+/// The file as the LAS/LAZ reader sees it. While a decoder runs under [`guarded`] on
+/// this thread, every read first checks the stack depth against [`LAZ_STACK_BUDGET`] and fails
 /// beyond it; see the module doc.
 struct StackGuard<R>(R);
 
@@ -1026,6 +991,21 @@ mod tests {
         Ok((n, classes))
     }
 
+    /// Shared file `rel` with `patch` applied, written as `name` into a new temporary
+    /// directory (removed when the returned guard drops); `None` as [`data`] gives it.
+    fn patched_copy(
+        rel: &str,
+        name: &str,
+        patch: impl FnOnce(&mut Vec<u8>),
+    ) -> Option<(tempfile::TempDir, PathBuf)> {
+        let mut bytes = std::fs::read(data(rel)?).unwrap();
+        patch(&mut bytes);
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join(name);
+        std::fs::write(&path, &bytes).unwrap();
+        Some((dir, path))
+    }
+
     #[test]
     fn delft_laz_reads_all_points_with_classes_and_no_crs() {
         let (Some(a), Some(b)) = (
@@ -1243,19 +1223,20 @@ mod tests {
     /// A LAZ whose chunk bytes are overwritten with garbage fails with an error.
     #[test]
     fn corrupt_laz_is_an_error_not_a_panic() {
-        let Some(p) = data("delft-3dfier-ahn3-bgt/ahn3/ahn3_cropped_2.laz") else {
+        let Some((_dir, t)) = patched_copy(
+            "delft-3dfier-ahn3-bgt/ahn3/ahn3_cropped_2.laz",
+            "garbled.laz",
+            |bytes| {
+                let mid = bytes.len() / 2;
+                let mut x: u32 = 12345;
+                for b in &mut bytes[mid..mid + 20_000] {
+                    x = x.wrapping_mul(1_103_515_245).wrapping_add(12_345);
+                    *b = (x >> 16) as u8;
+                }
+            },
+        ) else {
             return;
         };
-        let mut bytes = std::fs::read(&p).unwrap();
-        let mid = bytes.len() / 2;
-        let mut x: u32 = 12345;
-        for b in &mut bytes[mid..mid + 20_000] {
-            x = x.wrapping_mul(1_103_515_245).wrapping_add(12_345);
-            *b = (x >> 16) as u8;
-        }
-        let dir = tempfile::tempdir().unwrap();
-        let t = dir.path().join("garbled.laz");
-        std::fs::write(&t, &bytes).unwrap();
         for parallel in [true, false] {
             // LAZ has no checksums, so garbage could decode to wrong points; here the
             // arithmetic decoder trips an assertion (a panic inside `laz`), which
@@ -1320,15 +1301,16 @@ mod tests {
     /// other.
     #[test]
     fn laz_items_that_disagree_with_the_record_length_are_an_error() {
-        let Some(p) = data("delft-3dfier-ahn3-bgt/ahn3/ahn3_cropped_2.laz") else {
+        let Some((_dir, t)) = patched_copy(
+            "delft-3dfier-ahn3-bgt/ahn3/ahn3_cropped_2.laz",
+            "record.laz",
+            |bytes| {
+                let len = u16::from_le_bytes([bytes[105], bytes[106]]);
+                bytes[105..107].copy_from_slice(&(len + 2).to_le_bytes());
+            },
+        ) else {
             return;
         };
-        let mut bytes = std::fs::read(&p).unwrap();
-        let len = u16::from_le_bytes([bytes[105], bytes[106]]);
-        bytes[105..107].copy_from_slice(&(len + 2).to_le_bytes());
-        let dir = tempfile::tempdir().unwrap();
-        let t = dir.path().join("record.laz");
-        std::fs::write(&t, &bytes).unwrap();
         for parallel in [true, false] {
             let e = open_with(&t, parallel).unwrap_err();
             assert!(matches!(e, LasError::Corrupt { .. }), "{e}");
@@ -1342,15 +1324,16 @@ mod tests {
     /// have 2 MiB of stack, like the importer's.
     #[test]
     fn ff_run_in_laz_is_an_error_not_a_stack_overflow() {
-        let Some(p) = data("delft-3dfier-ahn3-bgt/ahn3/ahn3_cropped_2.laz") else {
+        let Some((_dir, t)) = patched_copy(
+            "delft-3dfier-ahn3-bgt/ahn3/ahn3_cropped_2.laz",
+            "ff.laz",
+            |bytes| {
+                let mid = bytes.len() / 2;
+                bytes[mid..mid + 20_000].fill(0xff);
+            },
+        ) else {
             return;
         };
-        let mut bytes = std::fs::read(&p).unwrap();
-        let mid = bytes.len() / 2;
-        bytes[mid..mid + 20_000].fill(0xff);
-        let dir = tempfile::tempdir().unwrap();
-        let t = dir.path().join("ff.laz");
-        std::fs::write(&t, &bytes).unwrap();
         for parallel in [true, false] {
             let e = open_with(&t, parallel)
                 .and_then(|mut s| count_all(&mut s))
@@ -1365,16 +1348,18 @@ mod tests {
     /// before reading it, so a corrupt count aborted the process.
     #[test]
     fn huge_laz_chunk_count_is_an_error_not_an_abort() {
-        let Some(p) = data("delft-3dfier-ahn3-bgt/ahn3/ahn3_cropped_2.laz") else {
+        let Some((_dir, t)) = patched_copy(
+            "delft-3dfier-ahn3-bgt/ahn3/ahn3_cropped_2.laz",
+            "chunks.laz",
+            |bytes| {
+                let start = u32::from_le_bytes(bytes[96..100].try_into().unwrap()) as usize;
+                let table =
+                    i64::from_le_bytes(bytes[start..start + 8].try_into().unwrap()) as usize;
+                bytes[table + 4..table + 8].copy_from_slice(&0xffff_fff0u32.to_le_bytes());
+            },
+        ) else {
             return;
         };
-        let mut bytes = std::fs::read(&p).unwrap();
-        let start = u32::from_le_bytes(bytes[96..100].try_into().unwrap()) as usize;
-        let table = i64::from_le_bytes(bytes[start..start + 8].try_into().unwrap()) as usize;
-        bytes[table + 4..table + 8].copy_from_slice(&0xffff_fff0u32.to_le_bytes());
-        let dir = tempfile::tempdir().unwrap();
-        let t = dir.path().join("chunks.laz");
-        std::fs::write(&t, &bytes).unwrap();
         for parallel in [true, false] {
             let e = open_with(&t, parallel).unwrap_err();
             assert!(matches!(e, LasError::LazChunkCount { .. }), "{e}");
@@ -1425,16 +1410,18 @@ mod tests {
 
     #[test]
     fn zero_scale_is_rejected() {
-        let Some(p) = data("format-edge-cases/laspy_nebraska_wkt_and_geotiff_vlrs.las") else {
+        let Some((_dir, t)) = patched_copy(
+            "format-edge-cases/laspy_nebraska_wkt_and_geotiff_vlrs.las",
+            "zero_scale.las",
+            |bytes| {
+                bytes[139..147].copy_from_slice(&0f64.to_le_bytes()); // y scale
+            },
+        ) else {
             return;
         };
-        let mut bytes = std::fs::read(&p).unwrap();
-        bytes[139..147].copy_from_slice(&0f64.to_le_bytes()); // y scale
-        let dir = tempfile::tempdir().unwrap();
-        let t = dir.path().join("zero_scale.las");
-        std::fs::write(&t, &bytes).unwrap();
         let e = open(&t).unwrap_err();
         assert!(matches!(e, LasError::Scale { axis: 'y', .. }), "{e}");
+        let mut bytes = std::fs::read(&t).unwrap();
         bytes[139..147].copy_from_slice(&f64::NAN.to_le_bytes());
         std::fs::write(&t, &bytes).unwrap();
         assert!(matches!(open(&t).unwrap_err(), LasError::Scale { .. }));

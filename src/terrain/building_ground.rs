@@ -125,7 +125,8 @@ pub fn building_ground(
         // and filling four 256 x 256 tiles for a 10 m house cost more than its
         // reconstruction. Only when that window has no data to fill from do the
         // whole tiles count.
-        let windows: Vec<Raster> = footprint_box(footprint)
+        let bbox = footprint_box(footprint);
+        let windows: Vec<Raster> = bbox
             .map(|(min, max)| {
                 tiles
                     .iter()
@@ -141,8 +142,7 @@ pub fn building_ground(
         match mosaic {
             Ok(m) => {
                 // Only the holes under this footprint count, not its neighbours'.
-                let filled =
-                    footprint_box(footprint).map_or(0, |(min, max)| m.filled_within(min, max));
+                let filled = bbox.map_or(0, |(min, max)| m.filled_within(min, max));
                 // Tiles with no data at all under here: the surface is the ground
                 // points' TIN, and the building says so.
                 let report = m.fill_report();

@@ -12,13 +12,12 @@
 
 use std::fs::File;
 use std::io::{BufReader, Cursor, Read, Seek, SeekFrom};
-use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use laz::laszip::{ChunkTable, ChunkTableEntry};
 use laz::{LasZipDecompressor, LazVlr};
 use rayon::prelude::*;
 
-use super::{panic_message, stack_address, StackGuard, DECODE_BASE};
+use super::{guarded, StackGuard};
 
 /// One LAZ chunk: where its bytes are in the file and how many points it holds.
 #[derive(Debug, Clone, Copy)]
@@ -33,7 +32,11 @@ pub(super) struct LazChunks {
     file: File,
     vlr: LazVlr,
     chunks: Vec<Chunk>,
+    /// The first chunk not decoded yet.
     next: usize,
+    /// The records of the last batch, and how many bytes of them were handed out.
+    batch: Vec<u8>,
+    handed_out: usize,
 }
 
 /// Why a batch could not be decoded: the first point of the chunk that failed, and
@@ -95,6 +98,8 @@ impl LazChunks {
             vlr,
             chunks,
             next: 0,
+            batch: Vec::new(),
+            handed_out: 0,
         }))
     }
 
@@ -103,58 +108,61 @@ impl LazChunks {
         self.vlr.items_size() as usize
     }
 
+    /// The records of the next at most `want` points, from the decoded batch; when it
+    /// is used up, the next batch is decoded first. Empty when no chunk is left.
+    /// `first_point` is the index of the first point asked for, for the error.
+    pub(super) fn next(&mut self, want: u64, first_point: u64) -> Result<&[u8], ChunkError> {
+        if self.handed_out == self.batch.len() {
+            if let Err(e) = self.decode_batch(want, first_point) {
+                // Nothing of a failed batch is handed out.
+                self.batch.clear();
+                self.handed_out = 0;
+                return Err(e);
+            }
+        }
+        let len = self.record_len();
+        let left = (self.batch.len() - self.handed_out) / len;
+        let bytes = left.min(want as usize) * len;
+        let from = self.handed_out;
+        self.handed_out += bytes;
+        Ok(&self.batch[from..from + bytes])
+    }
+
     /// Decodes the next whole chunks, as many as fit in `max_points` but at least one,
-    /// into `out` (replacing its contents) and returns the points decoded: 0 when the
-    /// chunk table has no chunks left. `first_point` is the index of the first point
-    /// of this batch, for the error.
-    pub(super) fn decode_next(
-        &mut self,
-        max_points: u64,
-        first_point: u64,
-        out: &mut Vec<u8>,
-    ) -> Result<u64, ChunkError> {
-        let mut batch = Vec::new();
+    /// into `batch`: read one after the other (one file position), decoded in parallel.
+    fn decode_batch(&mut self, max_points: u64, first_point: u64) -> Result<(), ChunkError> {
+        let begin = self.next;
         let mut points = 0u64;
         while let Some(c) = self.chunks.get(self.next) {
-            if !batch.is_empty() && points + c.points > max_points {
+            if self.next > begin && points + c.points > max_points {
                 break;
             }
-            batch.push(*c);
             points += c.points;
             self.next += 1;
         }
         let record_len = self.record_len();
-        out.clear();
-        out.resize(points as usize * record_len, 0);
-        // Read sequentially (one file position), decode in parallel.
-        let mut inputs = Vec::with_capacity(batch.len());
-        let mut at = first_point;
-        for c in &batch {
+        self.batch.clear();
+        self.batch.resize(points as usize * record_len, 0);
+        self.handed_out = 0;
+        let mut jobs = Vec::with_capacity(self.next - begin);
+        let (mut at, mut rest) = (first_point, self.batch.as_mut_slice());
+        for c in &self.chunks[begin..self.next] {
             let data = read_chunk(&mut self.file, c, &self.vlr).map_err(|e| ChunkError {
                 first_point: at,
                 reason: e.to_string(),
             })?;
-            inputs.push((at, data));
-            at += c.points;
-        }
-        let mut outputs = Vec::with_capacity(batch.len());
-        let mut rest = out.as_mut_slice();
-        for c in &batch {
-            let (head, tail) = rest.split_at_mut(c.points as usize * record_len);
-            outputs.push(head);
-            rest = tail;
+            let (out, tail) = rest.split_at_mut(c.points as usize * record_len);
+            jobs.push((at, data, out));
+            (at, rest) = (at + c.points, tail);
         }
         let vlr = &self.vlr;
-        inputs
-            .into_par_iter()
-            .zip(outputs)
-            .try_for_each(|((first_point, data), out)| {
+        jobs.into_par_iter()
+            .try_for_each(|(first_point, data, out)| {
                 decode_chunk(vlr, data, out).map_err(|reason| ChunkError {
                     first_point,
                     reason,
                 })
-            })?;
-        Ok(points)
+            })
     }
 }
 
@@ -176,14 +184,11 @@ fn read_chunk(file: &mut File, c: &Chunk, vlr: &LazVlr) -> std::io::Result<Vec<u
     Ok(data)
 }
 
-/// Decodes one chunk on the calling thread, with the stack guard's base set here.
+/// Decodes one chunk on the calling thread, under the stack guard.
 fn decode_chunk(vlr: &LazVlr, data: Vec<u8>, out: &mut [u8]) -> Result<(), String> {
-    DECODE_BASE.with(|b| b.set(stack_address()));
-    let decoded = catch_unwind(AssertUnwindSafe(|| {
+    guarded(|| {
         let mut d = LasZipDecompressor::new(StackGuard(Cursor::new(data)), vlr.clone())
             .map_err(|e| e.to_string())?;
         d.decompress_many(out).map_err(|e| e.to_string())
-    }));
-    DECODE_BASE.with(|b| b.set(0));
-    decoded.map_err(|panic| panic_message(&*panic))?
+    })
 }
