@@ -43,17 +43,22 @@ export TETTO_DATA="${TETTO_DATA:-$here/../shared/data}"
 
 run() {
     local file=$1; shift
-    local args=(--in-place --profile mutants --features test-hooks -j 1 -f "$file"
+    local args=(--in-place --profile mutants --features test-hooks -f "$file"
         -o "$out/${file//\//_}")
     if [ -n "${shard[$file]:-}" ]; then
         args+=(--shard "${shard[$file]}" --sharding round-robin)
     fi
     say "$file ${shard[$file]:-all}"
-    (cd "$tree" && cargo mutants "${args[@]}" -- "$@") || true
+    # cargo-mutants exits 2 when a mutant was missed and 3 on a timeout: results, not
+    # failures of the run.
+    local status=0
+    (cd "$tree" && cargo mutants "${args[@]}" -- "$@") || status=$?
+    case $status in 0|2|3) ;; *) say "cargo mutants failed on $file (exit $status)"; exit "$status" ;; esac
 }
 run src/db/queue.rs --lib --test queue_sql --test job_params --test worker_process
 run src/recon/select.rs --lib
 run src/geom/validate.rs --lib
+shopt -s nullglob
 for d in "$out"/*/mutants.out; do
     printf '%s: caught %s, missed %s, timeout %s, unviable %s\n' "$(basename "$(dirname "$d")")" \
         "$(wc -l <"$d/caught.txt")" "$(wc -l <"$d/missed.txt")" \
