@@ -52,6 +52,7 @@ run() {
     # cargo-mutants exits 2 when a mutant was missed and 3 on a timeout: results, not
     # failures of the run.
     local status=0
+    mkdir -p "$out/${file//\//_}"
     (cd "$tree" && cargo mutants "${args[@]}" -- "$@") || status=$?
     case $status in 0|2|3) ;; *) say "cargo mutants failed on $file (exit $status)"; exit "$status" ;; esac
 }
