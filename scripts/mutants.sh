@@ -53,10 +53,14 @@ run() {
     # failures of the run.
     local status=0
     mkdir -p "$out/${file//\//_}"
-    (cd "$tree" && cargo mutants "${args[@]}" -- "$@") || status=$?
+    # The test targets go to every cargo call (--cargo-arg): after `--` they would
+    # reach only the test runs, and each mutant would build all 35 test binaries.
+    local target
+    for target in "$@"; do args+=(--cargo-arg="$target"); done
+    (cd "$tree" && cargo mutants "${args[@]}") || status=$?
     case $status in 0|2|3) ;; *) say "cargo mutants failed on $file (exit $status)"; exit "$status" ;; esac
 }
-run src/db/queue.rs --lib --test queue_sql --test job_params --test worker_process
+run src/db/queue.rs --lib --test=queue_sql --test=job_params --test=worker_process
 run src/recon/select.rs --lib
 run src/geom/validate.rs --lib
 shopt -s nullglob
