@@ -32,7 +32,7 @@ pub struct BuildingAttrs {
     pub roof_planes: Option<i32>,
     /// Lowest base height (m).
     pub ground_height: Option<f64>,
-    /// dtm, ground points or fallback.
+    /// dtm, ground points or lowest point.
     pub ground_source: Option<String>,
     /// terrain, flat-min or flat-percentile.
     pub base_mode: Option<String>,

@@ -193,6 +193,18 @@ fn dtm_from_point_files(
     }
     let mut classified = false;
     if !points.iter().any(|p| p.class == class::GROUND) {
+        // A cloud classified into buildings but without ground is an extract of the
+        // buildings alone: the filter would take their roofs for the terrain and put
+        // every base at roof height.
+        if points.iter().any(|p| p.class == class::BUILDING) {
+            return Err(ImportError::BuildingsWithoutGround {
+                files: files
+                    .iter()
+                    .map(|f| f.display().to_string())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            });
+        }
         terrain::classify_ground(&mut points, &terrain::GroundFilterConfig::default())?;
         classified = true;
     }

@@ -208,6 +208,8 @@ pub enum ImportError {
         epsg: i32,
         database: i32,
     },
+    #[error("{files}: the points are classified into buildings (class 6) but none is ground (class 2), as in a cloud of the buildings alone; a DTM from them would be the roofs. Import no DTM: each base then goes to the lowest point of its building")]
+    BuildingsWithoutGround { files: String },
     #[error("{dir}: no .las or .laz file in this directory or below")]
     NoPointFiles { dir: String },
     #[error("{dir}: cannot list the directory")]

@@ -3,8 +3,9 @@
 //! Ground, in order ([`building_ground`]): the DTM tiles under the footprint (merged
 //! across seams, holes filled and counted; tiles without any data there, filled wholly
 //! from the ground points' TIN, count as "ground points"); else the ground-class points
-//! around the footprint (their 10th percentile, flat); else the lowest point
-//! ("fallback").
+//! around the footprint (their 10th percentile, flat); else the lowest point of the
+//! building's own points ("lowest point", City3D's rule for clouds of the buildings
+//! alone, whose lowest returns are on the walls near the ground).
 //!
 //! Base modes ([`BaseMode`], applied by [`flatten`]): `terrain` puts every base vertex
 //! on the ground; `flat-min` and `flat-percentile` put the whole base at one height, the
@@ -65,8 +66,8 @@ pub enum GroundSource {
     Dtm,
     /// Ground-class points: DTM tiles without any data there, or no DTM at all.
     GroundPoints,
-    /// No ground: the lowest point of the building.
-    Fallback,
+    /// No ground: the lowest point of the building (a cloud of the buildings alone).
+    LowestPoint,
 }
 
 impl GroundSource {
@@ -74,7 +75,7 @@ impl GroundSource {
         match self {
             GroundSource::Dtm => "dtm",
             GroundSource::GroundPoints => "ground points",
-            GroundSource::Fallback => "fallback",
+            GroundSource::LowestPoint => "lowest point",
         }
     }
 }
@@ -182,7 +183,7 @@ pub fn building_ground(
     }
     Ok(BuildingGround {
         ground: Box::new(FlatGround(lowest)),
-        source: GroundSource::Fallback,
+        source: GroundSource::LowestPoint,
         filled: None,
         dtm_unusable,
     })
@@ -284,7 +285,7 @@ mod tests {
             number_of_returns: 1,
         };
         let g = building_ground(&fp, &[pt(9.0), pt(7.5)], Vec::new()).unwrap();
-        assert_eq!((g.source, g.filled), (GroundSource::Fallback, None));
+        assert_eq!((g.source, g.filled), (GroundSource::LowestPoint, None));
         assert_eq!(g.ground.height(0.0, 0.0), 7.5);
         assert!(building_ground(&fp, &[pt(f64::NAN)], Vec::new()).is_err());
     }

@@ -47,6 +47,17 @@ impl Reconstruct for Lod22 {
         if let Some(e) = &ground.dtm_unusable {
             tracing::warn!(footprint = id, error = %e, "DTM unusable; ground from points");
         }
+        if ground.source == GroundSource::LowestPoint {
+            // Once per run: in a cloud of the buildings alone every building is so.
+            static WARNED: std::sync::Once = std::sync::Once::new();
+            WARNED.call_once(|| {
+                tracing::warn!(
+                    footprint = id,
+                    "no DTM and no ground points near the footprint: the base goes to the \
+                     building's lowest point (ground_source 'lowest point'; said once a run)"
+                )
+            });
+        }
         let ground = flatten(ground, base_mode, &footprint);
         let run = |g: &BuildingGround| {
             recon::reconstruct(
