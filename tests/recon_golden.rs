@@ -17,7 +17,10 @@
 //! session 11 for planes that merge only when each one's points fit the joint plane
 //! about as well as their own, and for small superstructure tops left out
 //! (`planes::MERGE_RESIDUAL_GROWTH`, `planes::SUPERSTRUCTURE_MAX_RATIO`; 27 town and 19
-//! Delft buildings change).
+//! Delft buildings change), and in session 13 for the length of a line inside a
+//! cell counted per stretch between boundary crossings, with a line along a cell's
+//! edge (within a micrometre) not inside it (`arrangement::length_inside`; 1 town and
+//! 5 Delft buildings change).
 //!
 //! Two building sets are reconstructed single-threaded with the default [`Params`]:
 //! a synthetic town with the parameters spelled out in [`town_params`], and the 160
@@ -327,7 +330,7 @@ fn the_delft_buildings_reconstruct_to_the_recorded_bytes() {
 }
 
 // Recorded from commit 7b7caf3 (before the stage refactoring), release profile.
-const TOWN_SHA256: &str = "473d4d977b7d6eee98168a01f7da590f086f8430f2a207208a8a88aa257a64d4";
+const TOWN_SHA256: &str = "0a32c7512a196c45c728f78ab6ec465111ee71d5f2397036187d87d38db081ff";
 const TOWN: [(&str, &str); 150] = [
     ("synth-000000", "7e70a08262d33ee4"),
     ("synth-000001", "60ff0011395efd68"),
@@ -341,7 +344,7 @@ const TOWN: [(&str, &str); 150] = [
     ("synth-000009", "fa3172149c80adba"),
     ("synth-000010", "f23454d2c4c8d8d1"),
     ("synth-000011", "b8aaf6cb6064594d"),
-    ("synth-000012", "78c098c70b3bb88f"),
+    ("synth-000012", "31d7ef4f82882502"),
     ("synth-000013", "3e1f15796a7aaa2e"),
     ("synth-000014", "7259a2b9065503a2"),
     ("synth-000015", "24f9592227745f6c"),
@@ -480,7 +483,7 @@ const TOWN: [(&str, &str); 150] = [
     ("synth-000148", "db6e29de79e0ca01"),
     ("synth-000149", "9d03337eec5e3065"),
 ];
-const DELFT_SHA256: &str = "4afa8da99731fca44a4e9281d69f884e8487544e04dc5cd055b65ea349d2edbe";
+const DELFT_SHA256: &str = "224d9a205e3723a3b30d4c1d2c4d5c852bd151fb0723b8e1d9edc393af927bb1";
 const DELFT: [(&str, &str); 160] = [
     ("503100000018603", "fc68f2649368ecf5"),
     ("503100000017303", "221542e14db01f38"),
@@ -499,8 +502,8 @@ const DELFT: [(&str, &str); 160] = [
     ("503100000004636", "ccb79a7bcd0c3461"),
     ("503100000026237", "226b6e5b90394e68"),
     ("503100000026235", "bdf435e766d1f99c"),
-    ("503100000026219", "9a773b76f423d00f"),
-    ("503100000029881", "17f406d6fe94bf18"),
+    ("503100000026219", "559c671e7176a7cb"),
+    ("503100000029881", "c11f9947da9c9b14"),
     ("503100000018519", "a1c296076db4a4ce"),
     ("503100000026302", "9bd87ac9874d292e"),
     ("503100000027996", "4e994535580b4b67"),
@@ -539,7 +542,7 @@ const DELFT: [(&str, &str); 160] = [
     ("503100000026304", "9d2a2bd348250511"),
     ("503100000018594", "e666b5e233a9c46b"),
     ("503100000026306", "ed6380518ca60516"),
-    ("503100000022859", "a1f258e72e255212"),
+    ("503100000022859", "267d527967a9dd19"),
     ("503100000022786", "ad0b6f6d905947a3"),
     ("503100000022788", "7fee0d797eec77f3"),
     ("503100000029914", "7c558c79483e1f1b"),
@@ -553,7 +556,7 @@ const DELFT: [(&str, &str); 160] = [
     ("503100000018610", "22a12efe5f43ab85"),
     ("503100000017220", "64f28aba75090e09"),
     ("503100000017412", "f95fc53f5c5f39fc"),
-    ("503100000017315", "87207a3da4afe9ca"),
+    ("503100000017315", "c0d082ba26d78729"),
     ("503100000032718", "70a50f30a2a30a88"),
     ("503100000004647", "78fb8b8e8c2cef9e"),
     ("503100000004642", "2cf5e27c3fc29184"),
@@ -576,7 +579,7 @@ const DELFT: [(&str, &str); 160] = [
     ("503100000018589", "98a3de7e2deb3012"),
     ("503100000027892", "23a40bfbd5adca9b"),
     ("503100000017418", "ac4b34280be9142f"),
-    ("503100000000035", "db95659c643b6fb9"),
+    ("503100000000035", "7c45908003d2f341"),
     ("503100000017416", "271e2d7145873a07"),
     ("503100000026298", "7047c6929302f398"),
     ("503100000018599", "ae97b5528507e1ad"),

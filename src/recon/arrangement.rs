@@ -94,14 +94,18 @@ const LENGTH_STEP_M: f64 = 0.1;
 
 /// Length of `line` inside `cell`, sampled every [`LENGTH_STEP_M`] (so good to a step
 /// at each end of each piece).
+///
+/// The samples are counted, not tested one by one: between two consecutive places
+/// where the line meets the cell's boundary every sample is inside or every one is
+/// outside, so one point-in-polygon test per stretch decides them all (per-sample tests
+/// were a twentieth of the reconstruction).
 fn length_inside(cell: &Polygon<f64>, line: &Line2) -> f64 {
     use geo::BoundingRect;
     let Some(rect) = cell.bounding_rect() else {
         return 0.0;
     };
     let (lo, hi) = (rect.min(), rect.max());
-    // Most lines miss most cells: a sample outside the bounding box is outside the
-    // cell, without the point-in-polygon test.
+    // Most lines miss most cells: a line beside the bounding box misses the cell.
     let beside = |v: [f64; 2], w: [f64; 2], k: usize, lo: f64, hi: f64| {
         (v[k] < lo && w[k] < lo) || (v[k] > hi && w[k] > hi)
     };
@@ -111,21 +115,83 @@ fn length_inside(cell: &Polygon<f64>, line: &Line2) -> f64 {
     let len = line.len();
     let n = ((len / LENGTH_STEP_M).ceil() as usize).max(1);
     let step = len / n as f64;
-    let mut inside = 0.0;
-    for i in 0..n {
-        let t = (i as f64 + 0.5) / n as f64;
-        let q = Coord {
-            x: line.a[0] + t * (line.b[0] - line.a[0]),
-            y: line.a[1] + t * (line.b[1] - line.a[1]),
-        };
-        if q.x < lo.x || q.x > hi.x || q.y < lo.y || q.y > hi.y {
+    let at = |t: f64| Coord {
+        x: line.a[0] + t * (line.b[0] - line.a[0]),
+        y: line.a[1] + t * (line.b[1] - line.a[1]),
+    };
+    let mut cuts = boundary_params(cell, line);
+    cuts.push(0.0);
+    cuts.push(1.0);
+    cuts.sort_by(f64::total_cmp);
+    let mut inside = 0usize;
+    for w in cuts.windows(2) {
+        let (t0, t1) = (w[0], w[1]);
+        // Samples sit at t = (i + 0.5) / n: those strictly between t0 and t1.
+        let first = ((t0 * n as f64 - 0.5).floor() + 1.0).max(0.0) as usize;
+        let end = ((t1 * n as f64 - 0.5).ceil().max(0.0) as usize).min(n);
+        if end <= first || t1 <= t0 {
             continue;
         }
-        if cell.contains(&q) {
-            inside += step;
+        let mid = at(0.5 * (t0 + t1));
+        let in_box = mid.x >= lo.x && mid.x <= hi.x && mid.y >= lo.y && mid.y <= hi.y;
+        if in_box && !on_boundary(cell, [mid.x, mid.y]) && cell.contains(&mid) {
+            inside += end - first;
         }
     }
-    inside
+    inside as f64 * step
+}
+
+/// How near to an edge a point or an edge's end counts as on it, m: a line snapped onto
+/// a footprint edge runs along it within rounding, and the samples along it came out in
+/// and out by that rounding.
+const ON_EDGE_M: f64 = 1e-6;
+
+/// Whether `p` lies within [`ON_EDGE_M`] of an edge of `poly`.
+fn on_boundary(poly: &Polygon<f64>, p: [f64; 2]) -> bool {
+    std::iter::once(poly.exterior())
+        .chain(poly.interiors())
+        .flat_map(|r| r.0.windows(2))
+        .any(|e| seg_point_dist(p, [e[0].x, e[0].y], [e[1].x, e[1].y]) <= ON_EDGE_M)
+}
+
+/// Where on `line` (as t in 0..1 from `a` to `b`) it meets the boundary of `poly`:
+/// crossings, touches, and the ends of stretches along an edge (both ends of the edge
+/// within [`ON_EDGE_M`] of the line).
+fn boundary_params(poly: &Polygon<f64>, line: &Line2) -> Vec<f64> {
+    let (p, r) = (line.a, [line.b[0] - line.a[0], line.b[1] - line.a[1]]);
+    let rr = r[0] * r[0] + r[1] * r[1];
+    let mut out = Vec::new();
+    if rr == 0.0 {
+        return out;
+    }
+    let cross = |u: [f64; 2], v: [f64; 2]| u[0] * v[1] - u[1] * v[0];
+    for ring in std::iter::once(poly.exterior()).chain(poly.interiors()) {
+        for e in ring.0.windows(2) {
+            let (c, d) = ([e[0].x, e[0].y], [e[1].x, e[1].y]);
+            let sv = [d[0] - c[0], d[1] - c[1]];
+            let qp = [c[0] - p[0], c[1] - p[1]];
+            let off_line = |q: [f64; 2]| cross([q[0] - p[0], q[1] - p[1]], r).abs() / rr.sqrt();
+            if off_line(c) <= ON_EDGE_M && off_line(d) <= ON_EDGE_M {
+                // Along the line: the edge's ends, where they fall on it.
+                for q in [c, d] {
+                    let t = ((q[0] - p[0]) * r[0] + (q[1] - p[1]) * r[1]) / rr;
+                    if (0.0..=1.0).contains(&t) {
+                        out.push(t);
+                    }
+                }
+                continue;
+            }
+            let denom = cross(r, sv);
+            if denom != 0.0 {
+                let t = cross(qp, sv) / denom;
+                let u = cross(qp, r) / denom;
+                if (0.0..=1.0).contains(&t) && (0.0..=1.0).contains(&u) {
+                    out.push(t);
+                }
+            }
+        }
+    }
+    out
 }
 
 /// How lines cut cells.
@@ -558,6 +624,72 @@ pub fn reconcile(polys: &[Polygon<f64>]) -> Result<PlanarGraph, ArrangementError
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `length_inside` as it was: every sample tested on its own.
+    fn length_inside_by_samples(cell: &Polygon<f64>, line: &Line2) -> f64 {
+        let n = ((line.len() / LENGTH_STEP_M).ceil() as usize).max(1);
+        let step = line.len() / n as f64;
+        (0..n)
+            .map(|i| {
+                let t = (i as f64 + 0.5) / n as f64;
+                Coord {
+                    x: line.a[0] + t * (line.b[0] - line.a[0]),
+                    y: line.a[1] + t * (line.b[1] - line.a[1]),
+                }
+            })
+            .filter(|q| cell.contains(q))
+            .count() as f64
+            * step
+    }
+
+    #[test]
+    fn the_length_inside_counts_the_samples_in_each_stretch_and_none_along_an_edge() {
+        // A 10 x 6 m cell with a 2 x 2 m courtyard.
+        let cell = Polygon::new(
+            LineString::from(vec![(0.0, 0.0), (10.0, 0.0), (10.0, 6.0), (0.0, 6.0)]),
+            vec![LineString::from(vec![
+                (4.0, 2.0),
+                (6.0, 2.0),
+                (6.0, 4.0),
+                (4.0, 4.0),
+            ])],
+        );
+        let line = |a: [f64; 2], b: [f64; 2]| Line2 { a, b };
+        let cases = [
+            // across the cell and its courtyard: 10 m of cell minus 2 m of courtyard
+            (line([-1.0, 3.0], [11.0, 3.0]), 8.0),
+            // diagonal from outside to inside
+            (line([-3.0, -3.0], [3.0, 3.0]), 18f64.sqrt()),
+            // wholly inside, wholly outside
+            (line([1.0, 1.0], [3.0, 1.5]), 4.25f64.sqrt()),
+            (line([11.0, 1.0], [12.0, 5.0]), 0.0),
+        ];
+        for (l, want) in cases {
+            let got = length_inside(&cell, &l);
+            assert!(
+                (got - want).abs() <= 2.0 * LENGTH_STEP_M,
+                "{l:?}: {got} != {want}"
+            );
+            assert!(
+                (got - length_inside_by_samples(&cell, &l)).abs() < 1e-9,
+                "{l:?}: {got} differs from the per-sample count"
+            );
+        }
+        // Along the bottom edge and along the courtyard's side, a rounding off the edge:
+        // on the boundary, not inside, where samples came out in and out.
+        for l in [
+            line([-2.0, 1e-9], [12.0, -1e-9]),
+            line([4.0 + 1e-10, 1.0], [4.0 - 1e-10, 5.0]),
+        ] {
+            let inside = length_inside(&cell, &l);
+            // The courtyard line is inside the cell below and above the courtyard.
+            let want = if l.a[0] > 1.0 { 2.0 } else { 0.0 };
+            assert!(
+                (inside - want).abs() <= 2.0 * LENGTH_STEP_M,
+                "{l:?}: {inside} m inside"
+            );
+        }
+    }
 
     #[test]
     fn a_cell_pinched_to_a_two_centimetre_neck_is_split_there() {
