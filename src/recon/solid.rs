@@ -244,11 +244,13 @@ pub fn merge_close_vertices(graph: &mut PlanarGraph, tol: f64) {
         la.total_cmp(&lb).then(a.cmp(b))
     });
     let mut gone = vec![false; graph.verts.len()];
+    // The edges as they are now: rebuilt after each merge only (rebuilding it for every
+    // short edge was most of this function's time).
+    let mut now = directed_edges(graph);
     for (a, b) in short {
         if gone[a] || gone[b] {
             continue;
         }
-        let now = directed_edges(graph);
         if !now.contains(&(a, b)) && !now.contains(&(b, a)) {
             continue;
         }
@@ -270,6 +272,7 @@ pub fn merge_close_vertices(graph: &mut PlanarGraph, tol: f64) {
                 cell.rings = rings;
             }
             gone[drop] = true;
+            now = directed_edges(graph);
         }
     }
 }
