@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Mutation testing of the three files issue 19 names (a benchmark, not a test; hours).
 #
-#   scripts/mutants.sh [--shard-of FILE=K/N]... [OUT_DIR]
+#   scripts/mutants.sh [--only FILE]... [--shard-of FILE=K/N]... [--iterate] [OUT_DIR]
 #
 # For each file, cargo-mutants (installed here when missing) changes one operator or
 # body at a time and runs the tests that cover the file; a mutant no test catches is
@@ -15,17 +15,21 @@
 # dependencies at 3: about 3 s to build a mutant and 15 s to test it on 2 cores).
 # --shard-of FILE=K/N tests only every N-th mutant of FILE (round robin, shard K), for
 # a sample when the whole list would take too long (validate.rs has about 700).
+# --only FILE runs that file alone (repeatable); --iterate skips the mutants an earlier
+# run into the same OUT_DIR already caught or found unviable, to go on where it stopped.
 # Results: OUT_DIR/<file>/mutants.out/{caught,missed,timeout,unviable}.txt.
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 say() { printf 'mutants: %s\n' "$*" >&2; }
 
-declare -A shard=()
-out=
+declare -A shard=() only=()
+out= iterate=
 while [ $# -gt 0 ]; do
     case "$1" in
     --shard-of) shard[${2%%=*}]=${2#*=}; shift 2 ;;
-    -h|--help) sed -n '2,19p' "$0"; exit 0 ;;
+    --only) only[$2]=1; shift 2 ;;
+    --iterate) iterate=1; shift ;;
+    -h|--help) sed -n '2,21p' "$0"; exit 0 ;;
     *) out=$1; shift ;;
     esac
 done
@@ -43,8 +47,14 @@ export TETTO_DATA="${TETTO_DATA:-$here/../shared/data}"
 
 run() {
     local file=$1; shift
+    if [ ${#only[@]} -gt 0 ] && [ -z "${only[$file]:-}" ]; then
+        return
+    fi
     local args=(--in-place --profile mutants --features test-hooks -f "$file"
         -o "$out/${file//\//_}")
+    if [ -n "$iterate" ]; then
+        args+=(--iterate)
+    fi
     if [ -n "${shard[$file]:-}" ]; then
         args+=(--shard "${shard[$file]}" --sharding round-robin)
     fi
