@@ -129,7 +129,7 @@ fn length_inside(cell: &Polygon<f64>, line: &Line2) -> f64 {
         // Samples sit at t = (i + 0.5) / n: those strictly between t0 and t1.
         let first = ((t0 * n as f64 - 0.5).floor() + 1.0).max(0.0) as usize;
         let end = ((t1 * n as f64 - 0.5).ceil().max(0.0) as usize).min(n);
-        if end <= first || t1 <= t0 {
+        if end <= first {
             continue;
         }
         let mid = at(0.5 * (t0 + t1));

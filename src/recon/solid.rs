@@ -208,19 +208,6 @@ pub fn drop_straight_vertices(graph: &mut PlanarGraph, tol: f64) {
 /// outline vertices across the inside or two footprint corners, or sweep an edge over
 /// another vertex.
 pub fn merge_close_vertices(graph: &mut PlanarGraph, tol: f64) {
-    // Most graphs have no edge that short: say so before building the edge sets (they
-    // were a third of the extrusion's time).
-    let any_short = graph.cells.iter().flat_map(|c| c.rings.iter()).any(|ring| {
-        (0..ring.len()).any(|i| {
-            dist2(
-                graph.verts[ring[i]],
-                graph.verts[ring[(i + 1) % ring.len()]],
-            ) < tol * tol
-        })
-    });
-    if !any_short {
-        return;
-    }
     let directed = directed_edges(graph);
     let outline: BTreeSet<usize> = directed
         .iter()
@@ -244,8 +231,7 @@ pub fn merge_close_vertices(graph: &mut PlanarGraph, tol: f64) {
         la.total_cmp(&lb).then(a.cmp(b))
     });
     let mut gone = vec![false; graph.verts.len()];
-    // The edges as they are now: rebuilt after each merge only (rebuilding it for every
-    // short edge was most of this function's time).
+    // The edges as they are now: the graph changes only at a merge.
     let mut now = directed_edges(graph);
     for (a, b) in short {
         if gone[a] || gone[b] {
