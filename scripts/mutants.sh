@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Mutation testing of the three files issue 19 names (a benchmark, not a test; hours).
 #
-#   scripts/mutants.sh [--only FILE]... [--shard-of FILE=K/N]... [--iterate] [OUT_DIR]
+#   scripts/mutants.sh [--only FILE]... [--shard-of FILE=K/N]... [--re REGEX] [--iterate] [OUT_DIR]
 #
 # For each file, cargo-mutants (installed here when missing) changes one operator or
 # body at a time and runs the tests that cover the file; a mutant no test catches is
@@ -17,19 +17,22 @@
 # a sample when the whole list would take too long (validate.rs has about 700).
 # --only FILE runs that file alone (repeatable); --iterate skips the mutants an earlier
 # run into the same OUT_DIR already caught or found unviable, to go on where it stopped.
+# --re REGEX tests only the mutants whose name matches (for instance
+# 'select.rs:(334|678):' to check that new tests catch the ones a run missed).
 # Results: OUT_DIR/<file>/mutants.out/{caught,missed,timeout,unviable}.txt.
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 say() { printf 'mutants: %s\n' "$*" >&2; }
 
 declare -A shard=() only=()
-out= iterate=
+out= iterate= re=
 while [ $# -gt 0 ]; do
     case "$1" in
     --shard-of) shard[${2%%=*}]=${2#*=}; shift 2 ;;
     --only) only[$2]=1; shift 2 ;;
     --iterate) iterate=1; shift ;;
-    -h|--help) sed -n '2,21p' "$0"; exit 0 ;;
+    --re) re=$2; shift 2 ;;
+    -h|--help) sed -n '2,22p' "$0"; exit 0 ;;
     *) out=$1; shift ;;
     esac
 done
@@ -54,6 +57,9 @@ run() {
         -o "$out/${file//\//_}")
     if [ -n "$iterate" ]; then
         args+=(--iterate)
+    fi
+    if [ -n "$re" ]; then
+        args+=(--re "$re")
     fi
     if [ -n "${shard[$file]:-}" ]; then
         args+=(--shard "${shard[$file]}" --sharding round-robin)

@@ -349,3 +349,62 @@ async fn a_group_with_a_stale_and_a_current_result_keeps_the_current_and_old_fac
     assert_eq!(row.get::<_, i64>(2), b.token);
     assert_eq!(row.get::<_, i32>(3), 2);
 }
+
+#[tokio::test]
+async fn reprocess_refuses_unknown_ids_and_reports_a_database_error_as_one() {
+    let db = TestDb::migrated(28992).await;
+    let c = db.connect().await;
+    let ids = q::seed(&c, 2, "{}", false).await;
+    let unknown = ids[1] + 1000;
+    match queue::reprocess(&c, &queue::Selection::Ids(vec![ids[0], unknown]), None).await {
+        Err(queue::ReprocessError::Refused(why)) => {
+            assert!(why.contains(&unknown.to_string()), "{why}")
+        }
+        other => panic!("unknown id {unknown}: {other:?}"),
+    }
+    assert_eq!(
+        queue::reprocess(&c, &queue::Selection::Ids(vec![ids[0]]), None)
+            .await
+            .unwrap(),
+        1
+    );
+    // A read-only session (a standby, a read-only role) fails in the database: that
+    // is no refusal of the request, and the CLI must not word it as one.
+    c.batch_execute("SET default_transaction_read_only = on")
+        .await
+        .unwrap();
+    match queue::reprocess(&c, &queue::Selection::All, None).await {
+        Err(queue::ReprocessError::Db(_)) => {}
+        other => panic!("read-only session: {other:?}"),
+    }
+}
+
+#[tokio::test]
+async fn storing_notifies_the_qgis_channel() {
+    use futures_util::StreamExt;
+    let db = TestDb::migrated(28992).await;
+    // The notifications arrive through the connection's messages, which the usual
+    // spawned `connection.await` drops; this one is polled here.
+    let (listener, mut connection) = db
+        .target
+        .config()
+        .connect(tokio_postgres::NoTls)
+        .await
+        .unwrap();
+    let (tx, mut rx) = tokio::sync::mpsc::unbounded_channel();
+    tokio::spawn(async move {
+        let mut messages = futures_util::stream::poll_fn(move |cx| connection.poll_message(cx));
+        while let Some(Ok(m)) = messages.next().await {
+            if let tokio_postgres::AsyncMessage::Notification(n) = m {
+                let _ = tx.send(n.channel().to_string());
+            }
+        }
+    });
+    listener.batch_execute("LISTEN qgis").await.unwrap();
+    let c = db.connect().await;
+    queue::notify_stored(&c).await.unwrap();
+    let channel = tokio::time::timeout(Duration::from_secs(10), rx.recv())
+        .await
+        .expect("a notification within 10 s");
+    assert_eq!(channel.as_deref(), Some("qgis"));
+}

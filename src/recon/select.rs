@@ -1067,6 +1067,105 @@ mod tests {
     }
 
     #[test]
+    fn candidates_are_the_labels_within_half_the_cap_per_point_and_the_neighbours() {
+        // Cell 0: 4 points, best fit 0; half the cap per point is 4 * 0.25 = 1.0, so
+        // label 1 (1.0) is in, label 2 (1.5) only as the neighbour's label, label 3
+        // (under the ground) never. Cell 1 has no points: its label and cell 0's.
+        let data = vec![
+            vec![0.0, 1.0, 1.5, BELOW_GROUND_COST],
+            vec![0.0, 0.0, 0.0, BELOW_GROUND_COST],
+            vec![BELOW_GROUND_COST; 4],
+        ];
+        let nbrs = vec![vec![(1, 1.0)], vec![(0, 1.0), (2, 1.0)], vec![(1, 1.0)]];
+        let points = [4, 0, 3];
+        let evidence = |c: usize| points[c];
+        let cands = candidates(&data, &nbrs, &[0, 2, 3], &evidence, 0.5);
+        assert_eq!(cands[0], vec![0, 1, 2]);
+        assert_eq!(cands[1], vec![0, 2]);
+        // A cell whose every label is under the ground keeps them: it has nothing else.
+        assert_eq!(cands[2], vec![0, 1, 2, 3]);
+        let cands = candidates(&data, &nbrs, &[0, 0, 3], &evidence, 0.5);
+        assert_eq!(cands[0], vec![0, 1]);
+        assert_eq!(cands[1], vec![0]);
+    }
+
+    #[test]
+    fn an_optimal_start_is_proved_optimal_in_one_node() {
+        // Nine cells, each cheapest at label 0: the bound (cost so far plus the
+        // cheapest label of every later cell) equals the start's cost at the root, so
+        // the search ends there. Without the bound it would need hundreds of nodes.
+        let graph = grid(3, 3);
+        let edges: Vec<(usize, usize, f64)> = cell_adjacency(&graph)
+            .into_iter()
+            .map(|(a, b, l)| (a, b, 0.1 * l))
+            .collect();
+        let part = Part {
+            cells: (0..9).collect(),
+            cands: vec![vec![0, 1, 2]; 9],
+            cost: vec![vec![1.0, 1.6, 1.8]; 9],
+            edges,
+        };
+        assert_eq!(branch_and_bound(&part, &[0; 9], 1), Some(vec![0; 9]));
+        // From a worse start the search needs more than one node, and finds the same.
+        assert_eq!(branch_and_bound(&part, &[1; 9], 1), None);
+        assert_eq!(
+            branch_and_bound(&part, &[1; 9], SEARCH_NODES),
+            Some(vec![0; 9])
+        );
+    }
+
+    #[test]
+    fn the_greedy_labelling_gives_each_cell_the_plane_its_points_fit() {
+        // Three cells, all points on the 6 m plane; the 6.1 m plane is cheaper for no
+        // cell. With strong boundaries a labelling that starts anywhere else cannot
+        // move one cell at a time; the greedy start is already right, and it is the
+        // answer when the program is over its size limit (max_vars 0).
+        let graph = strip();
+        let planes = [RoofPlane::flat(6.1), RoofPlane::flat(6.0)];
+        let anywhere = |_: usize, _: &RoofPlane| false;
+        let (pts, cells) = roof_points(&graph, &[0, 1, 2]);
+        let mut cfg = open_cfg();
+        cfg.open = None;
+        cfg.lambda = 10.0;
+        for max_vars in [0, 6000] {
+            cfg.max_vars = max_vars;
+            let (labels, how) = select(&graph, &planes, &pts, &cells, &[0; 3], &anywhere, &cfg);
+            assert_eq!(labels, vec![Some(1); 3], "max_vars {max_vars}");
+            if max_vars == 0 {
+                assert_eq!(how, Solver::Greedy);
+            }
+        }
+    }
+
+    #[test]
+    fn a_cell_of_ground_and_stray_returns_has_no_roof() {
+        // The middle cell holds 80 ground points and 100 returns 3 m under the roof
+        // (a tree, a pergola): each return costs the cap under a roof and without
+        // one, so the ground decides (48 against 30.7 and the walls), not their count.
+        let graph = strip();
+        let planes = [RoofPlane::flat(6.0)];
+        let anywhere = |_: usize, _: &RoofPlane| false;
+        let (mut pts, _) = roof_points(&graph, &[0, 2]);
+        for i in 0..10 {
+            for j in 0..10 {
+                pts.push([4.2 + 0.36 * i as f64, 0.2 + 0.36 * j as f64, 3.0]);
+            }
+        }
+        let cells = points_per_cell(&graph, &pts);
+        assert_eq!(cells[1].len(), 100);
+        let (labels, _) = select(
+            &graph,
+            &planes,
+            &pts,
+            &cells,
+            &[0, 80, 0],
+            &anywhere,
+            &open_cfg(),
+        );
+        assert_eq!(labels, vec![Some(0), None, Some(0)]);
+    }
+
+    #[test]
     fn adjacent_cells_share_their_edge_length_once() {
         // Two unit squares side by side: one shared edge of 1 m, seen from both cells
         // (cargo mutants: counting it from both sides doubled every boundary cost).
