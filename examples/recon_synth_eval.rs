@@ -37,8 +37,8 @@ use tetto::geom::{
 };
 use tetto::recon::{reconstruct, BuildingInput, Lod};
 use tetto::synth::score::{
-    by_combination, by_label, footprint_iou, model_roof_height, quantile, score_roof, summarize,
-    Summary, TownPoints,
+    by_combination, by_label, footprint_iou, model_roof_height_nearest, quantile, score_roof,
+    summarize, Summary, TownPoints,
 };
 use tetto::synth::{generate_town, Stock, SynthBuilding, TownParams};
 use tetto::terrain::DtmMosaic;
@@ -235,8 +235,8 @@ fn main() -> Result<()> {
             while y < r.max().y {
                 let mut x = r.min().x + 0.125;
                 while x < r.max().x {
-                    let m = model_roof_height(s, x, y);
                     if let Some(truth) = b.roof_height(x, y) {
+                        let m = model_roof_height_nearest(s, x, y, truth);
                         if m.is_none_or(|m| (m - truth).abs() > 1.0) {
                             println!(
                                 "miss ({:.2},{:.2}) truth {truth:.2} model {m:?}",

@@ -20,7 +20,9 @@
 //! Delft buildings change), and in session 13 for the length of a line inside a
 //! cell counted per stretch between boundary crossings, with a line along a cell's
 //! edge (within a micrometre) not inside it (`arrangement::length_inside`; 1 town and
-//! 5 Delft buildings change).
+//! 5 Delft buildings change), and in session 14 for near-flat planes levelled only
+//! where levelling moves their points by at most twice their scatter
+//! (`planes::levelling_fits`; no town and 2 Delft buildings change).
 //!
 //! Two building sets are reconstructed single-threaded with the default [`Params`]:
 //! a synthetic town with the parameters spelled out in [`town_params`], and the 160
@@ -483,7 +485,7 @@ const TOWN: [(&str, &str); 150] = [
     ("synth-000148", "db6e29de79e0ca01"),
     ("synth-000149", "9d03337eec5e3065"),
 ];
-const DELFT_SHA256: &str = "224d9a205e3723a3b30d4c1d2c4d5c852bd151fb0723b8e1d9edc393af927bb1";
+const DELFT_SHA256: &str = "1d784d97b6b48b5ee3e3e4ffd8c5f9f51998cf5bd15efbf3dc68669e4244e63a";
 const DELFT: [(&str, &str); 160] = [
     ("503100000018603", "fc68f2649368ecf5"),
     ("503100000017303", "221542e14db01f38"),
@@ -500,7 +502,7 @@ const DELFT: [(&str, &str); 160] = [
     ("503100000026153", "14c885e15004ce44"),
     ("503100000004643", "baf3dbf02b475d5b"),
     ("503100000004636", "ccb79a7bcd0c3461"),
-    ("503100000026237", "226b6e5b90394e68"),
+    ("503100000026237", "490cc5ee1e8a8dbf"),
     ("503100000026235", "bdf435e766d1f99c"),
     ("503100000026219", "559c671e7176a7cb"),
     ("503100000029881", "c11f9947da9c9b14"),
@@ -542,7 +544,7 @@ const DELFT: [(&str, &str); 160] = [
     ("503100000026304", "9d2a2bd348250511"),
     ("503100000018594", "e666b5e233a9c46b"),
     ("503100000026306", "ed6380518ca60516"),
-    ("503100000022859", "267d527967a9dd19"),
+    ("503100000022859", "21186b8dc9b893fc"),
     ("503100000022786", "ad0b6f6d905947a3"),
     ("503100000022788", "7fee0d797eec77f3"),
     ("503100000029914", "7c558c79483e1f1b"),

@@ -61,7 +61,7 @@ fn reconstruct_town(town: &Town) -> Vec<Scored> {
         .collect()
 }
 
-// Limits: the figures measured on 2026-12-17 (README, figures; the same as
+// Limits: the figures measured on 2026-12-17 and 2026-12-18 (README, figures; the same as
 // `recon_synth_eval 150 1 [2 0.06] --stock legacy`) plus the stated margin. A change
 // that moves a figure moves its limit in the same commit, saying why.
 
@@ -70,16 +70,19 @@ fn reconstruct_town(town: &Town) -> Vec<Scored> {
 // and cost this stock two terrace houses and a pyramid (a thin wedge at the apex on
 // the opposite hip's plane); the limits moved with them.
 
-/// 8 pts/m2: median roof-height RMSE measured 5.1 mm (was 5.5 before planes merged
-/// only when each one's points fit the joint plane, `planes::MERGE_RESIDUAL_GROWTH`,
-/// and 5.4, and 4.9); margin 0.9 mm.
+/// 8 pts/m2: median roof-height RMSE measured 5.0 mm (5.1 before a step line within
+/// 5 mm of a sample counted as under it, `synth::score::ON_EDGE_M`, and near-flat
+/// planes were levelled only where that fits their points, `planes::levelling_fits`;
+/// 5.5 before planes merged only when each one's points fit the joint plane,
+/// `planes::MERGE_RESIDUAL_GROWTH`, and 5.4, and 4.9); margin 1.0 mm.
 const MEDIAN_8: f64 = 0.0060;
-/// 8 pts/m2: mean roof-height RMSE measured 42.2 mm (was 44.2 before the merging
+/// 8 pts/m2: mean roof-height RMSE measured 41.4 mm (42.2 before the two changes of
+/// 2026-12-18 above, 44.2 before the merging
 /// above, and 39.6 before step edges counted only the links crossing them,
 /// `lines::MIN_CROSS_SIN`: more dormers are modelled, which this truth leaves out;
 /// against the LoD2.2 roof with dormers the mean is 16.7 mm and every building is
-/// under 0.30 m); margin 5.8 mm.
-const MEAN_8: f64 = 0.0480;
+/// under 0.30 m); margin 5.6 mm.
+const MEAN_8: f64 = 0.0470;
 /// 8 pts/m2: share under 0.30 m measured 96.7 % (145 of 150, was 146; those over are
 /// terrace houses whose dormers the model has and the truth roof has not: 100 %
 /// against the LoD2.2 roof with dormers); margin 1.4 points (2 buildings).

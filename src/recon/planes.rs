@@ -549,13 +549,32 @@ fn merge_coplanar(pts: &[[f64; 3]], pl: &mut Planes, cfg: &PlaneConfig) {
     pl.planes = kept;
 }
 
-/// Makes near-flat planes horizontal, then regularizes the sloped ones as
+/// Whether making `p` horizontal moves its inliers by at most twice their RMS scatter
+/// about it: the RMS height change of levelling (slope times the inliers' spread
+/// downhill) against the plane's own RMS residual. A tilt that noise explains goes; a
+/// shallow shed, or a flat roof with a real drainage fall, keeps it (levelled, a
+/// 2 degree lean-to 9 m deep is 0.09 m RMS off its points where the noise is 0.04).
+/// Twice, not once: on Delft, a tilt between the two left a face whose eave carries
+/// vertices 2 mm apart (val3dity 204 once rounded to millimetres).
+fn levelling_fits(pts: &[[f64; 3]], p: &RoofPlane) -> bool {
+    let (mut change, mut residual) = (0.0, 0.0);
+    for &i in &p.inliers {
+        let [x, y, z] = pts[i];
+        let d = p.z(x, y) - p.c[2];
+        change += d * d;
+        let r = z - p.z(x, y);
+        residual += r * r;
+    }
+    change <= 4.0 * residual
+}
+
+/// Makes near-flat planes horizontal (where levelling fits their points), then regularizes the sloped ones as
 /// `cfg.regularization` says: jointly ([`regularize::solve`], snapping when the solver
 /// fails) or by snapping each downhill direction to the footprint's dominant
 /// directions (angles in radians, mod pi/2).
 fn regularize(pts: &[[f64; 3]], pl: &mut Planes, cfg: &PlaneConfig, directions: &[f64]) {
     for p in &mut pl.planes {
-        if p.slope_deg() < cfg.flat_slope_deg {
+        if p.slope_deg() < cfg.flat_slope_deg && levelling_fits(pts, p) {
             let z = p.inliers.iter().map(|&i| pts[i][2]).sum::<f64>() / p.inliers.len() as f64;
             p.g = [0.0, 0.0];
             p.c[2] = z;
@@ -710,6 +729,23 @@ mod tests {
         assert_eq!(heights.len(), 2, "{heights:?}");
         assert!((heights[0] - 10.0).abs() < 0.01, "{heights:?}");
         assert!((heights[1] - 10.3).abs() < 0.01, "{heights:?}");
+    }
+
+    #[test]
+    fn a_shallow_shed_keeps_its_fall_and_a_noisy_flat_roof_is_levelled() {
+        // 2 degrees over 12 m is 0.42 m of fall, under the 4 degrees that level a
+        // plane by slope alone; levelled, it would sit 0.12 m RMS off its points.
+        let fall = 2f64.to_radians().tan();
+        let pl = detect(&noisy_roof(|x, _| 10.0 + fall * x), &cfg(), &[0.0]);
+        assert_eq!(pl.planes.len(), 1);
+        assert!(
+            (pl.planes[0].slope_deg() - 2.0).abs() < 0.2,
+            "{}",
+            pl.planes[0].slope_deg()
+        );
+        let pl = detect(&noisy_roof(|_, _| 10.0), &cfg(), &[0.0]);
+        assert_eq!(pl.planes.len(), 1);
+        assert_eq!(pl.planes[0].g, [0.0, 0.0]);
     }
 
     #[test]
