@@ -35,6 +35,10 @@ pub(crate) enum BenchCommand {
     /// Workers SIGKILLed at random moments and PostgreSQL restarted during a run:
     /// buildings lost and duplicated (both must be 0).
     Chaos(super::bench_chaos::ChaosBench),
+    /// The queue and store at a country's size: bulk-filled footprints and jobs, claim
+    /// latency at 0, 50 and 99 % done, throughput with 1, 8 and 32 workers, reprocess,
+    /// status, autovacuum and table sizes.
+    Scale(super::bench_scale::ScaleBench),
 }
 
 #[derive(Debug, Args)]
@@ -54,7 +58,7 @@ pub(crate) struct QueueBench {
 }
 
 /// Stores the footprint's prism without looking at points.
-struct NoopPrism;
+pub(crate) struct NoopPrism;
 
 impl Reconstruct for NoopPrism {
     fn reconstruct(
@@ -80,6 +84,7 @@ pub(crate) fn run(global: &Global, cmd: BenchCommand) -> anyhow::Result<ExitCode
         BenchCommand::Import(args) => super::bench_city::run_import(global, args),
         BenchCommand::E2e(args) => super::bench_city::run_e2e(global, args),
         BenchCommand::Chaos(args) => super::bench_chaos::run(global, args),
+        BenchCommand::Scale(args) => super::bench_scale::run(global, args),
     }
 }
 

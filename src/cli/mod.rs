@@ -4,6 +4,7 @@
 mod bench;
 mod bench_chaos;
 mod bench_city;
+mod bench_scale;
 mod db;
 mod demo;
 mod export;

@@ -15,6 +15,8 @@ const BENCH_CHAOS_VERDICT: &str = include_str!("../../sql/bench_chaos_verdict.sq
 const BENCH_SESSIONS_TERMINATE: &str = include_str!("../../sql/bench_sessions_terminate.sql");
 const BENCH_DONE_RECON_SECONDS: &str = include_str!("../../sql/bench_done_recon_seconds.sql");
 const JOB_COUNT_DONE: &str = include_str!("../../sql/job_count_done.sql");
+const BENCH_TABLE_SIZES: &str = include_str!("../../sql/bench_table_sizes.sql");
+const BENCH_JOB_VACUUM_STATS: &str = include_str!("../../sql/bench_job_vacuum_stats.sql");
 
 /// Adds synthetic 10 x 8 m footprints number `from .. from + n` (their jobs are queued
 /// by the trigger).
@@ -120,4 +122,52 @@ pub async fn sessions_terminate(client: &Client) -> Result<i64, DbError> {
         .await
         .map_err(DbError::query("terminating the other sessions"))?
         .get(0))
+}
+
+/// One table or index of the tetto schema and its size on disk.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RelationSize {
+    pub name: String,
+    /// `table` or `index`.
+    pub kind: String,
+    pub bytes: i64,
+}
+
+/// The tables and indexes of the tetto schema, largest first.
+pub async fn table_sizes(client: &Client) -> Result<Vec<RelationSize>, DbError> {
+    let rows = client
+        .query(BENCH_TABLE_SIZES, &[])
+        .await
+        .map_err(DbError::query("measuring table sizes"))?;
+    Ok(rows
+        .iter()
+        .map(|r| RelationSize {
+            name: r.get(0),
+            kind: r.get(1),
+            bytes: r.get(2),
+        })
+        .collect())
+}
+
+/// What (auto)vacuum has seen of `tetto.job`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct JobVacuumStats {
+    pub live: i64,
+    pub dead: i64,
+    pub autovacuums: i64,
+    pub autoanalyzes: i64,
+}
+
+/// The statistics collector's view of `tetto.job`.
+pub async fn job_vacuum_stats(client: &Client) -> Result<JobVacuumStats, DbError> {
+    let r = client
+        .query_one(BENCH_JOB_VACUUM_STATS, &[])
+        .await
+        .map_err(DbError::query("reading tetto.job's vacuum statistics"))?;
+    Ok(JobVacuumStats {
+        live: r.get(0),
+        dead: r.get(1),
+        autovacuums: r.get(2),
+        autoanalyzes: r.get(3),
+    })
 }
