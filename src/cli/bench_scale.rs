@@ -294,3 +294,32 @@ async fn print_sizes(client: &tokio_postgres::Client, when: &str) -> anyhow::Res
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn args(footprints: usize, workers: Vec<usize>, jobs: usize) -> ScaleBench {
+        ScaleBench {
+            footprints,
+            workers,
+            jobs,
+            samples: 300,
+        }
+    }
+
+    #[test]
+    fn arguments_that_make_no_bench_are_refused_before_anything_runs() {
+        assert!(args(1_000_000, vec![1, 8, 32], 5_000).check().is_ok());
+        for (bad, names) in [
+            (args(5, vec![1], 100), "--footprints 5"),
+            (args(100_000, vec![1], 5_000), "--jobs 5000"),
+            (args(100_000, vec![1], 10), "--jobs 10"),
+            (args(100_000, vec![0, 8], 500), "--workers [0, 8]"),
+            (args(100_000, vec![], 500), "--workers []"),
+        ] {
+            let e = bad.check().expect_err(names).to_string();
+            assert!(e.starts_with(names), "{e}");
+        }
+    }
+}
