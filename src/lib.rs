@@ -7,6 +7,8 @@
 //!   (face attributes, buildings as exported), predicates, validation with val3dity's
 //!   error numbers and (E)WKB encoding.
 //! - [`recon`]: pure reconstruction, plain data in, solid out; no I/O, no async.
+//! - [`detect`]: pure footprint detection from classified points (regions, traced and
+//!   regularised outlines, confidence) and its scores against a reference.
 //! - [`terrain`]: DTM sampling, footprint x grid intersection, bases on the terrain,
 //!   ground from points.
 //! - [`io`]: file formats (LAS/LAZ, GeoJSON/GeoPackage footprints, GeoTIFF,
@@ -29,6 +31,7 @@
 
 pub mod cli;
 pub mod db;
+pub mod detect;
 pub mod geom;
 pub mod import;
 pub mod io;

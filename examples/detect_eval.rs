@@ -1,0 +1,278 @@
+//! Evaluates `tetto::detect` (footprints from classified points) against reference
+//! footprints, with seed 001's and seed 004's measures.
+//!
+//! ```text
+//! cargo run --release --example detect_eval -- CLOUD.laz... REFERENCE.{geojson,gpkg}
+//! cargo run --release --example detect_eval -- synth [buildings] [seed] [pts_per_m2]
+//! ```
+//!
+//! With files: reads the clouds with `tetto::io::las` and the reference with
+//! `tetto::io::footprints` (features without a reference field are numbered), detects
+//! the buildings of all clouds together, and scores them inside the clouds' common
+//! extent less 2 m (both sets clipped to it, so that buildings beyond the data count
+//! neither way). With `synth`: a town of the real stock from `tetto::synth` (default
+//! 150 buildings, seed 1, 8 pts/m2), its class-6 points, scored against the built
+//! part of every truth footprint.
+//!
+//! Prints the by-area figures (completeness, correctness, branching factor,
+//! quality), the references found per size class, the outline RMSE (median over the
+//! correct footprints, and over all their vertices), the mean confidence of correct
+//! and wrong footprints, and the time (points per second, detection only, all cores).
+//! `DETECT_SPACING`, `DETECT_OUTWARD` (spacings), `DETECT_CLOSING`, `DETECT_SIMPLIFY` (spacings), `DETECT_SPLIT` (metres or `off`),
+//! `DETECT_SNAP` (degrees) and `DETECT_MIN_AREA` (m2) override `DetectParams`.
+
+use std::path::Path;
+use std::time::Instant;
+
+use anyhow::{bail, Context, Result};
+use geo::{BooleanOps, MultiPolygon, Polygon, Rect};
+use tetto::detect::score::{evaluate, Evaluation};
+use tetto::detect::{detect_footprints, DetectParams};
+use tetto::io::footprints::{self, ReadOptions};
+use tetto::synth::{generate_town, Stock, TownParams};
+
+fn env_f64(name: &str) -> Result<Option<f64>> {
+    match std::env::var(name) {
+        Ok(v) => v
+            .parse()
+            .map(Some)
+            .with_context(|| format!("{name}={v:?}: not a number")),
+        Err(_) => Ok(None),
+    }
+}
+
+fn params() -> Result<DetectParams> {
+    let mut p = DetectParams::default();
+    if let Some(v) = env_f64("DETECT_SPACING")? {
+        p.spacing_m = Some(v);
+    }
+    if let Some(v) = env_f64("DETECT_OUTWARD")? {
+        p.outward_spacings = v;
+    }
+    if let Some(v) = env_f64("DETECT_CLOSING")? {
+        p.closing_spacings = v;
+    }
+    if let Some(v) = env_f64("DETECT_SIMPLIFY")? {
+        p.simplify_spacings = v;
+    }
+    if let Some(v) = env_f64("DETECT_SNAP")? {
+        p.snap_tolerance_deg = v;
+    }
+    if let Some(v) = env_f64("DETECT_MIN_AREA")? {
+        p.min_area_m2 = v;
+    }
+    match std::env::var("DETECT_SPLIT").as_deref() {
+        Ok("off") => p.split_height_m = None,
+        Ok(v) => {
+            p.split_height_m = Some(
+                v.parse()
+                    .with_context(|| format!("DETECT_SPLIT={v:?}: metres or off"))?,
+            )
+        }
+        Err(_) => {}
+    }
+    Ok(p)
+}
+
+/// Points and classes of all clouds, and the extent they share.
+fn read_clouds(paths: &[&Path]) -> Result<(Vec<[f64; 3]>, Vec<u8>, Rect<f64>)> {
+    let (mut pts, mut cls) = (Vec::new(), Vec::new());
+    let (mut x0, mut y0, mut x1, mut y1) = (f64::MIN, f64::MIN, f64::MAX, f64::MAX);
+    for path in paths {
+        let mut src = tetto::io::las::open(path)?;
+        let b = src.bounds;
+        x0 = x0.max(b.min[0]);
+        y0 = y0.max(b.min[1]);
+        x1 = x1.min(b.max[0]);
+        y1 = y1.min(b.max[1]);
+        src.read_chunks(1 << 20, |chunk| -> Result<()> {
+            for p in chunk {
+                pts.push([p.x, p.y, p.z]);
+                cls.push(p.class);
+            }
+            Ok(())
+        })?;
+    }
+    if x0 >= x1 || y0 >= y1 {
+        bail!("the clouds share no extent");
+    }
+    Ok((pts, cls, Rect::new((x0, y0), (x1, y1))))
+}
+
+fn print_eval(e: &Evaluation, conf: &[f64]) {
+    let a = &e.area;
+    println!("by area:");
+    println!(
+        "  TP {:.0} m2, FP {:.0} m2, FN {:.0} m2",
+        a.tp_m2, a.fp_m2, a.fn_m2
+    );
+    println!(
+        "  completeness {:.1} %, correctness {:.1} %, branching factor {:.3}, quality {:.1} %",
+        100.0 * a.completeness,
+        100.0 * a.correctness,
+        a.branching_factor,
+        100.0 * a.quality
+    );
+    println!("by building (a reference is found when more than half of it is detected):");
+    for (label, c) in ["< 25 m2", "25-100 m2", "> 100 m2"]
+        .iter()
+        .zip(&e.size_classes)
+    {
+        println!(
+            "  {label:<10} {:>4} of {:>4} found ({:.1} %)",
+            c.found,
+            c.total,
+            100.0 * c.found as f64 / c.total.max(1) as f64
+        );
+    }
+    let over25: (usize, usize) = e.size_classes[1..]
+        .iter()
+        .fold((0, 0), |s, c| (s.0 + c.found, s.1 + c.total));
+    println!(
+        "  over 25 m2 {:>4} of {:>4} found ({:.1} %)",
+        over25.0,
+        over25.1,
+        100.0 * over25.0 as f64 / over25.1.max(1) as f64
+    );
+    let f = e.found();
+    let c = e.correct();
+    println!(
+        "  all        {:>4} of {:>4} found; detected {} of which {} correct",
+        f.found, f.total, c.total, c.found
+    );
+    let fmt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.3} m"));
+    println!(
+        "outline RMSE: median {} over {} correct footprints; all vertices {}",
+        fmt(e.outline_rmse_median_m),
+        e.detected.iter().filter(|d| d.rmse_m.is_some()).count(),
+        fmt(e.outline_rmse_m)
+    );
+    let mean = |want: bool| {
+        let v: Vec<f64> = e
+            .detected
+            .iter()
+            .zip(conf)
+            .filter(|(d, _)| d.correct == want)
+            .map(|(_, &c)| c)
+            .collect();
+        (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+    };
+    let fc = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.2}"));
+    println!(
+        "confidence: mean {} for correct footprints, {} for wrong ones",
+        fc(mean(true)),
+        fc(mean(false))
+    );
+}
+
+/// Detects and scores; `clip` limits both sets to an extent.
+fn run(
+    pts: &[[f64; 3]],
+    cls: &[u8],
+    reference: Vec<MultiPolygon<f64>>,
+    clip: Option<Rect<f64>>,
+) -> Result<()> {
+    let p = params()?;
+    let t = Instant::now();
+    let d = detect_footprints(pts, cls, &p)?;
+    let secs = t.elapsed().as_secs_f64();
+    let building = cls.iter().filter(|&&c| c == 6).count();
+    println!(
+        "{} points ({} building), spacing {:.3} m, {} footprints ({} not regularised) in {:.2} s: {:.2} M points/s",
+        pts.len(),
+        building,
+        d.spacing_m,
+        d.footprints.len(),
+        d.footprints.iter().filter(|f| !f.regularized).count(),
+        secs,
+        pts.len() as f64 / secs / 1e6
+    );
+    let invalid = d
+        .footprints
+        .iter()
+        .filter(|f| !geo::Validation::is_valid(&f.polygon))
+        .count();
+    println!("invalid polygons: {invalid}");
+    let (detected, conf, reference) = match clip {
+        None => (
+            d.footprints.iter().map(|f| f.polygon.clone()).collect(),
+            d.footprints.iter().map(|f| f.confidence).collect(),
+            reference,
+        ),
+        Some(r) => {
+            let area = MultiPolygon(vec![r.to_polygon()]);
+            let (mut det, mut conf): (Vec<Polygon<f64>>, Vec<f64>) = (Vec::new(), Vec::new());
+            for f in &d.footprints {
+                for p in MultiPolygon(vec![f.polygon.clone()]).intersection(&area) {
+                    det.push(p);
+                    conf.push(f.confidence);
+                }
+            }
+            let refs: Vec<MultiPolygon<f64>> = reference
+                .iter()
+                .map(|m| m.intersection(&area))
+                .filter(|m| !m.0.is_empty())
+                .collect();
+            (det, conf, refs)
+        }
+    };
+    println!(
+        "scored: {} detected, {} reference footprints",
+        detected.len(),
+        reference.len()
+    );
+    print_eval(&evaluate(&detected, &reference), &conf);
+    Ok(())
+}
+
+fn main() -> Result<()> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    if args.first().map(String::as_str) == Some("synth") {
+        let num = |k: usize, d: f64| -> Result<f64> {
+            args.get(k)
+                .map_or(Ok(d), |v| v.parse().with_context(|| format!("{v:?}")))
+        };
+        let town = generate_town(&TownParams {
+            buildings: num(1, 150.0)? as usize,
+            seed: num(2, 1.0)? as u64,
+            density_pts_m2: num(3, 8.0)?,
+            stock: Stock::Real,
+            ..TownParams::default()
+        });
+        println!(
+            "synth: {} buildings, seed {}, {} pts/m2",
+            town.buildings.len(),
+            town.params.seed,
+            town.params.density_pts_m2
+        );
+        let pts: Vec<[f64; 3]> = town.points.iter().map(|p| [p.x, p.y, p.z]).collect();
+        let cls: Vec<u8> = town.points.iter().map(|p| p.class).collect();
+        let reference = town.buildings.iter().map(|b| b.built_footprint()).collect();
+        return run(&pts, &cls, reference, None);
+    }
+    let (clouds, refs): (Vec<&Path>, Vec<&Path>) = args.iter().map(Path::new).partition(|p| {
+        p.extension()
+            .and_then(|e| e.to_str())
+            .is_some_and(|e| e.eq_ignore_ascii_case("laz") || e.eq_ignore_ascii_case("las"))
+    });
+    let [reference] = refs[..] else {
+        bail!("usage: detect_eval CLOUD.laz... REFERENCE.geojson | detect_eval synth [buildings] [seed] [pts_per_m2]");
+    };
+    if clouds.is_empty() {
+        bail!("no LAS/LAZ file given");
+    }
+    let (pts, cls, extent) = read_clouds(&clouds)?;
+    let file = footprints::read(
+        reference,
+        &ReadOptions {
+            index_as_ref: true,
+            ..ReadOptions::default()
+        },
+    )?;
+    let reference = file.features.into_iter().map(|f| f.geom).collect();
+    let clip = Rect::new(
+        (extent.min().x + 2.0, extent.min().y + 2.0),
+        (extent.max().x - 2.0, extent.max().y - 2.0),
+    );
+    run(&pts, &cls, reference, Some(clip))
+}
