@@ -8,9 +8,9 @@
 //!
 //! With files: reads the clouds with `tetto::io::las` and the reference with
 //! `tetto::io::footprints` (features without a reference field are numbered), detects
-//! the buildings of all clouds together, and scores them inside the clouds' common
-//! extent less 2 m (both sets clipped to it, so that buildings beyond the data count
-//! neither way). With `synth`: a town of the real stock from `tetto::synth` (default
+//! the buildings of all clouds together, and scores the footprints (detected and
+//! reference) whose centroid lies where both the clouds (their box less 2 m) and the
+//! reference (its convex hull) are, so that buildings beyond either count neither way. With `synth`: a town of the real stock from `tetto::synth` (default
 //! 150 buildings, seed 1, 8 pts/m2), its class-6 points, scored against the built
 //! part of every truth footprint.
 //!
@@ -18,6 +18,8 @@
 //! quality), the references found per size class, the outline RMSE (median over the
 //! correct footprints, and over all their vertices), the mean confidence of correct
 //! and wrong footprints, and the time (points per second, detection only, all cores).
+//! `DETECT_LIST=1` lists the detected footprints with over 20 m2 outside the
+//! reference; `DETECT_DUMP=FILE.geojson` writes the scored detected footprints.
 //! `DETECT_SPACING`, `DETECT_OUTWARD` (spacings), `DETECT_CLOSING`, `DETECT_SIMPLIFY` (spacings), `DETECT_SPLIT` (metres or `off`),
 //! `DETECT_SNAP` (degrees) and `DETECT_MIN_AREA` (m2) override `DetectParams`.
 
@@ -25,9 +27,9 @@ use std::path::Path;
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
-use geo::{BooleanOps, MultiPolygon, Polygon, Rect};
+use geo::{Area, BooleanOps, Centroid, Contains, ConvexHull, MultiPolygon, Polygon, Rect};
 use tetto::detect::score::{evaluate, Evaluation};
-use tetto::detect::{detect_footprints, DetectParams};
+use tetto::detect::{detect_footprints, DetectParams, DetectedFootprint};
 use tetto::io::footprints::{self, ReadOptions};
 use tetto::synth::{generate_town, Stock, TownParams};
 
@@ -74,17 +76,17 @@ fn params() -> Result<DetectParams> {
     Ok(p)
 }
 
-/// Points and classes of all clouds, and the extent they share.
+/// Points and classes of all clouds, and the box around them.
 fn read_clouds(paths: &[&Path]) -> Result<(Vec<[f64; 3]>, Vec<u8>, Rect<f64>)> {
     let (mut pts, mut cls) = (Vec::new(), Vec::new());
-    let (mut x0, mut y0, mut x1, mut y1) = (f64::MIN, f64::MIN, f64::MAX, f64::MAX);
+    let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
     for path in paths {
         let mut src = tetto::io::las::open(path)?;
         let b = src.bounds;
-        x0 = x0.max(b.min[0]);
-        y0 = y0.max(b.min[1]);
-        x1 = x1.min(b.max[0]);
-        y1 = y1.min(b.max[1]);
+        x0 = x0.min(b.min[0]);
+        y0 = y0.min(b.min[1]);
+        x1 = x1.max(b.max[0]);
+        y1 = y1.max(b.max[1]);
         src.read_chunks(1 << 20, |chunk| -> Result<()> {
             for p in chunk {
                 pts.push([p.x, p.y, p.z]);
@@ -94,7 +96,7 @@ fn read_clouds(paths: &[&Path]) -> Result<(Vec<[f64; 3]>, Vec<u8>, Rect<f64>)> {
         })?;
     }
     if x0 >= x1 || y0 >= y1 {
-        bail!("the clouds share no extent");
+        bail!("the clouds hold no points");
     }
     Ok((pts, cls, Rect::new((x0, y0), (x1, y1))))
 }
@@ -165,12 +167,13 @@ fn print_eval(e: &Evaluation, conf: &[f64]) {
     );
 }
 
-/// Detects and scores; `clip` limits both sets to an extent.
+/// Detects and scores; with `clip`, only the footprints (detected and reference)
+/// whose centroid lies inside it count.
 fn run(
     pts: &[[f64; 3]],
     cls: &[u8],
     reference: Vec<MultiPolygon<f64>>,
-    clip: Option<Rect<f64>>,
+    clip: Option<MultiPolygon<f64>>,
 ) -> Result<()> {
     let p = params()?;
     let t = Instant::now();
@@ -193,35 +196,76 @@ fn run(
         .filter(|f| !geo::Validation::is_valid(&f.polygon))
         .count();
     println!("invalid polygons: {invalid}");
-    let (detected, conf, reference) = match clip {
-        None => (
-            d.footprints.iter().map(|f| f.polygon.clone()).collect(),
-            d.footprints.iter().map(|f| f.confidence).collect(),
-            reference,
-        ),
-        Some(r) => {
-            let area = MultiPolygon(vec![r.to_polygon()]);
-            let (mut det, mut conf): (Vec<Polygon<f64>>, Vec<f64>) = (Vec::new(), Vec::new());
-            for f in &d.footprints {
-                for p in MultiPolygon(vec![f.polygon.clone()]).intersection(&area) {
-                    det.push(p);
-                    conf.push(f.confidence);
-                }
+    let (detected, conf, reference): (Vec<Polygon<f64>>, Vec<f64>, Vec<MultiPolygon<f64>>) =
+        match clip {
+            None => (
+                d.footprints.iter().map(|f| f.polygon.clone()).collect(),
+                d.footprints.iter().map(|f| f.confidence).collect(),
+                reference,
+            ),
+            Some(r) => {
+                let inside = |p: &Polygon<f64>| p.centroid().is_some_and(|c| r.contains(&c));
+                let keep: Vec<&DetectedFootprint> =
+                    d.footprints.iter().filter(|f| inside(&f.polygon)).collect();
+                let refs: Vec<MultiPolygon<f64>> = reference
+                    .into_iter()
+                    .filter(|m| m.iter().any(inside))
+                    .collect();
+                (
+                    keep.iter().map(|f| f.polygon.clone()).collect(),
+                    keep.iter().map(|f| f.confidence).collect(),
+                    refs,
+                )
             }
-            let refs: Vec<MultiPolygon<f64>> = reference
-                .iter()
-                .map(|m| m.intersection(&area))
-                .filter(|m| !m.0.is_empty())
-                .collect();
-            (det, conf, refs)
-        }
-    };
+        };
     println!(
         "scored: {} detected, {} reference footprints",
         detected.len(),
         reference.len()
     );
-    print_eval(&evaluate(&detected, &reference), &conf);
+    let e = evaluate(&detected, &reference);
+    print_eval(&e, &conf);
+    if std::env::var_os("DETECT_LIST").is_some() {
+        println!("detected footprints with more than 20 m2 outside the reference:");
+        for (p, s) in detected.iter().zip(&e.detected) {
+            let outside = s.area_m2 * (1.0 - s.inside);
+            if outside > 20.0 {
+                let c = p
+                    .centroid()
+                    .map_or((f64::NAN, f64::NAN), |c| (c.x(), c.y()));
+                println!(
+                    "  at {:.1} {:.1}: {:.0} m2, {:.0} % inside, rmse {:?}",
+                    c.0,
+                    c.1,
+                    s.area_m2,
+                    100.0 * s.inside,
+                    s.rmse_m
+                );
+            }
+        }
+    }
+    if let Some(path) = std::env::var_os("DETECT_DUMP") {
+        let features: Vec<serde_json::Value> = detected
+            .iter()
+            .zip(&conf)
+            .map(|(p, c)| {
+                let ring = |r: &geo::LineString<f64>| -> Vec<[f64; 2]> {
+                    r.0.iter().map(|c| [c.x, c.y]).collect()
+                };
+                let rings: Vec<Vec<[f64; 2]>> = std::iter::once(p.exterior())
+                    .chain(p.interiors())
+                    .map(ring)
+                    .collect();
+                serde_json::json!({
+                    "type": "Feature",
+                    "properties": {"confidence": c},
+                    "geometry": {"type": "Polygon", "coordinates": rings},
+                })
+            })
+            .collect();
+        let fc = serde_json::json!({"type": "FeatureCollection", "features": features});
+        std::fs::write(&path, fc.to_string()).context("writing DETECT_DUMP")?;
+    }
     Ok(())
 }
 
@@ -255,7 +299,7 @@ fn main() -> Result<()> {
             .and_then(|e| e.to_str())
             .is_some_and(|e| e.eq_ignore_ascii_case("laz") || e.eq_ignore_ascii_case("las"))
     });
-    let [reference] = refs[..] else {
+    let [reference_path] = refs[..] else {
         bail!("usage: detect_eval CLOUD.laz... REFERENCE.geojson | detect_eval synth [buildings] [seed] [pts_per_m2]");
     };
     if clouds.is_empty() {
@@ -263,16 +307,25 @@ fn main() -> Result<()> {
     }
     let (pts, cls, extent) = read_clouds(&clouds)?;
     let file = footprints::read(
-        reference,
+        reference_path,
         &ReadOptions {
             index_as_ref: true,
             ..ReadOptions::default()
         },
     )?;
-    let reference = file.features.into_iter().map(|f| f.geom).collect();
-    let clip = Rect::new(
+    let reference: Vec<MultiPolygon<f64>> = file.features.into_iter().map(|f| f.geom).collect();
+    // Where both the cloud (its box less 2 m) and the reference (its convex hull: a
+    // test area's register lists every building inside, none beyond) are.
+    let hull = MultiPolygon(reference.iter().flat_map(|m| m.0.clone()).collect()).convex_hull();
+    let cloud = MultiPolygon(vec![Rect::new(
         (extent.min().x + 2.0, extent.min().y + 2.0),
         (extent.max().x - 2.0, extent.max().y - 2.0),
+    )
+    .to_polygon()]);
+    let clip = cloud.intersection(&MultiPolygon(vec![hull]));
+    println!(
+        "scored where the cloud and the reference's hull are: {:.0} m2",
+        clip.unsigned_area()
     );
     run(&pts, &cls, reference, Some(clip))
 }
