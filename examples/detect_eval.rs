@@ -76,8 +76,16 @@ fn params() -> Result<DetectParams> {
     Ok(p)
 }
 
-/// Points and classes of all clouds, and the box around them.
-fn read_clouds(paths: &[&Path]) -> Result<(Vec<[f64; 3]>, Vec<u8>, Rect<f64>)> {
+/// The points of all clouds.
+struct Cloud {
+    pts: Vec<[f64; 3]>,
+    cls: Vec<u8>,
+    /// The box around them.
+    extent: Rect<f64>,
+}
+
+/// Reads the points and classes of all clouds.
+fn read_clouds(paths: &[&Path]) -> Result<Cloud> {
     let (mut pts, mut cls) = (Vec::new(), Vec::new());
     let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
     for path in paths {
@@ -98,7 +106,11 @@ fn read_clouds(paths: &[&Path]) -> Result<(Vec<[f64; 3]>, Vec<u8>, Rect<f64>)> {
     if x0 >= x1 || y0 >= y1 {
         bail!("the clouds hold no points");
     }
-    Ok((pts, cls, Rect::new((x0, y0), (x1, y1))))
+    Ok(Cloud {
+        pts,
+        cls,
+        extent: Rect::new((x0, y0), (x1, y1)),
+    })
 }
 
 fn print_eval(e: &Evaluation, conf: &[f64]) {
@@ -305,7 +317,7 @@ fn main() -> Result<()> {
     if clouds.is_empty() {
         bail!("no LAS/LAZ file given");
     }
-    let (pts, cls, extent) = read_clouds(&clouds)?;
+    let Cloud { pts, cls, extent } = read_clouds(&clouds)?;
     let file = footprints::read(
         reference_path,
         &ReadOptions {

@@ -24,8 +24,12 @@
 //!    segment is a least-squares line through its raw boundary points, neighbouring
 //!    parallel lines at about the same offset merge, and consecutive lines are
 //!    intersected (or joined by a perpendicular step where parallel).
-//! 4. **Eaves.** Every line is moved outward by half a point spacing: the outermost
-//!    returns lie on average that far inside the roof edge.
+//! 4. **Eaves.** The outermost returns lie on average about half a point spacing
+//!    inside the roof edge. The traced boundary already runs along the outer edges
+//!    of the outermost occupied cells, a quarter spacing beyond their centres, so
+//!    every line is moved outward by the other quarter spacing (on the generator's
+//!    towns at 8 pts/m2 this gives the highest quality by area and a median outline
+//!    RMSE of 0.08 m, where half a spacing gives 0.17 m).
 //!
 //! Each footprint carries a [`DetectedFootprint::confidence`] in [0, 1]; the scores of
 //! a detection (seed 001's detection %, branching factor and quality %, per size
@@ -66,8 +70,8 @@ pub struct DetectParams {
     /// The Douglas-Peucker tolerance that splits the traced boundary into segments, in
     /// point spacings: wiggles smaller than it are not walls.
     pub simplify_spacings: f64,
-    /// How far the outline moves outward, in point spacings (returns lie inside the
-    /// eaves).
+    /// How far the regularised lines move outward, in point spacings: the returns lie
+    /// inside the eaves, and the traced boundary makes up a quarter spacing already.
     pub outward_spacings: f64,
 }
 
@@ -81,7 +85,7 @@ impl Default for DetectParams {
             snap_tolerance_deg: 15.0,
             closing_spacings: 2.5,
             simplify_spacings: 2.0,
-            outward_spacings: 0.5,
+            outward_spacings: 0.25,
         }
     }
 }
@@ -401,7 +405,7 @@ mod tests {
         assert!(f.polygon.is_valid());
         assert_right_angles(&f.polygon);
         assert_eq!(f.polygon.exterior().0.len() - 1, corners, "{:?}", f.polygon);
-        let e = evaluate(&[f.polygon.clone()], &[truth]);
+        let e = evaluate(std::slice::from_ref(&f.polygon), &[truth]);
         let rmse = e.outline_rmse_m.expect("matched");
         assert!(rmse < 0.3, "outline RMSE {rmse} m");
         assert!(e.area.quality > 0.95, "{:?}", e.area);
