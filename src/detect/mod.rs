@@ -472,6 +472,40 @@ mod tests {
     }
 
     #[test]
+    fn party_wall_between_heights_a_storey_apart_splits() {
+        let low =
+            polygon![(x: 0.0, y: 0.0), (x: 10.0, y: 0.0), (x: 10.0, y: 12.0), (x: 0.0, y: 12.0)];
+        let high =
+            polygon![(x: 10.0, y: 0.0), (x: 22.0, y: 0.0), (x: 22.0, y: 12.0), (x: 10.0, y: 12.0)];
+        let truth = MultiPolygon(vec![low.clone(), high.clone()]);
+        let (mut pts, cls) = sample(&truth, [-5.0, -5.0, 27.0, 17.0], 8.0, 13);
+        for p in pts
+            .iter_mut()
+            .filter(|p| high.contains(&Coord { x: p[0], y: p[1] }))
+        {
+            p[2] += 6.0;
+        }
+        let split = detect(&pts, &cls);
+        assert_eq!(split.len(), 2, "{split:?}");
+        let whole = detect_footprints(
+            &pts,
+            &cls,
+            &DetectParams {
+                split_height_m: None,
+                ..DetectParams::default()
+            },
+        )
+        .expect("detection")
+        .footprints;
+        assert_eq!(whole.len(), 1);
+        let parts: Vec<Polygon<f64>> = split.iter().map(|f| f.polygon.clone()).collect();
+        let e = evaluate(&parts, &[MultiPolygon(vec![low]), MultiPolygon(vec![high])]);
+        assert!(e.area.quality > 0.9, "{:?}", e.area);
+        assert_eq!(e.found().found, 2);
+        assert!(e.outline_rmse_m.expect("matched") < 0.5, "{e:?}");
+    }
+
+    #[test]
     fn small_sheds_and_bad_input() {
         let shed = polygon![(x: 0.0, y: 0.0), (x: 2.5, y: 0.0), (x: 2.5, y: 3.0), (x: 0.0, y: 3.0)];
         let (pts, cls) = sample(&MultiPolygon(vec![shed]), [-5.0, -5.0, 8.0, 8.0], 8.0, 5);
