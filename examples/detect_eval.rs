@@ -18,6 +18,25 @@
 //! quality), the references found per size class, the outline RMSE (median over the
 //! correct footprints, and over all their vertices), the mean confidence of correct
 //! and wrong footprints, and the time (points per second, detection only, all cores).
+//! Measured (default parameters, 2 shared cores):
+//!
+//! | data | area completeness / correctness / quality | > 25 m2 found | outline RMSE median (all vertices) |
+//! | --- | --- | --- | --- |
+//! | Delft AHN3 vs BGT (160 footprints) | 95.8 / 90.1 / 86.7 % | 114 of 114 | 0.58 m (0.88 m) |
+//! | IGN LiDAR HD village vs BD TOPO (6) | 69.9 / 72.3 / 55.1 % | 3 of 4 | 1.68 m (1.65 m) |
+//! | synth 150 buildings, seed 1, 8 pts/m2 | 98.9 / 99.1 / 98.0 % | 150 of 150 | 0.084 m (0.76 m; 0.149 m with `DETECT_SPLIT=off`) |
+//!
+//! Detection alone runs at 2.9-3.2 M points/s on Delft (849 k points in 0.28 s) and
+//! 1.3-3 M points/s on the generator's towns, depending on what else the cores run.
+//!
+//! Delft's false positives are mostly annexes and yard buildings that AHN3 classes as
+//! building and the BGT test area does not hold, and roofs over the BGT's wall lines;
+//! missed are sheds under 25 m2 (35 of 46 found). The IGN reference is BD TOPO, offset
+//! by 1-2 m from the cloud, and its 168 m2 footprint without building returns is the
+//! one reference not found. On the generator the party-wall split parts buildings
+//! whose wings differ by more than 3 m in height (165 footprints for 150 buildings):
+//! the split line's vertices are far from any truth boundary, hence the pooled RMSE.
+//!
 //! `DETECT_LIST=1` lists the detected footprints with over 20 m2 outside the
 //! reference; `DETECT_DUMP=FILE.geojson` writes the scored detected footprints.
 //! `DETECT_SPACING`, `DETECT_OUTWARD` (spacings), `DETECT_CLOSING`, `DETECT_SIMPLIFY` (spacings), `DETECT_SPLIT` (metres or `off`),

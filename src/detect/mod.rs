@@ -169,6 +169,8 @@ pub fn detect_footprints(
     };
     let open = OpenPoints::new(points, classes, finite);
     let groups = regions::regions(points, &building, 2.0 * spacing, params.split_height_m);
+    // A region with fewer returns than half the minimum area holds cannot reach it
+    // (the closing adds at most a rim): skip it before rasterising.
     let footprints: Vec<Vec<DetectedFootprint>> = groups
         .par_iter()
         .filter(|g| (g.len() as f64) * spacing * spacing >= 0.5 * params.min_area_m2)

@@ -15,7 +15,7 @@ use geo::{
     Point, Polygon, Rect,
 };
 
-/// The upper ends of the size classes, m2 (the last is open).
+/// The upper ends of the size classes, m2: [0, 25), [25, 100) and [100, inf).
 pub const SIZE_CLASSES_M2: [f64; 2] = [25.0, 100.0];
 
 /// How far around a detected footprint reference boundaries are looked for, metres.
@@ -282,8 +282,8 @@ mod tests {
 
     #[test]
     fn hand_computed_scores() {
-        // References: A 10 x 10 (100 m2 -> class > 100? no: 100 is the 25-100 upper end
-        // exclusive, so class 2), B 4 x 5 (20 m2, class 0), C 6 x 10 (60 m2, class 1).
+        // References: A 10 x 10 (100 m2: class 2, the 25-100 class ends below 100),
+        // B 4 x 5 (20 m2, class 0), C 6 x 10 (60 m2, class 1).
         let reference = vec![
             MultiPolygon(vec![rect(0.0, 0.0, 10.0, 10.0)]),
             MultiPolygon(vec![rect(20.0, 0.0, 24.0, 5.0)]),
