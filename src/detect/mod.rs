@@ -12,8 +12,9 @@
 //!    estimated from the density of the building points unless given. Regions under
 //!    the minimum area (10 m2) are dropped, as Kokkas & Dowman drop small objects.
 //! 2. **Raw outline.** Per region, an occupancy raster at half the spacing is closed
-//!    with a disc of 2.5 spacings (the raster form of an alpha shape at that radius) and traced by marching squares ([`outline::raw_outline`]). Holes are
-//!    kept only where something other than a building was seen (ground or vegetation
+//!    with a disc of 2.5 spacings (the raster form of an alpha shape at that radius)
+//!    and traced by marching squares ([`outline::raw_outline`]). Holes are kept only
+//!    where something other than a building was seen (ground or vegetation
 //!    returns at a quarter of the building density or more): a courtyard, not a gap in
 //!    the returns over a glass roof or a dark roof patch.
 //! 3. **Regularisation**, after Kokkas & Dowman's least-squares refinement of each
