@@ -89,19 +89,57 @@ pub(crate) fn run(global: &Global, cmd: BenchCommand) -> anyhow::Result<ExitCode
 }
 
 fn run_queue(global: &Global, args: QueueBench) -> anyhow::Result<ExitCode> {
+    on_scratch_database(global, "tetto_bench", |target| async move {
+        bench(&target, &args).await
+    })
+}
+
+/// Runs `bench` on a scratch database `<prefix>_<pid>` created on the server given and
+/// dropped afterwards, whatever the bench returned.
+pub(super) fn on_scratch_database<F, Fut>(
+    global: &Global,
+    prefix: &str,
+    bench: F,
+) -> anyhow::Result<ExitCode>
+where
+    F: FnOnce(DbTarget) -> Fut,
+    Fut: std::future::Future<Output = anyhow::Result<()>>,
+{
     let admin = global.target()?;
     runtime()?.block_on(async move {
-        let name = format!("tetto_bench_{}", std::process::id());
+        let name = format!("{prefix}_{}", std::process::id());
         let admin_client = admin.connect().await?;
         scratch::database_create(&admin_client, &name)
             .await
             .with_context(|| format!("on {admin}"))?;
-        let target = admin.with_dbname(&name);
-        let result = bench(&target, &args).await;
+        let result = bench(admin.with_dbname(&name)).await;
         scratch::database_drop(&admin_client, &name).await.ok();
         result?;
         Ok(ExitCode::SUCCESS)
     })
+}
+
+/// Times `samples` one-job claims, each released again; ms, sorted.
+pub(super) async fn claim_latencies(
+    client: &tokio_postgres::Client,
+    samples: usize,
+) -> anyhow::Result<Vec<f64>> {
+    let owner = queue::worker_id();
+    let mut lat = Vec::with_capacity(samples);
+    for _ in 0..samples {
+        let t = Instant::now();
+        let c = queue::claim(client, &owner, 1, Duration::from_secs(30), None).await?;
+        lat.push(t.elapsed().as_secs_f64() * 1000.0);
+        let leases: Vec<_> = c.iter().map(|c| c.lease).collect();
+        queue::release(client, &leases).await?;
+    }
+    lat.sort_by(f64::total_cmp);
+    Ok(lat)
+}
+
+/// The `q` quantile (nearest rank, rounded down) of the non-empty sorted `v`.
+pub(super) fn quantile(sorted: &[f64], q: f64) -> f64 {
+    sorted[((sorted.len() - 1) as f64 * q) as usize]
 }
 
 async fn bench(target: &DbTarget, args: &QueueBench) -> anyhow::Result<()> {
@@ -185,17 +223,8 @@ async fn bench(target: &DbTarget, args: &QueueBench) -> anyhow::Result<()> {
             },
         )
         .await?;
-        let owner = queue::worker_id();
-        let mut lat = Vec::with_capacity(args.samples);
-        for _ in 0..args.samples {
-            let t = Instant::now();
-            let c = queue::claim(&client, &owner, 1, Duration::from_secs(30), None).await?;
-            lat.push(t.elapsed().as_secs_f64() * 1000.0);
-            let leases: Vec<_> = c.iter().map(|c| c.lease).collect();
-            queue::release(&client, &leases).await?;
-        }
-        lat.sort_by(f64::total_cmp);
-        let q = |p: f64| lat[((lat.len() - 1) as f64 * p) as usize];
+        let lat = claim_latencies(&client, args.samples).await?;
+        let q = |p: f64| quantile(&lat, p);
         let n_done = db_bench::jobs_done(&client).await?;
         println!(
             "{n_done:>10} {:>10.3} {:>10.3} {:>10.3}",

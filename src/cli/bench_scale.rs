@@ -15,14 +15,13 @@ use std::process::ExitCode;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use anyhow::Context;
 use clap::Args;
 
-use super::bench::NoopPrism;
-use super::{runtime, Global};
+use super::bench::{claim_latencies, on_scratch_database, quantile, NoopPrism};
+use super::Global;
 use crate::db::bench::{self as db_bench, QueueReset};
 use crate::db::queue::{self, Selection};
-use crate::db::{scratch, DbTarget};
+use crate::db::DbTarget;
 use crate::worker::{self, WorkConfig};
 
 #[derive(Debug, Args)]
@@ -76,18 +75,8 @@ impl ScaleBench {
 
 pub(crate) fn run(global: &Global, args: ScaleBench) -> anyhow::Result<ExitCode> {
     args.check()?;
-    let admin = global.target()?;
-    runtime()?.block_on(async move {
-        let name = format!("tetto_bench_scale_{}", std::process::id());
-        let admin_client = admin.connect().await?;
-        scratch::database_create(&admin_client, &name)
-            .await
-            .with_context(|| format!("on {admin}"))?;
-        let target = admin.with_dbname(&name);
-        let result = bench(&target, &args).await;
-        scratch::database_drop(&admin_client, &name).await.ok();
-        result?;
-        Ok(ExitCode::SUCCESS)
+    on_scratch_database(global, "tetto_bench_scale", |target| async move {
+        bench(&target, &args).await
     })
 }
 
@@ -215,32 +204,15 @@ async fn bench(target: &DbTarget, args: &ScaleBench) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Times `samples` one-job claims, each released again, ms.
-async fn claim_latencies(
-    client: &tokio_postgres::Client,
-    samples: usize,
-) -> anyhow::Result<Vec<f64>> {
-    let owner = queue::worker_id();
-    let mut lat = Vec::with_capacity(samples);
-    for _ in 0..samples {
-        let t = Instant::now();
-        let c = queue::claim(client, &owner, 1, Duration::from_secs(30), None).await?;
-        lat.push(t.elapsed().as_secs_f64() * 1000.0);
-        let leases: Vec<_> = c.iter().map(|c| c.lease).collect();
-        queue::release(client, &leases).await?;
-    }
-    lat.sort_by(f64::total_cmp);
-    Ok(lat)
-}
-
 /// Seconds `workers` no-op workers take to finish `jobs` jobs (they are stopped then).
+/// The results were cleared before, so the progress is the few stored buildings, not a
+/// count over every done job, which would load the server being measured.
 async fn throughput(
     target: &DbTarget,
     client: &tokio_postgres::Client,
     workers: usize,
     jobs: usize,
 ) -> anyhow::Result<f64> {
-    let done0 = db_bench::jobs_done(client).await?;
     let (stop, shutdown) = worker::shutdown::channel();
     let t = Instant::now();
     let mut handles = Vec::with_capacity(workers);
@@ -260,8 +232,8 @@ async fn throughput(
         )));
     }
     let secs = loop {
-        tokio::time::sleep(Duration::from_millis(20)).await;
-        if db_bench::jobs_done(client).await? - done0 >= jobs as i64 {
+        tokio::time::sleep(Duration::from_millis(50)).await;
+        if db_bench::buildings_stored(client).await? >= jobs as i64 {
             break t.elapsed().as_secs_f64();
         }
         // A worker that stops on its own failed; its error comes below.
@@ -278,10 +250,6 @@ async fn throughput(
         "a worker stopped before {jobs} jobs were done"
     );
     Ok(secs)
-}
-
-fn quantile(sorted: &[f64], q: f64) -> f64 {
-    sorted[((sorted.len() - 1) as f64 * q) as usize]
 }
 
 async fn print_sizes(client: &tokio_postgres::Client, when: &str) -> anyhow::Result<()> {

@@ -15,6 +15,7 @@ const BENCH_CHAOS_VERDICT: &str = include_str!("../../sql/bench_chaos_verdict.sq
 const BENCH_SESSIONS_TERMINATE: &str = include_str!("../../sql/bench_sessions_terminate.sql");
 const BENCH_DONE_RECON_SECONDS: &str = include_str!("../../sql/bench_done_recon_seconds.sql");
 const JOB_COUNT_DONE: &str = include_str!("../../sql/job_count_done.sql");
+const BENCH_BUILDING_COUNT: &str = include_str!("../../sql/bench_building_count.sql");
 const BENCH_TABLE_SIZES: &str = include_str!("../../sql/bench_table_sizes.sql");
 const BENCH_JOB_VACUUM_STATS: &str = include_str!("../../sql/bench_job_vacuum_stats.sql");
 
@@ -122,6 +123,15 @@ pub async fn sessions_terminate(client: &Client) -> Result<i64, DbError> {
         .await
         .map_err(DbError::query("terminating the other sessions"))?
         .get(0))
+}
+
+/// Buildings stored (since a [`queue_reset`] that cleared the results).
+pub async fn buildings_stored(client: &Client) -> Result<i64, DbError> {
+    let r = client
+        .query_one(BENCH_BUILDING_COUNT, &[])
+        .await
+        .map_err(DbError::query("counting stored buildings"))?;
+    Ok(r.get(0))
 }
 
 /// One table or index of the tetto schema and its size on disk.
