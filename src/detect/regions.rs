@@ -2,6 +2,8 @@
 
 use rustc_hash::FxHashMap;
 
+use crate::geom::union_find::UnionFind;
+
 /// A cell of a square grid, as (column, row) from the origin.
 pub(crate) type Cell = (i64, i64);
 
@@ -32,26 +34,6 @@ pub(crate) fn estimate_spacing(xy: impl Iterator<Item = (f64, f64)>) -> Option<f
     (cells > 0).then(|| (cells as f64 / points as f64).sqrt())
 }
 
-/// Union-find over cell numbers, with path halving.
-struct UnionFind(Vec<usize>);
-
-impl UnionFind {
-    fn find(&mut self, mut a: usize) -> usize {
-        while self.0[a] != a {
-            self.0[a] = self.0[self.0[a]];
-            a = self.0[a];
-        }
-        a
-    }
-
-    fn union(&mut self, a: usize, b: usize) {
-        let (a, b) = (self.find(a), self.find(b));
-        if a != b {
-            self.0[a.max(b)] = a.min(b);
-        }
-    }
-}
-
 /// The points of `idx` (indices into `points`) grouped into connected regions: points
 /// share a region when their cells of `cell_m` metres touch by an edge (4-connected),
 /// so a gap of more than two cells separates buildings. With `split_height_m`, two
@@ -80,7 +62,7 @@ pub(crate) fn regions(
         top[k] = top[k].max(z);
         cell_of_point.push(k);
     }
-    let mut uf = UnionFind((0..cells.len()).collect());
+    let mut uf = UnionFind::new(cells.len());
     for (k, &(i, j)) in cells.iter().enumerate() {
         for n in [(i + 1, j), (i, j + 1)] {
             if let Some(&m) = number.get(&n) {

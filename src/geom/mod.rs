@@ -10,6 +10,7 @@ pub mod predicates;
 pub mod prism;
 pub mod raster;
 pub mod triangulate;
+pub mod union_find;
 pub mod validate;
 pub mod wkb;
 

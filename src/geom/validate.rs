@@ -835,21 +835,13 @@ fn check_edges(snapped: &Snapped, errors: &mut Vec<ValidationError>) {
 /// 305: faces that no chain of shared edges connects to face 0.
 fn check_components(snapped: &Snapped, errors: &mut Vec<ValidationError>) {
     let nf = snapped.rings.len();
-    let mut parent: Vec<usize> = (0..nf).collect();
-    fn root(p: &mut [usize], mut i: usize) -> usize {
-        while p[i] != i {
-            p[i] = p[p[i]];
-            i = p[i];
-        }
-        i
-    }
+    let mut sets = super::union_find::UnionFind::new(nf);
     for uses in edge_uses(snapped).values() {
         for w in uses.windows(2) {
-            let (a, b) = (root(&mut parent, w[0].0), root(&mut parent, w[1].0));
-            parent[a.max(b)] = a.min(b);
+            sets.union(w[0].0, w[1].0);
         }
     }
-    let groups = (0..nf).filter(|&i| root(&mut parent, i) == i).count();
+    let groups = (0..nf).filter(|&i| sets.find(i) == i).count();
     if groups > 1 {
         errors.push(ValidationError {
             code: 305,
