@@ -51,7 +51,7 @@ pub(crate) struct ObjArgs {
 #[derive(Debug, Args)]
 pub(crate) struct FilterArgs {
     /// Only buildings meeting this box: xmin,ymin,xmax,ymax.
-    #[arg(long, value_name = "XMIN,YMIN,XMAX,YMAX", value_parser = parse_bbox, allow_hyphen_values = true)]
+    #[arg(long, value_name = "XMIN,YMIN,XMAX,YMAX", value_parser = super::parse_bbox, allow_hyphen_values = true)]
     bbox: Option<[f64; 4]>,
     /// EPSG code of --bbox (default: the database's).
     #[arg(long, requires = "bbox")]
@@ -60,22 +60,6 @@ pub(crate) struct FilterArgs {
     /// (alias b) and tetto.footprint (alias f), e.g. "b.lod = '2.2'". Runs read-only.
     #[arg(long = "where", value_name = "SQL")]
     where_sql: Option<String>,
-}
-
-fn parse_bbox(s: &str) -> Result<[f64; 4], String> {
-    let v: Vec<f64> = s
-        .split(',')
-        .map(|p| {
-            p.trim()
-                .parse::<f64>()
-                .map_err(|_| format!("'{p}' is not a number"))
-        })
-        .collect::<Result<_, _>>()?;
-    match v.as_slice() {
-        [a, b, c, d] if a < c && b < d && v.iter().all(|x| x.is_finite()) => Ok([*a, *b, *c, *d]),
-        [_, _, _, _] => Err("expected xmin < xmax and ymin < ymax".into()),
-        _ => Err(format!("expected 4 numbers, got {}", v.len())),
-    }
 }
 
 pub(crate) fn run(global: &Global, cmd: ExportCommand) -> anyhow::Result<ExitCode> {

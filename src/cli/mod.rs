@@ -7,6 +7,8 @@ mod bench_city;
 mod bench_scale;
 mod db;
 mod demo;
+mod detect;
+mod eval;
 mod export;
 mod import;
 mod qgis;
@@ -74,6 +76,12 @@ enum Command {
     Status(status::StatusArgs),
     /// Queue footprints again (by id, area, failed or all), optionally with new parameters.
     Reprocess(reprocess::ReprocessArgs),
+    /// Find buildings in LiDAR points and add them as footprints (or report changes).
+    #[command(subcommand)]
+    Detect(detect::DetectCommand),
+    /// Score results against a reference.
+    #[command(subcommand)]
+    Eval(eval::EvalCommand),
     /// Measure throughput (not a test).
     #[command(subcommand)]
     Bench(bench::BenchCommand),
@@ -99,6 +107,8 @@ pub fn run() -> anyhow::Result<ExitCode> {
         Command::Work(args) => work::run(&global, args),
         Command::Status(args) => status::run(&global, args),
         Command::Reprocess(args) => reprocess::run(&global, args),
+        Command::Detect(cmd) => detect::run(&global, cmd),
+        Command::Eval(cmd) => eval::run(&global, cmd),
         Command::Bench(cmd) => bench::run(&global, cmd),
         Command::QgisProject(args) => qgis::run(&global, args),
     }
@@ -118,6 +128,24 @@ impl Global {
     /// Whether the user named a database (`--db` or `DATABASE_URL`).
     pub(crate) fn db_given(&self) -> bool {
         self.db.is_some() || std::env::var_os("DATABASE_URL").is_some()
+    }
+}
+
+/// A `--bbox` value: four numbers `xmin,ymin,xmax,ymax`, min below max (a clap value
+/// parser).
+pub(crate) fn parse_bbox(s: &str) -> Result<[f64; 4], String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|p| {
+            p.trim()
+                .parse::<f64>()
+                .map_err(|_| format!("'{p}' is not a number"))
+        })
+        .collect::<Result<_, _>>()?;
+    match v.as_slice() {
+        [a, b, c, d] if a < c && b < d && v.iter().all(|x| x.is_finite()) => Ok([*a, *b, *c, *d]),
+        [_, _, _, _] => Err("expected xmin < xmax and ymin < ymax".into()),
+        _ => Err(format!("expected 4 numbers, got {}", v.len())),
     }
 }
 
@@ -147,4 +175,18 @@ fn init_tracing(format: LogFormat, verbose: u8) {
         LogFormat::Human => builder.with_target(false).try_init(),
         LogFormat::Json => builder.json().try_init(),
     };
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_bbox_is_four_ordered_finite_numbers() {
+        assert_eq!(parse_bbox("-1,2.5,3,4"), Ok([-1.0, 2.5, 3.0, 4.0]));
+        assert!(parse_bbox("1,2,3").is_err());
+        assert!(parse_bbox("3,2,1,4").is_err());
+        assert!(parse_bbox("a,2,3,4").is_err());
+        assert!(parse_bbox("0,0,inf,1").is_err());
+    }
 }

@@ -17,8 +17,8 @@ pub(crate) struct ReprocessArgs {
     #[arg(long, value_delimiter = ',', value_name = "ID,...")]
     ids: Vec<i64>,
     /// Every footprint intersecting this box, in the database's SRID.
-    #[arg(long, value_name = "MINX,MINY,MAXX,MAXY", allow_hyphen_values = true)]
-    bbox: Option<String>,
+    #[arg(long, value_name = "MINX,MINY,MAXX,MAXY", value_parser = super::parse_bbox, allow_hyphen_values = true)]
+    bbox: Option<[f64; 4]>,
     /// Every failed footprint.
     #[arg(long)]
     failed: bool,
@@ -38,8 +38,8 @@ pub(crate) struct ReprocessArgs {
 pub(crate) fn run(global: &Global, args: ReprocessArgs) -> anyhow::Result<ExitCode> {
     let what = if !args.ids.is_empty() {
         Selection::Ids(args.ids.clone())
-    } else if let Some(bbox) = &args.bbox {
-        Selection::Bbox(parse_bbox(bbox)?)
+    } else if let Some(bbox) = args.bbox {
+        Selection::Bbox(bbox)
     } else if args.failed {
         Selection::Failed
     } else if args.all {
@@ -71,30 +71,4 @@ pub(crate) fn run(global: &Global, args: ReprocessArgs) -> anyhow::Result<ExitCo
         println!("{n}");
         Ok(ExitCode::SUCCESS)
     })
-}
-
-fn parse_bbox(s: &str) -> anyhow::Result<[f64; 4]> {
-    let v: Vec<f64> = s
-        .split(',')
-        .map(|x| x.trim().parse::<f64>())
-        .collect::<Result<_, _>>()
-        .with_context(|| format!("--bbox '{s}' is not four numbers"))?;
-    let [a, b, c, d] = v[..] else {
-        anyhow::bail!("--bbox '{s}' wants four numbers: minx,miny,maxx,maxy");
-    };
-    anyhow::ensure!(a < c && b < d, "--bbox '{s}': min must be below max");
-    Ok([a, b, c, d])
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn a_bbox_is_four_ordered_numbers() {
-        assert_eq!(parse_bbox("-1,2.5,3,4").unwrap(), [-1.0, 2.5, 3.0, 4.0]);
-        assert!(parse_bbox("1,2,3").is_err());
-        assert!(parse_bbox("3,2,1,4").is_err());
-        assert!(parse_bbox("a,2,3,4").is_err());
-    }
 }

@@ -45,6 +45,10 @@ const MIGRATIONS: &[(&str, &str)] = &[
         "V8__point_file_resume",
         include_str!("../../migrations/V8__point_file_resume.sql"),
     ),
+    (
+        "V9__footprint_detection",
+        include_str!("../../migrations/V9__footprint_detection.sql"),
+    ),
 ];
 
 /// `pg_advisory_lock` key for migrations (any constant shared by all tetto processes).

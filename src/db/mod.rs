@@ -6,6 +6,7 @@
 pub mod bench;
 pub mod cluster;
 pub mod connect;
+pub mod detect;
 pub mod export;
 pub mod grants;
 pub mod import;

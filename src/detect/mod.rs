@@ -36,6 +36,7 @@
 //! a detection (seed 001's detection %, branching factor and quality %, per size
 //! class, and seed 004's outline RMSE) are in [`score`].
 
+pub mod change;
 mod outline;
 mod regions;
 pub mod score;

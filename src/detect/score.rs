@@ -11,8 +11,8 @@
 //! far the corners the detection claims are from walls that exist.
 
 use geo::{
-    unary_union, Area, BooleanOps, BoundingRect, Distance, Euclidean, Intersects, MultiPolygon,
-    Point, Polygon, Rect,
+    unary_union, Area, BooleanOps, BoundingRect, Centroid, Contains, ConvexHull, Distance,
+    Euclidean, Intersects, MultiPolygon, Point, Polygon, Rect,
 };
 
 /// The upper ends of the size classes, m2: [0, 25), [25, 100) and [100, inf).
@@ -132,6 +132,31 @@ fn union_near<'a>(
         .map(|(p, _)| p)
         .collect();
     unary_union(hits)
+}
+
+/// Where a detection can be scored against a reference: inside the clouds' boxes
+/// shrunk by `margin_m` (a building cut by a cloud's edge is half-seen) and inside the
+/// reference's convex hull (a test area's register lists every building inside it and
+/// none beyond). Count only the footprints, detected and reference, whose centroid
+/// lies in it ([`centroid_within`]), so that buildings beyond either count neither way.
+pub fn comparable_area(
+    clouds: &[Rect<f64>],
+    reference: &[MultiPolygon<f64>],
+    margin_m: f64,
+) -> MultiPolygon<f64> {
+    let boxes: Vec<Polygon<f64>> = clouds
+        .iter()
+        .filter(|r| r.width() > 2.0 * margin_m && r.height() > 2.0 * margin_m)
+        .map(|r| grown(*r, -margin_m).to_polygon())
+        .collect();
+    let seen = unary_union(boxes.iter());
+    let hull = MultiPolygon(reference.iter().flat_map(|m| m.0.clone()).collect()).convex_hull();
+    seen.intersection(&MultiPolygon(vec![hull]))
+}
+
+/// Whether the centroid of `geom` lies in `area`.
+pub fn centroid_within(geom: &MultiPolygon<f64>, area: &MultiPolygon<f64>) -> bool {
+    geom.centroid().is_some_and(|c| area.contains(&c))
 }
 
 /// Scores `detected` against `reference` (same CRS, metres). Both may overlap among

@@ -12,6 +12,7 @@
 //! in bulk, as directory trees or a tile index ([`PointConfig`]): then only the tiles
 //! that touch a footprint are read, and those already imported are skipped.
 
+mod detect;
 mod dtm;
 mod footprints;
 mod points;
@@ -19,6 +20,7 @@ mod tiles;
 
 use std::path::PathBuf;
 
+pub use detect::{detect, ChangeLine, DetectConfig, DetectProgress, DetectReport};
 pub use dtm::{dtm, DtmStored, GroundRaster};
 pub use footprints::{footprints, FootprintReport};
 pub use points::{points, PointFileReport, PointImport, PointProgress};
@@ -210,6 +212,12 @@ pub enum ImportError {
     },
     #[error("{files}: the points are classified into buildings (class 6) but none is ground (class 2), as in a cloud of the buildings alone; a DTM from them would be the roofs. Import no DTM: each base then goes to the lowest point of its building")]
     BuildingsWithoutGround { files: String },
+    #[error(transparent)]
+    Detect(#[from] crate::detect::DetectError),
+    #[error("{files}: no point lies in --bbox {bbox:?}; the clouds cover elsewhere")]
+    BoxOutsideClouds { files: String, bbox: [f64; 4] },
+    #[error("{files}: none of the {points} points is a building return (class 6); nothing detected, nothing written")]
+    NoBuildingPoints { files: String, points: u64 },
     #[error("{dir}: no .las or .laz file in this directory or below")]
     NoPointFiles { dir: String },
     #[error("{dir}: cannot list the directory")]

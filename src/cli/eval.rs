@@ -1,0 +1,261 @@
+//! `tetto eval footprints`: the outlines the last detections traced
+//! (`tetto.footprint_detected`) scored against a reference file, with seed 001's
+//! by-area and by-building figures and seed 004's outline RMSE
+//! ([`crate::detect::score`]), and a CSV of every building.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::{bail, Context};
+use clap::{Args, Subcommand};
+use geo::{BoundingRect, MultiPolygon, Polygon, Rect};
+
+use super::{runtime, Global};
+use crate::detect::score::{self, Evaluation, SIZE_CLASSES_M2};
+use crate::geom::wkb;
+use crate::io::footprints::{self, ReadOptions};
+
+#[derive(Debug, Subcommand)]
+pub(crate) enum EvalCommand {
+    /// Score the detected footprints (`tetto detect footprints`) against reference
+    /// footprints.
+    ///
+    /// Scored where both are: inside the scanned clouds (less 2 m) and the reference's
+    /// convex hull, by footprint centroid. Prints completeness, correctness, branching
+    /// factor and quality by area, the references found per size class (under 25,
+    /// 25-100 and over 100 m2), and the outline RMSE (each detected vertex to the
+    /// nearest reference boundary).
+    Footprints(FootprintArgs),
+}
+
+#[derive(Debug, Args)]
+pub(crate) struct FootprintArgs {
+    /// Reference footprints: GeoJSON or GeoPackage, in the database's CRS.
+    #[arg(long, value_name = "FILE")]
+    reference: PathBuf,
+    /// Property or column holding the reference's identifier (default: the feature id,
+    /// else the feature's position).
+    #[arg(long, value_name = "NAME")]
+    ref_field: Option<String>,
+    /// GeoPackage layer (default: the first features table).
+    #[arg(long)]
+    layer: Option<String>,
+    /// EPSG code of a reference file that does not say.
+    #[arg(long)]
+    srid: Option<i32>,
+    /// Only this box (database CRS).
+    #[arg(long, value_name = "XMIN,YMIN,XMAX,YMAX", value_parser = super::parse_bbox, allow_hyphen_values = true)]
+    bbox: Option<[f64; 4]>,
+    /// Write one line per building to this CSV file: kind (reference, detected), id,
+    /// area_m2, size_class, share (of a reference: detected; of a detection: inside
+    /// the reference), matched (found, correct), outline_rmse_m.
+    #[arg(long, value_name = "FILE")]
+    csv: Option<PathBuf>,
+}
+
+/// Cloud edges this close are not scored, metres.
+const EDGE_M: f64 = 2.0;
+
+pub(crate) fn run(global: &Global, cmd: EvalCommand) -> anyhow::Result<ExitCode> {
+    let EvalCommand::Footprints(args) = cmd;
+    let file = footprints::read(
+        &args.reference,
+        &ReadOptions {
+            ref_field: args.ref_field.clone(),
+            layer: args.layer.clone(),
+            index_as_ref: args.ref_field.is_none(),
+        },
+    )
+    .with_context(|| format!("reading {}", args.reference.display()))?;
+    let target = global.target()?;
+    let (outlines, extents) = runtime()?.block_on(async {
+        let client = target.connect().await?;
+        let srid = crate::db::import::database_srid(&client).await?;
+        let file_srid = args.srid.or(file.epsg.map(|e| e as i32));
+        match file_srid {
+            Some(s) if s == srid => {}
+            Some(s) => bail!(
+                "{}: the reference is in EPSG:{s}, the database in EPSG:{srid}; reproject it first (ogr2ogr -t_srs EPSG:{srid})",
+                args.reference.display()
+            ),
+            None => bail!(
+                "{}: the file does not say its CRS; pass --srid N",
+                args.reference.display()
+            ),
+        }
+        let outlines = crate::db::detect::outlines(&client, args.bbox).await?;
+        let extents = crate::db::detect::extents(&client).await?;
+        anyhow::Ok((outlines, extents))
+    })?;
+    if outlines.is_empty() {
+        bail!(
+            "no detected footprints in the database{}: run `tetto detect footprints` first",
+            if args.bbox.is_some() {
+                " within --bbox"
+            } else {
+                ""
+            }
+        );
+    }
+    let decode = |w: &[u8]| -> anyhow::Result<MultiPolygon<f64>> {
+        Ok(wkb::read_multipolygon(w)
+            .context("decoding a stored outline")?
+            .0)
+    };
+    let mut clouds: Vec<Rect<f64>> = Vec::with_capacity(extents.len());
+    for e in &extents {
+        if let Some(r) = decode(e)?.bounding_rect() {
+            clouds.push(r);
+        }
+    }
+    if let Some(b) = args.bbox {
+        clouds = clouds
+            .iter()
+            .filter_map(|r| {
+                let (x0, y0) = (r.min().x.max(b[0]), r.min().y.max(b[1]));
+                let (x1, y1) = (r.max().x.min(b[2]), r.max().y.min(b[3]));
+                (x0 < x1 && y0 < y1).then(|| Rect::new((x0, y0), (x1, y1)))
+            })
+            .collect();
+    }
+    let all_refs: Vec<MultiPolygon<f64>> = file.features.iter().map(|f| f.geom.clone()).collect();
+    let area = score::comparable_area(&clouds, &all_refs, EDGE_M);
+    let mut detected: Vec<(i64, Polygon<f64>)> = Vec::new();
+    for o in &outlines {
+        let g = decode(&o.wkb)?;
+        if score::centroid_within(&g, &area) {
+            detected.extend(g.0.into_iter().map(|p| (o.id, p)));
+        }
+    }
+    let reference: Vec<(&str, &MultiPolygon<f64>)> = file
+        .features
+        .iter()
+        .filter(|f| score::centroid_within(&f.geom, &area))
+        .map(|f| (f.reference.as_str(), &f.geom))
+        .collect();
+    if reference.is_empty() {
+        bail!(
+            "{}: no reference footprint lies where detection scanned; is it the same area?",
+            args.reference.display()
+        );
+    }
+    let polys: Vec<Polygon<f64>> = detected.iter().map(|(_, p)| p.clone()).collect();
+    let refs: Vec<MultiPolygon<f64>> = reference.iter().map(|(_, g)| (*g).clone()).collect();
+    let e = score::evaluate(&polys, &refs);
+    println!(
+        "scored: {} detected and {} reference footprints where both are ({:.0} m2)",
+        polys.len(),
+        refs.len(),
+        geo::Area::unsigned_area(&area)
+    );
+    print_evaluation(&e);
+    if let Some(path) = &args.csv {
+        write_csv(path, &e, &detected, &reference)
+            .with_context(|| format!("writing {}", path.display()))?;
+        println!("per building: {}", path.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn print_evaluation(e: &Evaluation) {
+    let a = &e.area;
+    println!(
+        "by area: completeness {:.1} %, correctness {:.1} %, branching factor {:.3}, quality {:.1} % (TP {:.0} m2, FP {:.0} m2, FN {:.0} m2)",
+        100.0 * a.completeness,
+        100.0 * a.correctness,
+        a.branching_factor,
+        100.0 * a.quality,
+        a.tp_m2,
+        a.fp_m2,
+        a.fn_m2
+    );
+    println!("by building (found: more than half of it detected):");
+    for (label, c) in size_labels().iter().zip(&e.size_classes) {
+        println!(
+            "  {label:<10} {:>5} of {:>5} found ({:.1} %)",
+            c.found,
+            c.total,
+            100.0 * c.found as f64 / c.total.max(1) as f64
+        );
+    }
+    let (f, c) = (e.found(), e.correct());
+    println!(
+        "  all        {:>5} of {:>5} found; {} of {} detected correct",
+        f.found, f.total, c.found, c.total
+    );
+    let m = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.2} m"));
+    println!(
+        "outline RMSE: median {} over the correct footprints, {} over all their vertices",
+        m(e.outline_rmse_median_m),
+        m(e.outline_rmse_m)
+    );
+}
+
+fn size_labels() -> [String; 3] {
+    let [a, b] = SIZE_CLASSES_M2;
+    [
+        format!("< {a:.0} m2"),
+        format!("{a:.0}-{b:.0} m2"),
+        format!("> {b:.0} m2"),
+    ]
+}
+
+/// One line per reference and per detected footprint.
+fn write_csv(
+    path: &Path,
+    e: &Evaluation,
+    detected: &[(i64, Polygon<f64>)],
+    reference: &[(&str, &MultiPolygon<f64>)],
+) -> anyhow::Result<()> {
+    let labels = size_labels();
+    let mut out = std::io::BufWriter::new(std::fs::File::create(path)?);
+    writeln!(
+        out,
+        "kind,id,area_m2,size_class,share,matched,outline_rmse_m"
+    )?;
+    for ((name, _), r) in reference.iter().zip(&e.references) {
+        writeln!(
+            out,
+            "reference,{},{:.1},{},{:.3},{},",
+            csv_field(name),
+            r.area_m2,
+            labels[r.size_class],
+            r.covered,
+            r.found
+        )?;
+    }
+    for ((id, _), d) in detected.iter().zip(&e.detected) {
+        writeln!(
+            out,
+            "detected,{id},{:.1},,{:.3},{},{}",
+            d.area_m2,
+            d.inside,
+            d.correct,
+            d.rmse_m.map_or(String::new(), |v| format!("{v:.3}"))
+        )?;
+    }
+    out.flush()?;
+    Ok(())
+}
+
+/// A CSV field, quoted when it holds a comma, a quote or a line break (RFC 4180).
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::csv_field;
+
+    #[test]
+    fn csv_fields_are_quoted_when_needed() {
+        assert_eq!(csv_field("NL.IMBAG.Pand.1"), "NL.IMBAG.Pand.1");
+        assert_eq!(csv_field("a,b"), "\"a,b\"");
+        assert_eq!(csv_field("say \"x\""), "\"say \"\"x\"\"\"");
+    }
+}
