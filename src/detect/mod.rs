@@ -34,17 +34,20 @@
 //!
 //! Each footprint carries a [`DetectedFootprint::confidence`] in [0, 1]; the scores of
 //! a detection (seed 001's detection %, branching factor and quality %, per size
-//! class, and seed 004's outline RMSE) are in [`score`].
+//! class, and seed 004's outline RMSE) are in [`score`]. A cloud without building
+//! returns is classified first by [`classify_buildings`].
 
 mod outline;
 mod regions;
 pub mod score;
+mod unclassified;
 
 use geo::{Area, BoundingRect, Contains, Coord, Distance, Euclidean, LineString, Point, Polygon};
 use rayon::prelude::*;
 use rustc_hash::FxHashMap;
 
 use regions::{cell_of, Cell};
+pub use unclassified::{classify_buildings, ClassifyError, ClassifyReport, UnclassifiedParams};
 
 /// ASPRS class of building returns.
 pub const BUILDING_CLASS: u8 = 6;
