@@ -37,6 +37,24 @@
 //! whose wings differ by more than 3 m in height (165 footprints for 150 buildings):
 //! the split line's vertices are far from any truth boundary, hence the pooled RMSE.
 //!
+//! `DETECT_UNCLASSIFIED=1` forgets the classes (return numbers stay), classifies the
+//! cloud with `tetto::detect::classify_buildings` and prints its time, its counts and
+//! its agreement with the given class 6 before detecting; `DETECT_U_RADIUS`,
+//! `DETECT_U_ROUGHNESS`, `DETECT_U_PLANARITY`, `DETECT_U_MULTI`, `DETECT_U_HEIGHT`,
+//! `DETECT_U_WINDOW` and `DETECT_U_CORE` override its `UnclassifiedParams`. Measured
+//! (defaults; completeness / correctness / quality by area, classified in brackets):
+//!
+//! | data | unclassified | > 25 m2 found | classifier |
+//! | --- | --- | --- | --- |
+//! | Delft AHN3 vs BGT | 90.7 / 91.4 / 83.6 % (95.8 / 90.1 / 86.7 %) | 113 of 114 | 0.53 M points/s |
+//! | IGN LiDAR HD village vs BD TOPO | 95.5 / 72.3 / 69.9 % (69.9 / 72.3 / 55.1 %) | 4 of 4 | 0.8 M points/s |
+//! | synth 150 buildings, seed 1, 8 pts/m2 | 96.2 / 99.1 / 95.3 % (98.9 / 99.1 / 98.0 %) | 150 of 150 | 0.61 M points/s |
+//!
+//! Delft loses the sheds and annexes lower than the 2.5 m height threshold (26 of 46
+//! under 25 m2 found, 35 with the given classes); a threshold of 1.5 m finds them but
+//! takes hedges and low crowns too (quality 83.5 %). In the IGN village the one
+//! footprint without given building returns is found.
+//!
 //! `DETECT_LIST=1` lists the detected footprints with over 20 m2 outside the
 //! reference; `DETECT_DUMP=FILE.geojson` writes the scored detected footprints.
 //! `DETECT_SPACING`, `DETECT_OUTWARD` (spacings), `DETECT_CLOSING`, `DETECT_SIMPLIFY` (spacings), `DETECT_SPLIT` (metres or `off`),
@@ -48,7 +66,10 @@ use std::time::Instant;
 use anyhow::{bail, Context, Result};
 use geo::{Area, BooleanOps, Centroid, Contains, ConvexHull, MultiPolygon, Polygon, Rect};
 use tetto::detect::score::{evaluate, Evaluation};
-use tetto::detect::{detect_footprints, DetectParams, DetectedFootprint};
+use tetto::detect::{
+    classify_buildings, detect_footprints, DetectParams, DetectedFootprint, UnclassifiedParams,
+};
+use tetto::geom::LidarPoint;
 use tetto::io::footprints::{self, ReadOptions};
 use tetto::synth::{generate_town, Stock, TownParams};
 
@@ -97,15 +118,14 @@ fn params() -> Result<DetectParams> {
 
 /// The points of all clouds.
 struct Cloud {
-    pts: Vec<[f64; 3]>,
-    cls: Vec<u8>,
+    pts: Vec<LidarPoint>,
     /// The box around them.
     extent: Rect<f64>,
 }
 
-/// Reads the points and classes of all clouds.
+/// Reads the points (with classes and return numbers) of all clouds.
 fn read_clouds(paths: &[&Path]) -> Result<Cloud> {
-    let (mut pts, mut cls) = (Vec::new(), Vec::new());
+    let mut pts = Vec::new();
     let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
     for path in paths {
         let mut src = tetto::io::las::open(path)?;
@@ -115,10 +135,7 @@ fn read_clouds(paths: &[&Path]) -> Result<Cloud> {
         x1 = x1.max(b.max[0]);
         y1 = y1.max(b.max[1]);
         src.read_chunks(1 << 20, |chunk| -> Result<()> {
-            for p in chunk {
-                pts.push([p.x, p.y, p.z]);
-                cls.push(p.class);
-            }
+            pts.extend_from_slice(chunk);
             Ok(())
         })?;
     }
@@ -127,7 +144,6 @@ fn read_clouds(paths: &[&Path]) -> Result<Cloud> {
     }
     Ok(Cloud {
         pts,
-        cls,
         extent: Rect::new((x0, y0), (x1, y1)),
     })
 }
@@ -198,15 +214,82 @@ fn print_eval(e: &Evaluation, conf: &[f64]) {
     );
 }
 
+/// With `DETECT_UNCLASSIFIED=1`, forgets every class (return numbers stay) and
+/// classifies the cloud with `classify_buildings`, printing its time and counts.
+fn maybe_reclassify(points: &mut [LidarPoint]) -> Result<()> {
+    if std::env::var("DETECT_UNCLASSIFIED").as_deref() != Ok("1") {
+        return Ok(());
+    }
+    let mut cfg = UnclassifiedParams::default();
+    if let Some(v) = env_f64("DETECT_U_RADIUS")? {
+        cfg.radius_m = v;
+    }
+    if let Some(v) = env_f64("DETECT_U_ROUGHNESS")? {
+        cfg.max_roughness_m = v;
+    }
+    if let Some(v) = env_f64("DETECT_U_PLANARITY")? {
+        cfg.min_planarity = v;
+    }
+    if let Some(v) = env_f64("DETECT_U_MULTI")? {
+        cfg.max_multi_return_share = v;
+    }
+    if let Some(v) = env_f64("DETECT_U_HEIGHT")? {
+        cfg.min_height_m = v;
+    }
+    if let Some(v) = env_f64("DETECT_U_WINDOW")? {
+        cfg.ground.max_window_m = v;
+    }
+    if let Some(v) = env_f64("DETECT_U_CORE")? {
+        cfg.min_core_share = v;
+    }
+    let given: Vec<u8> = points.iter().map(|p| p.class).collect();
+    for p in points.iter_mut() {
+        p.class = 1;
+    }
+    let t = Instant::now();
+    let r = classify_buildings(points, &cfg)?;
+    let secs = t.elapsed().as_secs_f64();
+    // Agreement with the cloud's own building class, where it has one.
+    let (mut both, mut given_only, mut ours_only) = (0usize, 0usize, 0usize);
+    for (p, &g) in points.iter().zip(&given) {
+        match (g == 6, p.class == 6) {
+            (true, true) => both += 1,
+            (true, false) => given_only += 1,
+            (false, true) => ours_only += 1,
+            _ => {}
+        }
+    }
+    println!(
+        "against the given class 6: {both} both, {given_only} given only, {ours_only} ours only"
+    );
+    println!(
+        "classified {} points in {:.2} s ({:.2} M points/s): {} ground, {} candidates ({} planar), {} building, {} vegetation; {} regions kept, {} dropped",
+        points.len(),
+        secs,
+        points.len() as f64 / secs / 1e6,
+        r.ground,
+        r.candidates,
+        r.planar,
+        r.building,
+        r.vegetation,
+        r.regions_kept,
+        r.regions_dropped
+    );
+    Ok(())
+}
+
 /// Detects and scores; with `clip`, only the footprints (detected and reference)
 /// whose centroid lies inside it count.
 fn run(
-    pts: &[[f64; 3]],
-    cls: &[u8],
+    mut points: Vec<LidarPoint>,
     reference: Vec<MultiPolygon<f64>>,
     clip: Option<MultiPolygon<f64>>,
 ) -> Result<()> {
     let p = params()?;
+    maybe_reclassify(&mut points)?;
+    let pts: Vec<[f64; 3]> = points.iter().map(|p| [p.x, p.y, p.z]).collect();
+    let cls: Vec<u8> = points.iter().map(|p| p.class).collect();
+    let (pts, cls) = (&pts[..], &cls[..]);
     let t = Instant::now();
     let d = detect_footprints(pts, cls, &p)?;
     let secs = t.elapsed().as_secs_f64();
@@ -320,10 +403,8 @@ fn main() -> Result<()> {
             town.params.seed,
             town.params.density_pts_m2
         );
-        let pts: Vec<[f64; 3]> = town.points.iter().map(|p| [p.x, p.y, p.z]).collect();
-        let cls: Vec<u8> = town.points.iter().map(|p| p.class).collect();
         let reference = town.buildings.iter().map(|b| b.built_footprint()).collect();
-        return run(&pts, &cls, reference, None);
+        return run(town.points, reference, None);
     }
     let (clouds, refs): (Vec<&Path>, Vec<&Path>) = args.iter().map(Path::new).partition(|p| {
         p.extension()
@@ -336,7 +417,7 @@ fn main() -> Result<()> {
     if clouds.is_empty() {
         bail!("no LAS/LAZ file given");
     }
-    let Cloud { pts, cls, extent } = read_clouds(&clouds)?;
+    let Cloud { pts, extent } = read_clouds(&clouds)?;
     let file = footprints::read(
         reference_path,
         &ReadOptions {
@@ -358,5 +439,5 @@ fn main() -> Result<()> {
         "scored where the cloud and the reference's hull are: {:.0} m2",
         clip.unsigned_area()
     );
-    run(&pts, &cls, reference, Some(clip))
+    run(pts, reference, Some(clip))
 }

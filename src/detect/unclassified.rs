@@ -25,10 +25,11 @@
 //!    rough at the scale of the neighbourhood (two planes meet there), so a candidate
 //!    cell with roof cells within two cells on both sides, along a row, a column or a
 //!    diagonal, is roof too. Roof cells then join into 8-connected regions; a region
-//!    smaller than [`UnclassifiedParams::min_area_m2`], or more ragged than a building
-//!    (its boundary much longer than a square's of the same area, see
-//!    [`UnclassifiedParams::max_raggedness`]), is a patch of crown or clutter and is
-//!    dropped.
+//!    smaller than [`UnclassifiedParams::min_area_m2`], or without a core (fewer than
+//!    [`UnclassifiedParams::min_core_share`] of its cells have all eight neighbours in
+//!    it), is a patch of crown or clutter, speckles and strands, and is dropped. (A
+//!    bound on the boundary length against the area was tried first: Delft's terraces
+//!    join into long regions with courtyards, and it dropped whole streets.)
 //!
 //! Every candidate in a kept region's cells becomes a building return (class 6);
 //! candidates that failed the point test become high vegetation (class 5); the others
@@ -77,9 +78,9 @@ pub struct UnclassifiedParams {
     pub cell_m: f64,
     /// Regions smaller than this are dropped, m2.
     pub min_area_m2: f64,
-    /// Largest ratio of a region's boundary (cell edges) to the boundary of a square of
-    /// its area: crowns' leftovers are speckled, buildings are compact.
-    pub max_raggedness: f64,
+    /// Smallest share of a region's cells whose eight neighbours are all in the region:
+    /// a crown's leftovers are speckles and strands, a building has a core.
+    pub min_core_share: f64,
 }
 
 impl Default for UnclassifiedParams {
@@ -93,12 +94,12 @@ impl Default for UnclassifiedParams {
             min_height_m: 2.5,
             radius_m: 1.25,
             min_neighbours: 6,
-            max_roughness_m: 0.15,
+            max_roughness_m: 0.3,
             min_planarity: 0.1,
             max_multi_return_share: 0.5,
             cell_m: 1.0,
             min_area_m2: 10.0,
-            max_raggedness: 2.5,
+            min_core_share: 0.2,
         }
     }
 }
@@ -118,7 +119,7 @@ pub struct ClassifyReport {
     pub vegetation: usize,
     /// Regions kept as buildings.
     pub regions_kept: usize,
-    /// Regions dropped as too small or too ragged.
+    /// Regions dropped as too small or without a core.
     pub regions_dropped: usize,
 }
 
@@ -197,7 +198,6 @@ fn check(cfg: &UnclassifiedParams) -> Result<(), ClassifyError> {
         ("radius_m", cfg.radius_m),
         ("max_roughness_m", cfg.max_roughness_m),
         ("cell_m", cfg.cell_m),
-        ("max_raggedness", cfg.max_raggedness),
     ] {
         if !(v.is_finite() && v > 0.0) {
             return Err(ClassifyError::Parameter(format!(
@@ -210,6 +210,7 @@ fn check(cfg: &UnclassifiedParams) -> Result<(), ClassifyError> {
         ("min_planarity", cfg.min_planarity),
         ("max_multi_return_share", cfg.max_multi_return_share),
         ("min_area_m2", cfg.min_area_m2),
+        ("min_core_share", cfg.min_core_share),
     ] {
         if !v.is_finite() {
             return Err(ClassifyError::Parameter(format!(
@@ -374,23 +375,19 @@ fn kept_regions(
             }
         }
     }
-    // Per root: cells, and cell edges on the boundary (4-neighbours not roof).
+    // Per root: cells, and core cells (all eight neighbours roof, so in the region).
     let mut stats: FxHashMap<usize, (usize, usize)> = FxHashMap::default();
     for (k, &(i, j)) in cells.iter().enumerate() {
-        let edges = [(i + 1, j), (i - 1, j), (i, j + 1), (i, j - 1)]
-            .iter()
-            .filter(|c| !roof.contains(c))
-            .count();
+        let core = (-1..=1).all(|di| (-1..=1).all(|dj| roof.contains(&(i + di, j + dj))));
         let e = stats.entry(uf.find(k)).or_default();
         e.0 += 1;
-        e.1 += edges;
+        e.1 += usize::from(core);
     }
     let a = cfg.cell_m * cfg.cell_m;
     let keep: FxHashSet<usize> = stats
         .iter()
-        .filter(|(_, &(n, edges))| {
-            let square = 4.0 * (n as f64).sqrt();
-            n as f64 * a >= cfg.min_area_m2 && edges as f64 <= cfg.max_raggedness * square
+        .filter(|(_, &(n, core))| {
+            n as f64 * a >= cfg.min_area_m2 && core as f64 >= cfg.min_core_share * n as f64
         })
         .map(|(&r, _)| r)
         .collect();
