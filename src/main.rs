@@ -25,6 +25,11 @@ fn main() -> ExitCode {
                 .map(|s| s.to_string())
                 .or_else(|| panic.downcast_ref::<String>().cloned())
                 .unwrap_or_else(|| "unknown panic".into());
+            // `tetto ... | head`: the reader has what it wanted and closed the pipe;
+            // `println!` panics on that, where a Unix tool stops quietly.
+            if msg.starts_with("failed printing to stdout") && msg.contains("Broken pipe") {
+                return ExitCode::SUCCESS;
+            }
             eprintln!("tetto: internal error (a bug; please report it): {msg}");
             ExitCode::from(101)
         }

@@ -16,10 +16,11 @@ use crate::import::{self, DetectConfig, DetectProgress, DetectReport};
 
 #[derive(Debug, Subcommand)]
 pub(crate) enum DetectCommand {
-    /// Detect buildings in classified LAS/LAZ points (class 6) and write them as
-    /// footprints (source 'lidar'), queued like any other.
+    /// Detect buildings in LAS/LAZ points and write them as footprints (source
+    /// 'lidar'), queued like any other.
     ///
-    /// The clouds are read together. Each run also records every outline it traced
+    /// The building returns are the files' class 6; files without it (or all, with
+    /// --own-classes) are classified by tetto first. The clouds are read together. Each run also records every outline it traced
     /// (tetto.footprint_detected, scored by `tetto eval footprints`) and where the
     /// register and the points disagree (tetto.footprint_change: new, demolished,
     /// rebuilt), replacing what an earlier run saw over the same area. A run is one
@@ -39,7 +40,7 @@ enum Mode {
 
 #[derive(Debug, Args)]
 pub(crate) struct FootprintArgs {
-    /// Classified LAS or LAZ files (LAS 1.2-1.4), read together.
+    /// LAS or LAZ files (LAS 1.2-1.4), read together.
     #[arg(required = true)]
     files: Vec<PathBuf>,
     /// Only buildings whose centroid lies in this box, in the database's CRS.
@@ -54,6 +55,11 @@ pub(crate) struct FootprintArgs {
     /// EPSG code for files without a CRS record.
     #[arg(long)]
     srid: Option<i32>,
+    /// Ignore the files' classes and find ground, buildings and vegetation with
+    /// tetto's own classification (as for files without a building class, which get
+    /// it anyway).
+    #[arg(long)]
+    own_classes: bool,
 }
 
 fn positive_area(s: &str) -> Result<f64, String> {
@@ -79,6 +85,7 @@ pub(crate) fn run(global: &Global, cmd: DetectCommand) -> anyhow::Result<ExitCod
             min_area_m2: args.min_area,
             ..DetectParams::default()
         },
+        own_classes: args.own_classes,
     };
     let started = Instant::now();
     let bar = ProgressBar::new(0);
@@ -114,6 +121,12 @@ fn print_report(r: &DetectReport, mode: DetectMode, secs: f64) {
         secs,
         r.points_read as f64 / secs.max(1e-9) / 1e6
     );
+    if let Some(c) = &r.classified {
+        println!(
+            "no building class used: tetto's own classification found {} ground, {} building and {} vegetation returns",
+            c.ground, c.building, c.vegetation
+        );
+    }
     let count = |k: ChangeKind| r.changes.iter().filter(|c| c.kind == k).count();
     println!(
         "against the register: {} new, {} demolished (no building return inside), {} rebuilt (outline more than 1 m off)",

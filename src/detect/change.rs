@@ -15,8 +15,8 @@
 //!   footprint is not. A new building's walls against registered ones are theirs.
 //! - A register footprint lying wholly in the scanned area with no building return
 //!   inside is **demolished** (or never built).
-//! - A register footprint wholly in the area, with building returns and a detection
-//!   over it, is **rebuilt** when its outline and the detected one are more than
+//! - A register footprint wholly in the area, of [`MIN_REBUILT_AREA_M2`] or more,
+//!   with building returns and a detection over it, is **rebuilt** when its outline and the detected one are more than
 //!   [`REBUILT_RMSE_M`] apart (RMS). The distance is taken both ways, each on the
 //!   part that can be compared: the footprint's boundary, less its party walls
 //!   (within [`PARTY_WALL_M`] of another footprint), to the nearest detected boundary;
@@ -42,6 +42,10 @@ use super::DetectedFootprint;
 
 /// Outlines further apart than this (RMS) make a footprint "rebuilt", metres.
 pub const REBUILT_RMSE_M: f64 = 1.0;
+/// Footprints smaller than this are not judged rebuilt, m2: detection finds sheds
+/// and garden buildings under 25 m2 unreliably (Delft: 35 of 46), and a traced
+/// outline a metre off such a shed says more about the tracing than the shed.
+pub const MIN_REBUILT_AREA_M2: f64 = 25.0;
 /// Boundary within this of another footprint is a party wall, not compared, metres.
 pub const PARTY_WALL_M: f64 = 0.5;
 /// Spacing of the boundary samples compared, metres.
@@ -175,7 +179,7 @@ impl ChangePlan {
 /// The part of a detection outside the register is a building of its own only where
 /// it is at least this wide, metres: the rim an outline traced half a metre wide of its
 /// footprint is not (it is opened away).
-pub const MIN_NEW_WIDTH_M: f64 = 2.0;
+pub const MIN_NEW_WIDTH_M: f64 = 3.0;
 
 /// Judges `detected` against `register` (the footprints meeting the scanned area),
 /// with `building_xy` the building returns of the area and `min_area_m2` the smallest
@@ -295,6 +299,9 @@ pub fn plan_changes(
                 building_points: 0,
                 outline_rmse_m: None,
             });
+            continue;
+        }
+        if f.geom.unsigned_area() < MIN_REBUILT_AREA_M2 {
             continue;
         }
         let mut over: Vec<(usize, f64)> = detected_tree

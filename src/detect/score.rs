@@ -10,13 +10,17 @@
 //! over its vertices, each taken to the nearest reference boundary: it measures how
 //! far the corners the detection claims are from walls that exist.
 
+use geo::algorithm::buffer::{BufferStyle, LineJoin};
 use geo::{
-    unary_union, Area, BooleanOps, BoundingRect, Centroid, Contains, ConvexHull, Distance,
+    unary_union, Area, BooleanOps, BoundingRect, Buffer, Centroid, Contains, ConvexHull, Distance,
     Euclidean, Intersects, MultiPolygon, Point, Polygon, Rect,
 };
 
 /// The upper ends of the size classes, m2: [0, 25), [25, 100) and [100, inf).
 pub const SIZE_CLASSES_M2: [f64; 2] = [25.0, 100.0];
+
+/// Clouds this close together are one, metres.
+pub const TILE_GAP_M: f64 = 0.5;
 
 /// How far around a detected footprint reference boundaries are looked for, metres.
 const NEAR_M: f64 = 5.0;
@@ -135,7 +139,7 @@ fn union_near<'a>(
 }
 
 /// Where a detection can be scored against a reference: inside the clouds' boxes
-/// shrunk by `margin_m` (a building cut by a cloud's edge is half-seen) and inside the
+/// (together) shrunk by `margin_m` (a building cut by a cloud's edge is half-seen) and inside the
 /// reference's convex hull (a test area's register lists every building inside it and
 /// none beyond). Count only the footprints, detected and reference, whose centroid
 /// lies in it ([`centroid_within`]), so that buildings beyond either count neither way.
@@ -144,12 +148,13 @@ pub fn comparable_area(
     reference: &[MultiPolygon<f64>],
     margin_m: f64,
 ) -> MultiPolygon<f64> {
-    let boxes: Vec<Polygon<f64>> = clouds
-        .iter()
-        .filter(|r| r.width() > 2.0 * margin_m && r.height() > 2.0 * margin_m)
-        .map(|r| grown(*r, -margin_m).to_polygon())
-        .collect();
-    let seen = unary_union(boxes.iter());
+    let boxes: Vec<Polygon<f64>> = clouds.iter().map(|r| r.to_polygon()).collect();
+    // Tiles meet edge to edge, or a millimetre apart: their union, closed, is shrunk,
+    // not each of them.
+    let style = |d: f64| BufferStyle::new(d).line_join(LineJoin::Miter(0.1));
+    let seen = unary_union(boxes.iter())
+        .buffer_with_style(style(TILE_GAP_M))
+        .buffer_with_style(style(-TILE_GAP_M - margin_m));
     let hull = MultiPolygon(reference.iter().flat_map(|m| m.0.clone()).collect()).convex_hull();
     seen.intersection(&MultiPolygon(vec![hull]))
 }

@@ -1,5 +1,9 @@
 //! `tetto detect footprints`: buildings found in LAS/LAZ files become footprints.
 //!
+//! Files without building returns (class 6), or all files when asked, are classified
+//! by tetto's own filter first ([`classify_buildings`]: ground, height above it, the
+//! shape of local planes, multiple returns).
+//!
 //! Every header is read and every CRS checked before a point is decoded. The clouds
 //! are read together (a building across two tiles is one building), within the box
 //! asked for grown by [`MARGIN_M`] so that a building across the box's edge is traced
@@ -11,7 +15,8 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use geo::{BooleanOps, Centroid, Contains, MultiPolygon, Polygon, Rect};
+use geo::algorithm::buffer::{BufferStyle, LineJoin};
+use geo::{unary_union, Buffer, Centroid, Contains, MultiPolygon, Polygon, Rect};
 
 use super::points::check_crs;
 use super::ImportError;
@@ -24,8 +29,13 @@ use crate::db::DbTarget;
 use crate::detect::change::{
     plan_changes, ChangeKind, ChangePlan, DetectMode, FootprintSource, RegisterFootprint,
 };
-use crate::detect::{detect_footprints, DetectParams, DetectedFootprint, BUILDING_CLASS};
+use crate::detect::score::TILE_GAP_M;
+use crate::detect::{
+    classify_buildings, detect_footprints, ClassifyReport, DetectParams, DetectedFootprint,
+    UnclassifiedParams, BUILDING_CLASS,
+};
 use crate::geom::wkb;
+use crate::geom::{class, LidarPoint};
 use crate::io::las;
 
 /// Points this far beyond `--bbox` are read too, so that a building crossing its edge
@@ -44,6 +54,9 @@ pub struct DetectConfig {
     pub srid: Option<i32>,
     pub mode: DetectMode,
     pub params: DetectParams,
+    /// Ignore the files' classes and classify with tetto's own filter
+    /// ([`classify_buildings`]), as for files without a building class.
+    pub own_classes: bool,
 }
 
 /// Points decoded so far, for a progress bar.
@@ -71,6 +84,9 @@ pub struct ChangeLine {
 pub struct DetectReport {
     pub points_read: u64,
     pub building_points: usize,
+    /// What tetto's own classification found, when it ran (no building class in the
+    /// files, or [`DetectConfig::own_classes`]).
+    pub classified: Option<ClassifyReport>,
     /// The point spacing used, metres.
     pub spacing_m: f64,
     /// Buildings detected in the area.
@@ -86,8 +102,7 @@ pub struct DetectReport {
 
 /// The points of the clouds over the area, and the area.
 struct Cloud {
-    xyz: Vec<[f64; 3]>,
-    class: Vec<u8>,
+    points: Vec<LidarPoint>,
     /// Per file: the box scanned (its extent within the box asked for).
     scanned: Vec<(Rect<f64>, String)>,
     read: u64,
@@ -108,10 +123,10 @@ pub async fn detect(
             .collect::<Vec<_>>()
             .join(", ")
     };
-    let (paths, bbox, srid) = (cfg.files.clone(), cfg.bbox, cfg.srid);
+    let (paths, bbox, srid, own) = (cfg.files.clone(), cfg.bbox, cfg.srid, cfg.own_classes);
     let reader = progress.clone();
     // LAS readers are not Send: the files are opened on the thread that reads them.
-    let cloud = tokio::task::spawn_blocking(move || {
+    let (cloud, classified) = tokio::task::spawn_blocking(move || {
         let mut sources = Vec::with_capacity(paths.len());
         for path in &paths {
             let src = las::open(path)?;
@@ -119,7 +134,22 @@ pub async fn detect(
             sources.push(src);
         }
         reader.total(sources.iter().map(|s| s.point_count).sum());
-        read_clouds(sources, bbox, &*reader)
+        let mut cloud = read_clouds(sources, bbox, &*reader)?;
+        let given = cloud.points.iter().any(|p| p.class == BUILDING_CLASS);
+        let classified = if own || !given {
+            if own {
+                for p in &mut cloud.points {
+                    p.class = class::UNCLASSIFIED;
+                }
+            }
+            Some(classify_buildings(
+                &mut cloud.points,
+                &UnclassifiedParams::default(),
+            )?)
+        } else {
+            None
+        };
+        Ok::<_, ImportError>((cloud, classified))
     })
     .await
     .map_err(|source| ImportError::Thread {
@@ -132,11 +162,15 @@ pub async fn detect(
             bbox: bbox.unwrap_or_default(),
         });
     }
-    let building_points = cloud.class.iter().filter(|&&c| c == BUILDING_CLASS).count();
+    let building_points = cloud
+        .points
+        .iter()
+        .filter(|p| p.class == BUILDING_CLASS)
+        .count();
     if building_points == 0 {
         return Err(ImportError::NoBuildingPoints {
             files: files(),
-            points: cloud.xyz.len() as u64,
+            points: cloud.points.len() as u64,
         });
     }
     let area = union_of(&MultiPolygon(
@@ -167,7 +201,9 @@ pub async fn detect(
     let params = cfg.params.clone();
     let mode = cfg.mode;
     let (detection, plan, register, cloud, area) = tokio::task::spawn_blocking(move || {
-        let detection = detect_footprints(&cloud.xyz, &cloud.class, &params)?;
+        let xyz: Vec<[f64; 3]> = cloud.points.iter().map(|p| [p.x, p.y, p.z]).collect();
+        let classes: Vec<u8> = cloud.points.iter().map(|p| p.class).collect();
+        let detection = detect_footprints(&xyz, &classes, &params)?;
         let in_area = |p: &Polygon<f64>| p.centroid().is_some_and(|c| area.contains(&c));
         let footprints: Vec<DetectedFootprint> = detection
             .footprints
@@ -175,13 +211,10 @@ pub async fn detect(
             .filter(|f| in_area(&f.polygon))
             .collect();
         let building_xy: Vec<[f64; 2]> = cloud
-            .xyz
+            .points
             .iter()
-            .zip(&cloud.class)
-            .filter(|&(p, &c)| {
-                c == BUILDING_CLASS && area.contains(&geo::coord! {x: p[0], y: p[1]})
-            })
-            .map(|(p, _)| [p[0], p[1]])
+            .filter(|p| p.class == BUILDING_CLASS && area.contains(&geo::coord! {x: p.x, y: p.y}))
+            .map(|p| [p.x, p.y])
             .collect();
         let plan = plan_changes(
             &footprints,
@@ -208,6 +241,7 @@ pub async fn detect(
     let mut report = DetectReport {
         points_read: cloud.read,
         building_points,
+        classified,
         spacing_m,
         detected: footprints.len(),
         to_write: if mode == DetectMode::Report {
@@ -235,8 +269,7 @@ fn read_clouds(
     progress: &dyn DetectProgress,
 ) -> Result<Cloud, ImportError> {
     let mut cloud = Cloud {
-        xyz: Vec::new(),
-        class: Vec::new(),
+        points: Vec::new(),
         scanned: Vec::new(),
         read: 0,
     };
@@ -262,10 +295,9 @@ fn read_clouds(
         let keep =
             |x: f64, y: f64| grown.is_none_or(|g| x >= g[0] && x <= g[2] && y >= g[1] && y <= g[3]);
         cloud.read += src.read_chunks(1 << 20, |chunk| -> Result<(), ImportError> {
-            for p in chunk.iter().filter(|p| keep(p.x, p.y)) {
-                cloud.xyz.push([p.x, p.y, p.z]);
-                cloud.class.push(p.class);
-            }
+            cloud
+                .points
+                .extend(chunk.iter().filter(|p| keep(p.x, p.y)).copied());
             progress.read(chunk.len() as u64);
             Ok(())
         })?;
@@ -411,9 +443,11 @@ fn detection_write(
     }
 }
 
-/// The boxes of overlapping tiles as one area.
+/// The boxes of the tiles as one area: overlapping or a few millimetres apart (the
+/// header bounds of adjacent tiles), they are one.
 fn union_of(area: &MultiPolygon<f64>) -> MultiPolygon<f64> {
-    area.iter().fold(MultiPolygon(vec![]), |acc, p| {
-        acc.union(&MultiPolygon(vec![p.clone()]))
-    })
+    let style = |d: f64| BufferStyle::new(d).line_join(LineJoin::Miter(0.1));
+    unary_union(area.iter())
+        .buffer_with_style(style(TILE_GAP_M))
+        .buffer_with_style(style(-TILE_GAP_M))
 }

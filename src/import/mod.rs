@@ -216,7 +216,9 @@ pub enum ImportError {
     Detect(#[from] crate::detect::DetectError),
     #[error("{files}: no point lies in --bbox {bbox:?}; the clouds cover elsewhere")]
     BoxOutsideClouds { files: String, bbox: [f64; 4] },
-    #[error("{files}: none of the {points} points is a building return (class 6); nothing detected, nothing written")]
+    #[error(transparent)]
+    Classify(#[from] crate::detect::ClassifyError),
+    #[error("{files}: none of the {points} points is a building return, in the files' classes (class 6) or by tetto's own classification; nothing detected, nothing written")]
     NoBuildingPoints { files: String, points: u64 },
     #[error("{dir}: no .las or .laz file in this directory or below")]
     NoPointFiles { dir: String },
