@@ -47,10 +47,10 @@ async fn qgis_project_names_the_database_without_the_password_and_is_determinist
     );
     assert!(xml.contains("user=&apos;postgres&apos;"));
     assert!(xml.contains("<authid>EPSG:28992</authid>"));
-    // Nothing reconstructed yet: no extent to open on, but all four layers.
+    // Nothing reconstructed yet: no extent to open on, but all five layers.
     assert!(
         !xml.contains("<mapcanvas"),
         "an empty database has no extent"
     );
-    assert_eq!(xml.matches("<maplayer ").count(), 4);
+    assert_eq!(xml.matches("<maplayer ").count(), 5);
 }

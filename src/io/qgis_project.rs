@@ -1,5 +1,6 @@
 //! The QGIS 3 project writer: a `.qgs` XML document that opens tetto's result layers
-//! (`tetto.building`, `tetto.surface`, `tetto.roof_solar`, `tetto.footprint`) from
+//! (`tetto.building`, `tetto.surface`, `tetto.roof_solar`, `tetto.footprint`,
+//! `tetto.footprint_change`) from
 //! PostGIS, styled, with 3D renderers and refresh on `NOTIFY qgis`.
 //!
 //! Pure: [`project_xml`] turns a [`QgisProject`] (where the database is, the CRS as
@@ -85,7 +86,8 @@ struct Layer {
 ///
 /// Layers, top to bottom: `roof_solar` (hidden; roofs by azimuth), `surface` (roofs by
 /// slope, walls and ground grey; 3D), `building` (solids; 3D, hidden in 2D where the
-/// surfaces cover it), `footprint` (outlines).
+/// surfaces cover it), `footprint` (outlines), `footprint_change` (hidden; what
+/// `tetto detect footprints` found the register lacks or holds in vain).
 pub fn project_xml(p: &QgisProject) -> String {
     let layers = [
         Layer {
@@ -130,6 +132,17 @@ pub fn project_xml(p: &QgisProject) -> String {
             view: false,
             visible: true,
             renderer: single_fill((0, 0, 0, 0), (50, 50, 50, 255), 0.4),
+            renderer_3d: None,
+        },
+        Layer {
+            id: "tetto_footprint_change",
+            name: "footprint changes (detect)",
+            table: "footprint_change",
+            key: "id",
+            wkb_type: "MultiPolygon",
+            view: false,
+            visible: false,
+            renderer: change_renderer(),
             renderer_3d: None,
         },
     ];
@@ -418,6 +431,45 @@ fn surface_renderer() -> String {
     )
 }
 
+/// Footprint changes by kind: new green, demolished red, rebuilt orange, translucent
+/// over the footprints.
+fn change_renderer() -> String {
+    let kinds: [(&str, &str, Rgba, Rgba); 3] = [
+        (
+            "new",
+            "new (no footprint)",
+            (77, 175, 74, 110),
+            (35, 120, 35, 255),
+        ),
+        (
+            "demolished",
+            "demolished (no building returns)",
+            (228, 26, 28, 110),
+            (160, 20, 20, 255),
+        ),
+        (
+            "rebuilt",
+            "rebuilt (outline over 1 m off)",
+            (255, 127, 0, 110),
+            (190, 90, 0, 255),
+        ),
+    ];
+    let mut rules = String::new();
+    let mut symbols = String::new();
+    for (n, (kind, label, fill, outline)) in kinds.iter().enumerate() {
+        let _ = writeln!(
+            rules,
+            "          <rule key=\"{{tetto-change-{n}}}\" symbol=\"{n}\" filter=\"{}\" label=\"{}\"/>",
+            esc(&format!("\"kind\" = '{kind}'")),
+            esc(label)
+        );
+        symbols.push_str(&fill_symbol(&n.to_string(), *fill, *outline, 0.5, 0));
+    }
+    format!(
+        "      <renderer-v2 type=\"RuleRenderer\" symbollevels=\"0\" forceraster=\"0\" enableorderby=\"0\">\n        <rules key=\"{{tetto-change-root}}\">\n{rules}        </rules>\n        <symbols>\n{symbols}        </symbols>\n      </renderer-v2>\n"
+    )
+}
+
 /// Roofs by azimuth (the downhill direction) in four quadrants; flat roofs (azimuth
 /// null) get -1 and their own class.
 fn azimuth_renderer() -> String {
@@ -525,11 +577,11 @@ mod tests {
     #[test]
     fn every_layer_refreshes_on_notify_and_the_solids_have_3d_renderers() {
         let x = project_xml(&sample());
-        assert_eq!(x.matches("<maplayer ").count(), 4);
+        assert_eq!(x.matches("<maplayer ").count(), 5);
         assert_eq!(
             x.matches("refreshOnNotifyEnabled=\"1\" refreshOnNotifyMessage=\"\"")
                 .count(),
-            4
+            5
         );
         assert!(x.contains("<renderer-3d layer=\"tetto_building\" type=\"vector\">"));
         assert!(x.contains("<renderer-3d layer=\"tetto_surface\" type=\"vector\">"));

@@ -155,6 +155,9 @@ def main():
                     exp["roofs"], ["id", "slope", "azimuth", "roof_type"])
         check_layer(layers["tetto_footprint"], "project footprint", QgsWkbTypes.MultiPolygon,
                     exp["buildings"], ["id", "ref"])
+        # No detection ran on these databases: the layer opens, empty.
+        check_layer(project.mapLayer("tetto_footprint_change"), "project footprint_change",
+                    QgsWkbTypes.MultiPolygon, 0, ["id", "kind", "footprint_id", "building_points"])
         for lid, layer in layers.items():
             check(layer.isRefreshOnNotifyEnabled(), f"{lid}: refresh on notification is off")
             check(layer.refreshOnNotifyMessage() == "", f"{lid}: refresh message filter set")
