@@ -10,11 +10,12 @@
 mod common;
 #[path = "qgis_fixture.rs"]
 mod fixture;
+#[path = "common/qgis.rs"]
+mod qgis;
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
-use common::{host_of, output_text, require_pyqgis, TestDb, PYTHON};
+use common::{host_of, output_text, require_pyqgis, TestDb};
 
 const SRID: i32 = 28992;
 
@@ -132,19 +133,7 @@ fn run_qgis_check(
     });
     let spec_path = out_dir.join("spec.json");
     std::fs::write(&spec_path, spec.to_string()).expect("writing the spec");
-    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/clients/qgis_check.py");
-    let out = Command::new(PYTHON)
-        .arg(script)
-        .arg(&spec_path)
-        .env("QT_QPA_PLATFORM", "offscreen")
-        .env("XDG_RUNTIME_DIR", out_dir)
-        .env("HOME", out_dir)
-        .output()
-        .expect("running qgis_check.py");
-    assert!(out.status.success(), "qgis_check.py: {}", output_text(&out));
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    let last = stdout.lines().last().unwrap_or("");
-    serde_json::from_str(last).unwrap_or_else(|e| panic!("qgis_check.py output {last:?}: {e}"))
+    qgis::run_client("qgis_check.py", &spec_path, out_dir)
 }
 
 /// What every qgis_check.py run must report: the features of each layer of the
@@ -319,23 +308,7 @@ async fn qgis_renders_the_readme_picture_of_the_street() {
     let (db, street) = street_db().await;
     let dir = tempfile::tempdir().expect("tempdir");
     run_qgis_check(&db, &Expected::of_street(&street), dir.path(), [900, 600]);
-    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/clients/qgis_picture.py");
-    let out = Command::new(PYTHON)
-        .arg(script)
-        .arg(dir.path().join("spec.json"))
-        .env("QT_QPA_PLATFORM", "offscreen")
-        .env("XDG_RUNTIME_DIR", dir.path())
-        .env("HOME", dir.path())
-        .output()
-        .expect("running qgis_picture.py");
-    assert!(
-        out.status.success(),
-        "qgis_picture.py: {}",
-        output_text(&out)
-    );
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    let summary: serde_json::Value = serde_json::from_str(stdout.lines().last().unwrap_or(""))
-        .unwrap_or_else(|e| panic!("qgis_picture.py output {stdout:?}: {e}"));
+    let summary = qgis::run_client("qgis_picture.py", &dir.path().join("spec.json"), dir.path());
     let (roofs, walls, grounds) = fixture::face_counts(&street);
     assert_eq!(summary["features"], roofs + walls + grounds, "{summary}");
     let png = dir.path().join("oblique.png");
