@@ -7,6 +7,10 @@
 //! - `work` puts each base at the lowest point of the building's own cloud
 //!   (`ground_source = 'lowest point'`), says so once, and every building is a valid
 //!   LoD2.2 solid standing on its walls, not on its roof.
+//! - Without footprints, `detect footprints` finds the buildings in the same cloud
+//!   and does not split them where their heights step (a part split off would stand
+//!   on its own roof: with nothing but buildings in the cloud, the lowest point under
+//!   an upper storey is that storey); `work` then gives every one the same.
 //!
 //! The generator draws 0.4 wall returns per metre of outer wall, between 0.2 m above
 //! the ground and the eave, so the lowest one is some decimetres above the ground.
@@ -120,4 +124,76 @@ async fn a_cloud_of_the_buildings_alone_gets_bases_at_their_lowest_points() {
         median <= MEDIAN_ABOVE_GROUND_LIMIT_M,
         "bases a median {median:.3} m above the true ground (limit {MEDIAN_ABOVE_GROUND_LIMIT_M})"
     );
+}
+
+/// The same cloud without footprints (issue 14: "with detect, a building-only cloud
+/// gives its footprints too"): `detect footprints` finds the buildings in it, and
+/// `work` gives each a valid LoD2.2 solid on a `lowest point` base under its eaves.
+#[tokio::test]
+async fn a_cloud_of_the_buildings_alone_gives_its_footprints_too() {
+    let db = TestDb::migrated(SRID).await;
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut town = synth::generate_town(&TownParams {
+        seed: 3,
+        buildings: 60,
+        ..TownParams::default()
+    });
+    town.points
+        .retain(|p| p.class == class::BUILDING || p.class == class::UNCLASSIFIED);
+    let files = synth::write_town(&town, dir.path()).expect("writing the town");
+    let points = files.points.to_str().expect("utf-8 path");
+    for args in [
+        vec!["detect", "footprints", points],
+        vec!["import", "points", points],
+        vec!["work", "--until-empty"],
+    ] {
+        let out = db.tetto(&args);
+        assert!(out.status.success(), "{args:?}: {}", output_text(&out));
+    }
+    let client = db.connect().await;
+    let rows = client
+        .query(
+            "SELECT f.ref, b.lod, b.valid, b.ground_source, b.ground_height,
+                    st_x(st_pointonsurface(f.geom)), st_y(st_pointonsurface(f.geom)),
+                    st_asbinary(f.geom)
+             FROM tetto.footprint f LEFT JOIN tetto.building b ON b.footprint_id = f.id",
+            &[],
+        )
+        .await
+        .expect("buildings");
+    // Terraced houses of one height are one detected building.
+    assert!(
+        rows.len() >= town.buildings.len() / 2,
+        "{} footprints detected for {} buildings",
+        rows.len(),
+        town.buildings.len()
+    );
+    for row in &rows {
+        let reference: String = row.get(0);
+        let (lod, valid, source): (Option<String>, Option<bool>, Option<String>) =
+            (row.get(1), row.get(2), row.get(3));
+        assert_eq!(
+            (lod.as_deref(), valid, source.as_deref()),
+            (Some("2.2"), Some(true), Some("lowest point")),
+            "{reference}"
+        );
+        let (base, x, y): (f64, f64, f64) = (row.get(4), row.get(5), row.get(6));
+        // The generated building the detected footprint mostly covers.
+        let (geom, _) = tetto::geom::wkb::read_multipolygon(row.get(7)).expect("WKB");
+        let overlap = |b: &synth::SynthBuilding| {
+            geo::Area::unsigned_area(&geo::BooleanOps::intersection(&geom, &b.footprint))
+        };
+        let b = town
+            .buildings
+            .iter()
+            .max_by(|a, b| overlap(a).total_cmp(&overlap(b)))
+            .filter(|b| overlap(b) > 0.0)
+            .unwrap_or_else(|| panic!("{reference} at {x:.1} {y:.1}: on no generated building"));
+        let ground = town.terrain_height(x, y);
+        assert!(
+            base > ground - 0.5 && base < b.eave_min() - 1.0,
+            "{reference}: base {base:.2} m, ground {ground:.2} m, lowest eave {:.2} m",
+            b.eave_min()
+        );
+    }
 }

@@ -127,6 +127,11 @@ fn print_report(r: &DetectReport, mode: DetectMode, secs: f64) {
             c.ground, c.building, c.vegetation
         );
     }
+    if !r.ground {
+        println!(
+            "no ground returns (a cloud of the buildings alone): buildings are not split where their heights step"
+        );
+    }
     let count = |k: ChangeKind| r.changes.iter().filter(|c| c.kind == k).count();
     println!(
         "against the register: {} new, {} demolished (no building return inside), {} rebuilt (outline more than 1 m off)",

@@ -87,6 +87,9 @@ pub struct DetectReport {
     /// What tetto's own classification found, when it ran (no building class in the
     /// files, or [`DetectConfig::own_classes`]).
     pub classified: Option<ClassifyReport>,
+    /// Whether the clouds hold ground returns; without, buildings are not split at
+    /// steps in height.
+    pub ground: bool,
     /// The point spacing used, metres.
     pub spacing_m: f64,
     /// Buildings detected in the area.
@@ -198,7 +201,14 @@ pub async fn detect(
         });
     }
 
-    let params = cfg.params.clone();
+    let mut params = cfg.params.clone();
+    // A cloud of the buildings alone: a part split off by its height would stand on
+    // nothing (its base goes to the lowest point under it, its own roof), so the
+    // buildings stay whole.
+    let ground = cloud.points.iter().any(|p| p.class == class::GROUND);
+    if !ground {
+        params.split_height_m = None;
+    }
     let mode = cfg.mode;
     let (detection, plan, register, cloud, area) = tokio::task::spawn_blocking(move || {
         let xyz: Vec<[f64; 3]> = cloud.points.iter().map(|p| [p.x, p.y, p.z]).collect();
@@ -242,6 +252,7 @@ pub async fn detect(
         points_read: cloud.read,
         building_points,
         classified,
+        ground,
         spacing_m,
         detected: footprints.len(),
         to_write: if mode == DetectMode::Report {
