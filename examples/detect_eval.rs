@@ -29,9 +29,22 @@
 //! Detection alone runs at 2.9-3.2 M points/s on Delft (849 k points in 0.28 s) and
 //! 1.3-3 M points/s on the generator's towns, depending on what else the cores run.
 //!
-//! Delft's false positives are mostly annexes and yard buildings that AHN3 classes as
-//! building and the BGT test area does not hold, and roofs over the BGT's wall lines;
-//! missed are sheds under 25 m2 (35 of 46 found). The IGN reference is BD TOPO, offset
+//! Delft's 906 m2 of false positives are mostly a rim along the BGT's wall lines: 624
+//! m2 lie within 0.5 m of a BGT 'pand' boundary and 773 m2 within 1 m, where the
+//! detected boundary runs outside the BGT line along about 2000 of its 2530 m (by
+//! more than 0.2 m along 1190 m, more than 0.5 m along 430 m). The roof returns
+//! themselves reach past the wall lines (class 6 above 5 m, per 0.2 m band across the
+//! BGT line: about 1100 inside, 823 at 0-0.2 m outside, 369 at 0.2-0.4 m, 140 at
+//! 0.4-0.6 m): the BGT outlines the walls at the ground, the cloud sees the eaves. Of
+//! the 134 m2 further than 1 m from any BGT footprint, 122 m2 lie in BGT
+//! 'onbegroeidterreindeel' of type 'erf' (yards: annexes and sheds the BGT holds as
+//! yard, none as 'overigbouwwerk'), and 80 m2 of the rim fill gaps under 1.5 m
+//! between BGT footprints. Without the yard annexes correctness would be 91.4 %; the
+//! rest is the eaves, which a uniform inward move does not remove (the outline's
+//! offset to the BGT line spreads too widely: `DETECT_OUTWARD=-0.5` gives 93.9 / 92.8
+//! / 87.5 %, `-1` 91.8 / 93.9 / 86.6 %; the generator, whose roofs end at the walls,
+//! drops to 96.6 % at 0 and 91.9 % at -0.5). Missed are sheds under 25 m2 (35 of 46
+//! found; the 11 missed hold 112 of the 366 m2 of false negatives). The IGN reference is BD TOPO, offset
 //! by 1-2 m from the cloud, and its 168 m2 footprint without building returns is the
 //! one reference not found. On the generator the party-wall split parts buildings
 //! whose wings differ by more than 3 m in height (165 footprints for 150 buildings):
