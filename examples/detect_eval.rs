@@ -54,14 +54,15 @@
 //! cloud with `tetto::detect::classify_buildings` and prints its time, its counts and
 //! its agreement with the given class 6 before detecting; `DETECT_U_RADIUS`,
 //! `DETECT_U_ROUGHNESS`, `DETECT_U_PLANARITY`, `DETECT_U_MULTI`, `DETECT_U_HEIGHT`,
-//! `DETECT_U_WINDOW` and `DETECT_U_CORE` override its `UnclassifiedParams`. Measured
+//! `DETECT_U_WINDOW`, `DETECT_U_CORE`, `DETECT_U_LOW` (m), `DETECT_U_LOW_ROUGHNESS` and
+//! `DETECT_U_LOW_MULTI` override its `UnclassifiedParams`. Measured
 //! (defaults; completeness / correctness / quality by area, classified in brackets):
 //!
 //! | data | unclassified | > 25 m2 found | classifier |
 //! | --- | --- | --- | --- |
-//! | Delft AHN3 vs BGT | 90.7 / 91.4 / 83.6 % (95.8 / 90.1 / 86.7 %) | 113 of 114 | 0.53 M points/s |
-//! | IGN LiDAR HD village vs BD TOPO | 95.5 / 72.3 / 69.9 % (69.9 / 72.3 / 55.1 %) | 4 of 4 | 0.8 M points/s |
-//! | synth 150 buildings, seed 1, 8 pts/m2 | 96.2 / 99.1 / 95.3 % (98.9 / 99.1 / 98.0 %) | 150 of 150 | 0.61 M points/s |
+//! | Delft AHN3 vs BGT | 92.4 / 90.7 / 84.4 % (95.8 / 90.1 / 86.7 %) | 113 of 114 | 0.84 M points/s |
+//! | IGN LiDAR HD village vs BD TOPO | 95.4 / 72.1 / 69.7 % (69.9 / 72.3 / 55.1 %) | 4 of 4 | 0.8 M points/s |
+//! | synth 150 buildings, seed 1, 8 pts/m2 | 98.6 / 99.0 / 97.7 % (98.9 / 99.1 / 98.0 %) | 150 of 150 | 0.84 M points/s |
 //!
 //! Delft loses the sheds and annexes lower than the 2.5 m height threshold (26 of 46
 //! under 25 m2 found, 35 with the given classes); a threshold of 1.5 m finds them but
@@ -234,6 +235,15 @@ fn maybe_reclassify(points: &mut [LidarPoint]) -> Result<()> {
         return Ok(());
     }
     let mut cfg = UnclassifiedParams::default();
+    if let Some(v) = env_f64("DETECT_U_LOW")? {
+        cfg.low_height_m = Some(v);
+    }
+    if let Some(v) = env_f64("DETECT_U_LOW_ROUGHNESS")? {
+        cfg.low_max_roughness_m = v;
+    }
+    if let Some(v) = env_f64("DETECT_U_LOW_MULTI")? {
+        cfg.low_max_multi_return_share = v;
+    }
     if let Some(v) = env_f64("DETECT_U_RADIUS")? {
         cfg.radius_m = v;
     }

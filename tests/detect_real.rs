@@ -24,8 +24,8 @@ const DELFT_COMPLETENESS: f64 = 94.8;
 const DELFT_CORRECTNESS: f64 = 89.1;
 const DELFT_QUALITY: f64 = 85.7;
 const DELFT_RMSE_M: f64 = 0.63;
-/// Delft with tetto's own classification: published quality 83.6 %, margin 1 point.
-const DELFT_OWN_QUALITY: f64 = 82.6;
+/// Delft with tetto's own classification: published quality 84.4 %, margin 1 point.
+const DELFT_OWN_QUALITY: f64 = 83.4;
 /// Against the BGT: published 15 footprints over 25 m2 "rebuilt", margin 3.
 const DELFT_REBUILT: f64 = 18.0;
 

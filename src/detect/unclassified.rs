@@ -8,7 +8,10 @@
 //!    at 1 m, is the DTM, and a point's height above it (the nDSM) is what tells a roof
 //!    from a yard on sloping terrain, where the absolute height does not. Only points
 //!    higher than [`UnclassifiedParams::min_height_m`] (2.5 m, about the lowest eave)
-//!    are candidates: cars, hedges and garden walls stay below it.
+//!    are candidates: cars, hedges and garden walls stay below it. Sheds and annexes
+//!    from [`UnclassifiedParams::low_height_m`] (1.5 m) up are candidates too, held
+//!    to stricter limits below (a roughness of 0.08 m and a tenth of multiple returns),
+//!    which a shed's roof meets and a hedge does not.
 //! 2. **Points.** Above the ground, roofs and trees are told apart by the shape of the
 //!    candidates within [`UnclassifiedParams::radius_m`] of each (principal components
 //!    of their covariance): a roof is locally a plane, so the spread across its best
@@ -60,6 +63,17 @@ pub struct UnclassifiedParams {
     pub dtm_cell_m: f64,
     /// Candidates are higher than this above the DTM, m.
     pub min_height_m: f64,
+    /// Candidates from this height up to `min_height_m` (sheds, garages, annexes) must
+    /// pass the stricter `low_*` limits: hedges and low crowns stand there too. `None`:
+    /// nothing below `min_height_m`. Delft (classes thrown away): quality 83.6 -> 84.4 %,
+    /// sheds under 25 m2 found 26 -> 28 of 46; the generator 95.3 -> 97.7 %; the IGN
+    /// village 69.9 -> 69.7 %. Looser limits find more sheds (0.3 m and a half: 35 of
+    /// 46) but as many hedges, and the quality falls (83.1 %).
+    pub low_height_m: Option<f64>,
+    /// Roughness limit for the low candidates, m.
+    pub low_max_roughness_m: f64,
+    /// Share of multiple returns allowed around the low candidates.
+    pub low_max_multi_return_share: f64,
     /// Radius of the neighbourhood of a point (a sphere), m: a few point spacings, and
     /// small against a roof face.
     pub radius_m: f64,
@@ -92,6 +106,9 @@ impl Default for UnclassifiedParams {
             },
             dtm_cell_m: 1.0,
             min_height_m: 2.5,
+            low_height_m: Some(1.5),
+            low_max_roughness_m: 0.08,
+            low_max_multi_return_share: 0.1,
             radius_m: 1.25,
             min_neighbours: 6,
             max_roughness_m: 0.3,
@@ -154,10 +171,10 @@ pub fn classify_buildings(
         return Ok(report);
     };
     let candidates: Vec<usize> = (0..points.len())
-        .filter(|&i| height[i] > cfg.min_height_m && usable(&points[i]))
+        .filter(|&i| height[i] > cfg.low_height_m.unwrap_or(cfg.min_height_m) && usable(&points[i]))
         .collect();
     report.candidates = candidates.len();
-    let planar = point_test(points, &candidates, cfg);
+    let planar = point_test(points, &candidates, &height, cfg);
     report.planar = planar.iter().filter(|&&p| p).count();
 
     // Candidates and those that passed, per cell.
@@ -197,6 +214,7 @@ fn check(cfg: &UnclassifiedParams) -> Result<(), ClassifyError> {
         ("dtm_cell_m", cfg.dtm_cell_m),
         ("radius_m", cfg.radius_m),
         ("max_roughness_m", cfg.max_roughness_m),
+        ("low_max_roughness_m", cfg.low_max_roughness_m),
         ("cell_m", cfg.cell_m),
     ] {
         if !(v.is_finite() && v > 0.0) {
@@ -209,6 +227,8 @@ fn check(cfg: &UnclassifiedParams) -> Result<(), ClassifyError> {
         ("min_height_m", cfg.min_height_m),
         ("min_planarity", cfg.min_planarity),
         ("max_multi_return_share", cfg.max_multi_return_share),
+        ("low_max_multi_return_share", cfg.low_max_multi_return_share),
+        ("low_height_m", cfg.low_height_m.unwrap_or(0.0)),
         ("min_area_m2", cfg.min_area_m2),
         ("min_core_share", cfg.min_core_share),
     ] {
@@ -278,7 +298,12 @@ fn heights_above_ground(
 }
 
 /// Whether each candidate's neighbourhood is a smooth plane with few multiple returns.
-fn point_test(points: &[LidarPoint], candidates: &[usize], cfg: &UnclassifiedParams) -> Vec<bool> {
+fn point_test(
+    points: &[LidarPoint],
+    candidates: &[usize],
+    height: &[f64],
+    cfg: &UnclassifiedParams,
+) -> Vec<bool> {
     let r = cfg.radius_m;
     let mut grid: FxHashMap<Cell, Vec<usize>> = FxHashMap::default();
     for &i in candidates {
@@ -316,7 +341,13 @@ fn point_test(points: &[LidarPoint], candidates: &[usize], cfg: &UnclassifiedPar
             if n < cfg.min_neighbours.max(3) {
                 return false;
             }
-            if multi as f64 > cfg.max_multi_return_share * n as f64 {
+            let low = height[i] <= cfg.min_height_m;
+            let (max_multi, max_rough) = if low {
+                (cfg.low_max_multi_return_share, cfg.low_max_roughness_m)
+            } else {
+                (cfg.max_multi_return_share, cfg.max_roughness_m)
+            };
+            if multi as f64 > max_multi * n as f64 {
                 return false;
             }
             let mean = sum / n as f64;
@@ -333,7 +364,7 @@ fn point_test(points: &[LidarPoint], candidates: &[usize], cfg: &UnclassifiedPar
                 .collect();
             ev.sort_by(f64::total_cmp);
             let (l3, l2, l1) = (ev[0].max(0.0), ev[1].max(0.0), ev[2].max(0.0));
-            l3.sqrt() <= cfg.max_roughness_m && l2 >= cfg.min_planarity * l1
+            l3.sqrt() <= max_rough && l2 >= cfg.min_planarity * l1
         })
         .collect()
 }
