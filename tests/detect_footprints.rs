@@ -407,3 +407,29 @@ async fn bad_input_is_refused_in_one_line_and_writes_nothing() {
         0
     );
 }
+
+/// `tetto detect footprints ... | head`: the reader goes away before the report is
+/// printed; tetto stops quietly, as a Unix tool does, not with an "internal error".
+#[tokio::test]
+async fn a_closed_stdout_ends_the_report_quietly() {
+    let db = TestDb::migrated(SRID).await;
+    let dir = tempfile::tempdir().expect("tempdir");
+    let files = synth::write_town(&town(8, 6), dir.path()).expect("writing the town");
+    let mut child = common::tetto_cmd()
+        .env("DATABASE_URL", &db.url)
+        .env("RUST_BACKTRACE", "1")
+        .args(["detect", "footprints", "--mode", "report"])
+        .arg(&files.points)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("running tetto");
+    drop(child.stdout.take());
+    let out = child.wait_with_output().expect("waiting for tetto");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(
+        !stderr.contains("panicked") && !stderr.contains("internal error"),
+        "{stderr}"
+    );
+}
