@@ -163,53 +163,7 @@ fn read_clouds(paths: &[&Path]) -> Result<Cloud> {
 }
 
 fn print_eval(e: &Evaluation, conf: &[f64]) {
-    let a = &e.area;
-    println!("by area:");
-    println!(
-        "  TP {:.0} m2, FP {:.0} m2, FN {:.0} m2",
-        a.tp_m2, a.fp_m2, a.fn_m2
-    );
-    println!(
-        "  completeness {:.1} %, correctness {:.1} %, branching factor {:.3}, quality {:.1} %",
-        100.0 * a.completeness,
-        100.0 * a.correctness,
-        a.branching_factor,
-        100.0 * a.quality
-    );
-    println!("by building (a reference is found when more than half of it is detected):");
-    for (label, c) in ["< 25 m2", "25-100 m2", "> 100 m2"]
-        .iter()
-        .zip(&e.size_classes)
-    {
-        println!(
-            "  {label:<10} {:>4} of {:>4} found ({:.1} %)",
-            c.found,
-            c.total,
-            100.0 * c.found as f64 / c.total.max(1) as f64
-        );
-    }
-    let over25: (usize, usize) = e.size_classes[1..]
-        .iter()
-        .fold((0, 0), |s, c| (s.0 + c.found, s.1 + c.total));
-    println!(
-        "  over 25 m2 {:>4} of {:>4} found ({:.1} %)",
-        over25.0,
-        over25.1,
-        100.0 * over25.0 as f64 / over25.1.max(1) as f64
-    );
-    let f = e.found();
-    let c = e.correct();
-    println!(
-        "  all        {:>4} of {:>4} found; detected {} of which {} correct",
-        f.found, f.total, c.total, c.found
-    );
-    let fmt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.3} m"));
-    println!(
-        "outline RMSE: median {} over {} correct footprints; all vertices {}",
-        fmt(e.outline_rmse_median_m),
-        e.detected.iter().filter(|d| d.rmse_m.is_some()).count(),
-        fmt(e.outline_rmse_m)
-    );
+    println!("{e}");
     let mean = |want: bool| {
         let v: Vec<f64> = e
             .detected

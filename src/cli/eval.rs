@@ -12,7 +12,7 @@ use clap::{Args, Subcommand};
 use geo::{BoundingRect, MultiPolygon, Polygon, Rect};
 
 use super::{runtime, Global};
-use crate::detect::score::{self, Evaluation, SIZE_CLASSES_M2};
+use crate::detect::score::{self, Evaluation};
 use crate::geom::wkb;
 use crate::io::footprints::{self, ReadOptions};
 
@@ -149,56 +149,13 @@ pub(crate) fn run(global: &Global, cmd: EvalCommand) -> anyhow::Result<ExitCode>
         refs.len(),
         geo::Area::unsigned_area(&area)
     );
-    print_evaluation(&e);
+    println!("{e}");
     if let Some(path) = &args.csv {
         write_csv(path, &e, &detected, &reference)
             .with_context(|| format!("writing {}", path.display()))?;
         println!("per building: {}", path.display());
     }
     Ok(ExitCode::SUCCESS)
-}
-
-fn print_evaluation(e: &Evaluation) {
-    let a = &e.area;
-    println!(
-        "by area: completeness {:.1} %, correctness {:.1} %, branching factor {:.3}, quality {:.1} % (TP {:.0} m2, FP {:.0} m2, FN {:.0} m2)",
-        100.0 * a.completeness,
-        100.0 * a.correctness,
-        a.branching_factor,
-        100.0 * a.quality,
-        a.tp_m2,
-        a.fp_m2,
-        a.fn_m2
-    );
-    println!("by building (found: more than half of it detected):");
-    for (label, c) in size_labels().iter().zip(&e.size_classes) {
-        println!(
-            "  {label:<10} {:>5} of {:>5} found ({:.1} %)",
-            c.found,
-            c.total,
-            100.0 * c.found as f64 / c.total.max(1) as f64
-        );
-    }
-    let (f, c) = (e.found(), e.correct());
-    println!(
-        "  all        {:>5} of {:>5} found; {} of {} detected correct",
-        f.found, f.total, c.found, c.total
-    );
-    let m = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.2} m"));
-    println!(
-        "outline RMSE: median {} over the correct footprints, {} over all their vertices",
-        m(e.outline_rmse_median_m),
-        m(e.outline_rmse_m)
-    );
-}
-
-fn size_labels() -> [String; 3] {
-    let [a, b] = SIZE_CLASSES_M2;
-    [
-        format!("< {a:.0} m2"),
-        format!("{a:.0}-{b:.0} m2"),
-        format!("> {b:.0} m2"),
-    ]
 }
 
 /// One line per reference and per detected footprint.
@@ -208,7 +165,7 @@ fn write_csv(
     detected: &[(i64, Polygon<f64>)],
     reference: &[(&str, &MultiPolygon<f64>)],
 ) -> anyhow::Result<()> {
-    let labels = size_labels();
+    let labels = score::size_class_labels();
     let mut out = std::io::BufWriter::new(std::fs::File::create(path)?);
     writeln!(
         out,

@@ -28,16 +28,16 @@
 //!   metres, so that detecting the same points again gives the same refs and changes
 //!   nothing.
 
-use geo::algorithm::buffer::{BufferStyle, LineJoin};
 use geo::{
-    unary_union, Area, BooleanOps, BoundingRect, Buffer, Centroid, Contains, Coord, Distance,
-    Euclidean, LineString, MultiPolygon, Point, Polygon, Rect,
+    unary_union, Area, BooleanOps, BoundingRect, Centroid, Contains, Coord, Distance, Euclidean,
+    LineString, MultiPolygon, Point, Polygon, Rect,
 };
 use rstar::primitives::{GeomWithData, Rectangle};
 use rstar::{Envelope, RTree, RTreeObject};
 use rustc_hash::{FxHashMap, FxHashSet};
 
 use super::regions::{cell_of, Cell};
+use super::score::offset;
 use super::DetectedFootprint;
 
 /// Outlines further apart than this (RMS) make a footprint "rebuilt", metres.
@@ -386,13 +386,11 @@ fn new_footprints(pieces: Vec<(Polygon<f64>, usize)>) -> Vec<NewFootprint> {
 /// `area` less every part narrower than `width` (a morphological opening, with mitred
 /// corners so that right angles stay right), within `area`.
 fn opened(area: &MultiPolygon<f64>, width: f64) -> MultiPolygon<f64> {
-    let style = |d: f64| BufferStyle::new(d).line_join(LineJoin::Miter(0.1));
-    let core = area.buffer_with_style(style(-width / 2.0));
+    let core = offset(area, -width / 2.0);
     if core.0.is_empty() {
         return core;
     }
-    core.buffer_with_style(style(width / 2.0))
-        .intersection(area)
+    offset(&core, width / 2.0).intersection(area)
 }
 
 /// `lidar:<x>_<y>` of each centroid in whole metres; a ref taken already gets `-2`,

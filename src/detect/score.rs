@@ -119,6 +119,69 @@ impl Evaluation {
     }
 }
 
+/// The labels of the size classes: "< 25 m2", "25-100 m2", "> 100 m2".
+pub fn size_class_labels() -> [String; 3] {
+    let [a, b] = SIZE_CLASSES_M2;
+    [
+        format!("< {a:.0} m2"),
+        format!("{a:.0}-{b:.0} m2"),
+        format!("> {b:.0} m2"),
+    ]
+}
+
+/// The figures as `tetto eval footprints` prints them: by area, per size class (and
+/// over 25 m2), and the outline RMSE.
+impl std::fmt::Display for Evaluation {
+    fn fmt(&self, out: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let a = &self.area;
+        writeln!(
+            out,
+            "by area: completeness {:.1} %, correctness {:.1} %, branching factor {:.3}, quality {:.1} % (TP {:.0} m2, FP {:.0} m2, FN {:.0} m2)",
+            100.0 * a.completeness,
+            100.0 * a.correctness,
+            a.branching_factor,
+            100.0 * a.quality,
+            a.tp_m2,
+            a.fp_m2,
+            a.fn_m2
+        )?;
+        writeln!(out, "by building (found: more than half of it detected):")?;
+        let line = |out: &mut std::fmt::Formatter<'_>, label: &str, c: ClassCount| {
+            writeln!(
+                out,
+                "  {label:<10} {:>5} of {:>5} found ({:.1} %)",
+                c.found,
+                c.total,
+                100.0 * c.found as f64 / c.total.max(1) as f64
+            )
+        };
+        for (label, c) in size_class_labels().iter().zip(&self.size_classes) {
+            line(out, label, *c)?;
+        }
+        let over25 = self.size_classes[1..]
+            .iter()
+            .fold(ClassCount::default(), |s, c| ClassCount {
+                total: s.total + c.total,
+                found: s.found + c.found,
+            });
+        line(out, "over 25 m2", over25)?;
+        let (f, c) = (self.found(), self.correct());
+        writeln!(
+            out,
+            "  all        {:>5} of {:>5} found; {} of {} detected correct",
+            f.found, f.total, c.found, c.total
+        )?;
+        let m = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.3} m"));
+        write!(
+            out,
+            "outline RMSE: median {} over the {} correct footprints, {} over all their vertices",
+            m(self.outline_rmse_median_m),
+            self.detected.iter().filter(|d| d.rmse_m.is_some()).count(),
+            m(self.outline_rmse_m)
+        )
+    }
+}
+
 fn grown(r: Rect<f64>, by: f64) -> Rect<f64> {
     Rect::new(
         (r.min().x - by, r.min().y - by),
@@ -138,8 +201,21 @@ fn union_near<'a>(
     unary_union(hits)
 }
 
-/// Where a detection can be scored against a reference: inside the clouds' boxes
-/// (together) shrunk by `margin_m` (a building cut by a cloud's edge is half-seen) and inside the
+/// `area` offset by `d` metres (outward when positive), with mitred corners so that
+/// right angles stay right.
+pub(crate) fn offset(area: &MultiPolygon<f64>, d: f64) -> MultiPolygon<f64> {
+    area.buffer_with_style(BufferStyle::new(d).line_join(LineJoin::Miter(0.1)))
+}
+
+/// The area the clouds cover, from their boxes: tiles meet edge to edge, or (by their
+/// header bounds) a millimetre apart, so the union is closed over [`TILE_GAP_M`].
+pub fn scanned_area(clouds: &[Rect<f64>]) -> MultiPolygon<f64> {
+    let boxes: Vec<Polygon<f64>> = clouds.iter().map(|r| r.to_polygon()).collect();
+    offset(&offset(&unary_union(boxes.iter()), TILE_GAP_M), -TILE_GAP_M)
+}
+
+/// Where a detection can be scored against a reference: inside the [`scanned_area`]
+/// shrunk by `margin_m` (a building cut by a cloud's edge is half-seen) and inside the
 /// reference's convex hull (a test area's register lists every building inside it and
 /// none beyond). Count only the footprints, detected and reference, whose centroid
 /// lies in it ([`centroid_within`]), so that buildings beyond either count neither way.
@@ -148,13 +224,7 @@ pub fn comparable_area(
     reference: &[MultiPolygon<f64>],
     margin_m: f64,
 ) -> MultiPolygon<f64> {
-    let boxes: Vec<Polygon<f64>> = clouds.iter().map(|r| r.to_polygon()).collect();
-    // Tiles meet edge to edge, or a millimetre apart: their union, closed, is shrunk,
-    // not each of them.
-    let style = |d: f64| BufferStyle::new(d).line_join(LineJoin::Miter(0.1));
-    let seen = unary_union(boxes.iter())
-        .buffer_with_style(style(TILE_GAP_M))
-        .buffer_with_style(style(-TILE_GAP_M - margin_m));
+    let seen = offset(&scanned_area(clouds), -margin_m);
     let hull = MultiPolygon(reference.iter().flat_map(|m| m.0.clone()).collect()).convex_hull();
     seen.intersection(&MultiPolygon(vec![hull]))
 }

@@ -15,8 +15,7 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use geo::algorithm::buffer::{BufferStyle, LineJoin};
-use geo::{unary_union, Buffer, Centroid, Contains, MultiPolygon, Polygon, Rect};
+use geo::{Centroid, Contains, MultiPolygon, Polygon, Rect};
 
 use super::points::check_crs;
 use super::ImportError;
@@ -29,7 +28,7 @@ use crate::db::DbTarget;
 use crate::detect::change::{
     plan_changes, ChangeKind, ChangePlan, DetectMode, FootprintSource, RegisterFootprint,
 };
-use crate::detect::score::TILE_GAP_M;
+use crate::detect::score::scanned_area;
 use crate::detect::{
     classify_buildings, detect_footprints, ClassifyReport, DetectParams, DetectedFootprint,
     UnclassifiedParams, BUILDING_CLASS,
@@ -176,9 +175,8 @@ pub async fn detect(
             points: cloud.points.len() as u64,
         });
     }
-    let area = union_of(&MultiPolygon(
-        cloud.scanned.iter().map(|(r, _)| r.to_polygon()).collect(),
-    ));
+    let boxes: Vec<Rect<f64>> = cloud.scanned.iter().map(|(r, _)| *r).collect();
+    let area = scanned_area(&boxes);
     let area_wkb = wkb::multipolygon_to_ewkb(&area, None);
     let rows = db::register(&client, &area_wkb).await?;
     let mut register = Vec::with_capacity(rows.len());
@@ -452,13 +450,4 @@ fn detection_write(
         outlines,
         changes,
     }
-}
-
-/// The boxes of the tiles as one area: overlapping or a few millimetres apart (the
-/// header bounds of adjacent tiles), they are one.
-fn union_of(area: &MultiPolygon<f64>) -> MultiPolygon<f64> {
-    let style = |d: f64| BufferStyle::new(d).line_join(LineJoin::Miter(0.1));
-    unary_union(area.iter())
-        .buffer_with_style(style(TILE_GAP_M))
-        .buffer_with_style(style(-TILE_GAP_M))
 }

@@ -67,19 +67,7 @@ pub fn classify_ground(
             && p.y.is_finite()
             && p.z.is_finite()
     };
-    let mut ext: Option<Extent> = None;
-    for p in points.iter().filter(|p| usable(p)) {
-        let e = ext.get_or_insert(Extent {
-            min_x: p.x,
-            min_y: p.y,
-            max_x: p.x,
-            max_y: p.y,
-        });
-        e.min_x = e.min_x.min(p.x);
-        e.min_y = e.min_y.min(p.y);
-        e.max_x = e.max_x.max(p.x);
-        e.max_y = e.max_y.max(p.y);
-    }
+    let ext = Extent::around(points.iter().filter(|p| usable(p)).map(|p| (p.x, p.y)));
     let Some(ext) = ext else {
         for p in points.iter_mut().filter(|p| p.class == class::GROUND) {
             p.class = class::UNCLASSIFIED;

@@ -141,24 +141,13 @@ impl Ground for GroundFromPoints {
 }
 
 fn bbox(footprint: &Polygon<f64>) -> Option<Extent> {
-    let mut e: Option<Extent> = None;
-    for c in footprint
-        .exterior()
-        .coords()
-        .filter(|c| c.x.is_finite() && c.y.is_finite())
-    {
-        let cur = e.get_or_insert(Extent {
-            min_x: c.x,
-            min_y: c.y,
-            max_x: c.x,
-            max_y: c.y,
-        });
-        cur.min_x = cur.min_x.min(c.x);
-        cur.min_y = cur.min_y.min(c.y);
-        cur.max_x = cur.max_x.max(c.x);
-        cur.max_y = cur.max_y.max(c.y);
-    }
-    e
+    Extent::around(
+        footprint
+            .exterior()
+            .coords()
+            .filter(|c| c.x.is_finite() && c.y.is_finite())
+            .map(|c| (c.x, c.y)),
+    )
 }
 
 /// Ground-class points within `radius_m` of the footprint.

@@ -22,6 +22,28 @@ pub struct Extent {
     pub max_y: f64,
 }
 
+impl Extent {
+    /// The box around `xy`; `None` when there is no point.
+    pub fn around(xy: impl IntoIterator<Item = (f64, f64)>) -> Option<Extent> {
+        xy.into_iter().fold(None, |e: Option<Extent>, (x, y)| {
+            Some(match e {
+                None => Extent {
+                    min_x: x,
+                    min_y: y,
+                    max_x: x,
+                    max_y: y,
+                },
+                Some(e) => Extent {
+                    min_x: e.min_x.min(x),
+                    min_y: e.min_y.min(y),
+                    max_x: e.max_x.max(x),
+                    max_y: e.max_y.max(y),
+                },
+            })
+        })
+    }
+}
+
 /// What cells outside the TIN's convex hull get.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum OutsideHull {
