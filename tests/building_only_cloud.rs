@@ -27,19 +27,25 @@ use tetto::synth::{self, TownParams};
 const SRID: i32 = 28992;
 const MEDIAN_ABOVE_GROUND_LIMIT_M: f64 = 0.65;
 
-#[tokio::test]
-async fn a_cloud_of_the_buildings_alone_gets_bases_at_their_lowest_points() {
-    let db = TestDb::migrated(SRID).await;
-    let dir = tempfile::tempdir().expect("tempdir");
+/// The generator's town (seed 3, 60 buildings) without its ground and tree returns,
+/// written to `dir`. Walls are class 6 or 1 in the generator; ground is 2, trees 5.
+fn buildings_alone(dir: &std::path::Path) -> (synth::Town, synth::TownFiles) {
     let mut town = synth::generate_town(&TownParams {
         seed: 3,
         buildings: 60,
         ..TownParams::default()
     });
-    // Walls are class 6 or 1 in the generator; ground is 2, trees 5.
     town.points
         .retain(|p| p.class == class::BUILDING || p.class == class::UNCLASSIFIED);
-    let files = synth::write_town(&town, dir.path()).expect("writing the town");
+    let files = synth::write_town(&town, dir).expect("writing the town");
+    (town, files)
+}
+
+#[tokio::test]
+async fn a_cloud_of_the_buildings_alone_gets_bases_at_their_lowest_points() {
+    let db = TestDb::migrated(SRID).await;
+    let dir = tempfile::tempdir().expect("tempdir");
+    let (town, files) = buildings_alone(dir.path());
     let (footprints, points) = (
         files.footprints.to_str().expect("utf-8 path"),
         files.points.to_str().expect("utf-8 path"),
@@ -133,14 +139,7 @@ async fn a_cloud_of_the_buildings_alone_gets_bases_at_their_lowest_points() {
 async fn a_cloud_of_the_buildings_alone_gives_its_footprints_too() {
     let db = TestDb::migrated(SRID).await;
     let dir = tempfile::tempdir().expect("tempdir");
-    let mut town = synth::generate_town(&TownParams {
-        seed: 3,
-        buildings: 60,
-        ..TownParams::default()
-    });
-    town.points
-        .retain(|p| p.class == class::BUILDING || p.class == class::UNCLASSIFIED);
-    let files = synth::write_town(&town, dir.path()).expect("writing the town");
+    let (town, files) = buildings_alone(dir.path());
     let points = files.points.to_str().expect("utf-8 path");
     for args in [
         vec!["detect", "footprints", points],

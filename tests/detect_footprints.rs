@@ -8,7 +8,7 @@
 
 mod common;
 
-use common::{output_text, TestDb};
+use common::{figure, output_text, TestDb};
 use geo::{Area, BooleanOps, MultiPolygon};
 use tetto::geom::class;
 use tetto::synth::{self, Town, TownParams};
@@ -33,18 +33,6 @@ fn town(seed: u64, buildings: usize) -> Town {
         buildings,
         ..TownParams::default()
     })
-}
-
-/// The number after `label` in `text`, e.g. "quality 97.1 %".
-fn figure(text: &str, label: &str) -> f64 {
-    let at = text
-        .find(label)
-        .unwrap_or_else(|| panic!("no '{label}' in: {text}"));
-    text[at + label.len()..]
-        .split_whitespace()
-        .next()
-        .and_then(|v| v.trim_end_matches([',', '%']).parse().ok())
-        .unwrap_or_else(|| panic!("no number after '{label}' in: {text}"))
 }
 
 async fn count(client: &tokio_postgres::Client, sql: &str) -> i64 {

@@ -12,7 +12,7 @@
 
 mod common;
 
-use common::{data, output_text, TestDb};
+use common::{data, figure, output_text, TestDb};
 
 const DELFT: &str = "delft-3dfier-ahn3-bgt";
 const VILLAGE: &str = "france-ignlidarhd-lidarprod";
@@ -28,18 +28,6 @@ const DELFT_RMSE_M: f64 = 0.63;
 const DELFT_OWN_QUALITY: f64 = 83.4;
 /// Against the BGT: published 15 footprints over 25 m2 "rebuilt", margin 3.
 const DELFT_REBUILT: f64 = 18.0;
-
-/// The number after `label` in `text`.
-fn figure(text: &str, label: &str) -> f64 {
-    let at = text
-        .find(label)
-        .unwrap_or_else(|| panic!("no '{label}' in: {text}"));
-    text[at + label.len()..]
-        .split_whitespace()
-        .next()
-        .and_then(|v| v.trim_end_matches([',', '%']).parse().ok())
-        .unwrap_or_else(|| panic!("no number after '{label}' in: {text}"))
-}
 
 fn run(db: &TestDb, args: &[&str]) -> String {
     let out = db.tetto(args);

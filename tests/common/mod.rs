@@ -252,6 +252,19 @@ pub fn require_pyqgis() -> bool {
     .is_some()
 }
 
+/// The number printed after `label` in a command's output `text`, e.g. 97.1 for
+/// "quality" in "... quality 97.1 % ..."; panics, naming both, when there is none.
+pub fn figure(text: &str, label: &str) -> f64 {
+    let at = text
+        .find(label)
+        .unwrap_or_else(|| panic!("no '{label}' in: {text}"));
+    text[at + label.len()..]
+        .split_whitespace()
+        .next()
+        .and_then(|v| v.trim_end_matches([',', '%']).parse().ok())
+        .unwrap_or_else(|| panic!("no number after '{label}' in: {text}"))
+}
+
 /// stdout + stderr of a finished command, for assertion messages.
 pub fn output_text(out: &Output) -> String {
     format!(
