@@ -9,8 +9,13 @@
 
 use std::collections::{BTreeMap, VecDeque};
 
+use geo::{Coord, LineString, Polygon, TriangulateEarcut};
+use nalgebra::Point3;
 use spade::handles::{FixedFaceHandle, FixedVertexHandle, InnerTag};
 use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
+
+use super::predicates::face_area_vector;
+use super::Face;
 
 /// Why a polygon could not be triangulated.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -74,6 +79,82 @@ pub fn polygon(rings: &[Vec<[f64; 2]>]) -> Result<Vec<[usize; 3]>, TriangulateEr
             Some([a?, b?, c?])
         })
         .collect())
+}
+
+/// A face's ring without its closing vertex, if it repeats the first.
+fn open_ring(ring: &[Point3<f64>]) -> &[Point3<f64>] {
+    match ring {
+        [first, .., last] if first == last => &ring[..ring.len() - 1],
+        _ => ring,
+    }
+}
+
+/// The vertices of a face, exterior then holes, each ring open: the vertices that
+/// [`face_triangles`] indexes.
+pub fn face_vertices(face: &Face) -> impl Iterator<Item = &Point3<f64>> {
+    std::iter::once(&face.exterior)
+        .chain(&face.interiors)
+        .flat_map(|r| open_ring(r).iter())
+}
+
+/// Triangles of a planar 3D face, holes left out (earcut in the face's dominant
+/// projection plane), as indices into [`face_vertices`], each wound like the face so
+/// its normal points the face's way. `None` when the face has no area or earcut drops
+/// vertices.
+///
+/// ```
+/// use nalgebra::Point3;
+/// use tetto::geom::{triangulate::face_triangles, Face, SurfaceKind};
+/// let p = |x: f64, z: f64| Point3::new(x, 0.0, z);
+/// // A wall facing -y: an L-shaped (non-convex) outline, which a fan would get wrong.
+/// let wall = Face {
+///     kind: SurfaceKind::Wall,
+///     exterior: vec![p(0.0, 0.0), p(2.0, 0.0), p(2.0, 1.0), p(1.0, 1.0), p(1.0, 2.0), p(0.0, 2.0)],
+///     interiors: vec![],
+/// };
+/// assert_eq!(face_triangles(&wall).expect("a polygon").len(), 4);
+/// ```
+pub fn face_triangles(face: &Face) -> Option<Vec<[usize; 3]>> {
+    let normal = face_area_vector(face);
+    let axis = (0..3).max_by(|&a, &b| normal[a].abs().total_cmp(&normal[b].abs()))?;
+    if normal[axis] == 0.0 {
+        return None;
+    }
+    let (u, v) = match axis {
+        0 => (1, 2),
+        1 => (2, 0),
+        _ => (0, 1),
+    };
+    let all: Vec<&Point3<f64>> = face_vertices(face).collect();
+    let line = |r: &[Point3<f64>]| {
+        LineString(
+            open_ring(r)
+                .iter()
+                .map(|p| Coord { x: p[u], y: p[v] })
+                .collect(),
+        )
+    };
+    let poly = Polygon::new(
+        line(&face.exterior),
+        face.interiors.iter().map(|r| line(r)).collect(),
+    );
+    let raw = poly.earcut_triangles_raw();
+    if raw.vertices.len() != all.len() {
+        return None;
+    }
+    let mut tris = Vec::with_capacity(raw.triangle_indices.len() / 3);
+    for t in raw.triangle_indices.chunks_exact(3) {
+        let mut tri = [t[0], t[1], t[2]];
+        let (a, b, c) = (all.get(tri[0])?, all.get(tri[1])?, all.get(tri[2])?);
+        if (*b - *a).cross(&(*c - *a)).dot(&normal) < 0.0 {
+            tri.swap(1, 2);
+        }
+        tris.push(tri);
+    }
+    if tris.is_empty() {
+        return None;
+    }
+    Some(tris)
 }
 
 /// For every face of `cdt` (by index), the fewest constraint edges crossed to reach it

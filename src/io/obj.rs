@@ -16,11 +16,10 @@
 use std::collections::HashMap;
 use std::io::Write;
 
-use geo::{Coord, LineString, Polygon, TriangulateEarcut};
 use nalgebra::Point3;
 
 use crate::geom::model::ExportBuilding;
-use crate::geom::validate::area_vector;
+use crate::geom::triangulate::{face_triangles, face_vertices};
 use crate::geom::{Face, SurfaceKind};
 
 /// How to write an OBJ file.
@@ -164,43 +163,13 @@ fn obj_name(s: &str) -> String {
         .collect()
 }
 
-/// Triangles of a face with holes, wound like the face's exterior.
+/// Triangles of a face with holes as points, wound like the face's exterior.
 fn triangulate(face: &Face) -> Option<Vec<[Point3<f64>; 3]>> {
-    let normal = area_vector(face);
-    let axis = (0..3).max_by(|&a, &b| normal[a].abs().total_cmp(&normal[b].abs()))?;
-    let (u, v) = match axis {
-        0 => (1, 2),
-        1 => (2, 0),
-        _ => (0, 1),
-    };
-    let rings: Vec<&Vec<Point3<f64>>> = std::iter::once(&face.exterior)
-        .chain(&face.interiors)
-        .collect();
-    let open = |r: &Vec<Point3<f64>>| -> Vec<Point3<f64>> {
-        let mut r = r.clone();
-        if r.len() > 1 && r.first() == r.last() {
-            r.pop();
-        }
-        r
-    };
-    let all: Vec<Point3<f64>> = rings.iter().flat_map(|r| open(r)).collect();
-    let ls = |r: &Vec<Point3<f64>>| {
-        LineString(open(r).iter().map(|p| Coord { x: p[u], y: p[v] }).collect())
-    };
-    let poly = Polygon::new(ls(&face.exterior), face.interiors.iter().map(ls).collect());
-    let raw = poly.earcut_triangles_raw();
-    if raw.vertices.len() != all.len() || raw.triangle_indices.is_empty() {
-        return None;
-    }
-    let mut tris = Vec::with_capacity(raw.triangle_indices.len() / 3);
-    for t in raw.triangle_indices.chunks_exact(3) {
-        let mut tri = [*all.get(t[0])?, *all.get(t[1])?, *all.get(t[2])?];
-        if (tri[1] - tri[0]).cross(&(tri[2] - tri[0])).dot(&normal) < 0.0 {
-            tri.swap(1, 2);
-        }
-        tris.push(tri);
-    }
-    Some(tris)
+    let all: Vec<Point3<f64>> = face_vertices(face).copied().collect();
+    face_triangles(face)?
+        .into_iter()
+        .map(|t| Some([*all.get(t[0])?, *all.get(t[1])?, *all.get(t[2])?]))
+        .collect()
 }
 
 #[cfg(test)]
