@@ -371,6 +371,16 @@ pub(crate) fn run_e2e(global: &Global, args: E2eBench) -> anyhow::Result<ExitCod
                 print_profile(&a, &b, postgres_s, recon_s, done, cores);
             }
         }
+        // The results as 3D Tiles (issue 15's figure): what a viewer gets of the town.
+        let tiles = args.dir.join(format!("town-{n}-3dtiles"));
+        let m = run_tetto(&["export", "3dtiles", &path_str(&tiles)], &url)?;
+        let (done, _) = done_and_recon_seconds(&target)?;
+        println!(
+            "    export 3dtiles: {done} buildings in {:.1} s = {:.0} buildings/s; peak RSS {:.0} MB",
+            m.elapsed.as_secs_f64(),
+            done as f64 / m.elapsed.as_secs_f64().max(1e-9),
+            m.peak_rss_mb
+        );
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -167,6 +167,11 @@ pub(crate) fn run(global: &Global, args: DemoArgs) -> anyhow::Result<ExitCode> {
         args.dir.join("tetto.qgs").display()
     );
     println!("  tables            tetto.building, tetto.surface, tetto.roof_solar in {target}");
+    let view = match &cluster {
+        Some(c) => format!("tetto view --db '{}'", c.url(DEMO_DB)),
+        None => "tetto view (same database)".to_string(),
+    };
+    println!("  in a browser      {view}, then http://127.0.0.1:8080/");
     if let Some(c) = &cluster {
         println!("  psql              psql {}", c.url(DEMO_DB));
         println!("  stop the cluster  {}", c.stop_command());

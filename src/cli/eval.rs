@@ -31,22 +31,8 @@ pub(crate) enum EvalCommand {
 
 #[derive(Debug, Args)]
 pub(crate) struct FootprintArgs {
-    /// Reference footprints: GeoJSON or GeoPackage, in the database's CRS.
-    #[arg(long, value_name = "FILE")]
-    reference: PathBuf,
-    /// Property or column holding the reference's identifier (default: the feature id,
-    /// else the feature's position).
-    #[arg(long, value_name = "NAME")]
-    ref_field: Option<String>,
-    /// GeoPackage layer (default: the first features table).
-    #[arg(long)]
-    layer: Option<String>,
-    /// EPSG code of a reference file that does not say.
-    #[arg(long)]
-    srid: Option<i32>,
-    /// Only this box (database CRS).
-    #[arg(long, value_name = "XMIN,YMIN,XMAX,YMAX", value_parser = super::parse_bbox, allow_hyphen_values = true)]
-    bbox: Option<[f64; 4]>,
+    #[command(flatten)]
+    reference: ReferenceArgs,
     /// Write one line per building to this CSV file: kind (reference, detected), id,
     /// area_m2, size_class, share (of a reference: detected; of a detection: inside
     /// the reference), matched (found, correct), outline_rmse_m.
@@ -54,11 +40,55 @@ pub(crate) struct FootprintArgs {
     csv: Option<PathBuf>,
 }
 
+/// The reference footprints to score detection against (`eval footprints`, `report`).
+#[derive(Debug, Args)]
+pub(crate) struct ReferenceArgs {
+    /// Reference footprints: GeoJSON or GeoPackage, in the database's CRS.
+    #[arg(long, value_name = "FILE")]
+    pub(crate) reference: PathBuf,
+    /// Property or column holding the reference's identifier (default: the feature id,
+    /// else the feature's position).
+    #[arg(long, value_name = "NAME")]
+    pub(crate) ref_field: Option<String>,
+    /// GeoPackage layer (default: the first features table).
+    #[arg(long)]
+    pub(crate) layer: Option<String>,
+    /// EPSG code of a reference file that does not say.
+    #[arg(long)]
+    pub(crate) srid: Option<i32>,
+    /// Only this box (database CRS).
+    #[arg(long, value_name = "XMIN,YMIN,XMAX,YMAX", value_parser = super::parse_bbox, allow_hyphen_values = true)]
+    pub(crate) bbox: Option<[f64; 4]>,
+}
+
 /// Cloud edges this close are not scored, metres.
 const EDGE_M: f64 = 2.0;
 
 pub(crate) fn run(global: &Global, cmd: EvalCommand) -> anyhow::Result<ExitCode> {
     let EvalCommand::Footprints(args) = cmd;
+    let scored = score_reference(global, &args.reference)?;
+    println!("{}", scored.scope);
+    println!("{}", scored.evaluation);
+    if let Some(path) = &args.csv {
+        write_csv(path, &scored).with_context(|| format!("writing {}", path.display()))?;
+        println!("per building: {}", path.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Detection scored against a reference file.
+pub(crate) struct Scored {
+    /// What was scored where: "scored: N detected and M reference footprints ...".
+    pub(crate) scope: String,
+    pub(crate) evaluation: Evaluation,
+    /// The detected polygons scored, with their outline ids.
+    detected: Vec<(i64, Polygon<f64>)>,
+    /// The reference footprints scored, with their refs.
+    reference: Vec<(String, MultiPolygon<f64>)>,
+}
+
+/// The outlines the last detections traced, scored against `args`' reference.
+pub(crate) fn score_reference(global: &Global, args: &ReferenceArgs) -> anyhow::Result<Scored> {
     let file = footprints::read(
         &args.reference,
         &ReadOptions {
@@ -128,11 +158,11 @@ pub(crate) fn run(global: &Global, cmd: EvalCommand) -> anyhow::Result<ExitCode>
             detected.extend(g.0.into_iter().map(|p| (o.id, p)));
         }
     }
-    let reference: Vec<(&str, &MultiPolygon<f64>)> = file
+    let reference: Vec<(String, MultiPolygon<f64>)> = file
         .features
-        .iter()
+        .into_iter()
         .filter(|f| score::centroid_within(&f.geom, &area))
-        .map(|f| (f.reference.as_str(), &f.geom))
+        .map(|f| (f.reference, f.geom))
         .collect();
     if reference.is_empty() {
         bail!(
@@ -141,30 +171,25 @@ pub(crate) fn run(global: &Global, cmd: EvalCommand) -> anyhow::Result<ExitCode>
         );
     }
     let polys: Vec<Polygon<f64>> = detected.iter().map(|(_, p)| p.clone()).collect();
-    let refs: Vec<MultiPolygon<f64>> = reference.iter().map(|(_, g)| (*g).clone()).collect();
-    let e = score::evaluate(&polys, &refs);
-    println!(
+    let refs: Vec<MultiPolygon<f64>> = reference.iter().map(|(_, g)| g.clone()).collect();
+    let evaluation = score::evaluate(&polys, &refs);
+    let scope = format!(
         "scored: {} detected and {} reference footprints where both are ({:.0} m2)",
         polys.len(),
         refs.len(),
         geo::Area::unsigned_area(&area)
     );
-    println!("{e}");
-    if let Some(path) = &args.csv {
-        write_csv(path, &e, &detected, &reference)
-            .with_context(|| format!("writing {}", path.display()))?;
-        println!("per building: {}", path.display());
-    }
-    Ok(ExitCode::SUCCESS)
+    Ok(Scored {
+        scope,
+        evaluation,
+        detected,
+        reference,
+    })
 }
 
 /// One line per reference and per detected footprint.
-fn write_csv(
-    path: &Path,
-    e: &Evaluation,
-    detected: &[(i64, Polygon<f64>)],
-    reference: &[(&str, &MultiPolygon<f64>)],
-) -> anyhow::Result<()> {
+fn write_csv(path: &Path, scored: &Scored) -> anyhow::Result<()> {
+    let (e, detected, reference) = (&scored.evaluation, &scored.detected, &scored.reference);
     let labels = score::size_class_labels();
     let mut out = std::io::BufWriter::new(std::fs::File::create(path)?);
     writeln!(

@@ -27,6 +27,11 @@ pub(crate) enum ExportCommand {
     Cityjsonseq(ExportArgs),
     /// Wavefront OBJ: one object per building, groups per surface kind.
     Obj(ObjArgs),
+    /// 3D Tiles 1.1 in a directory: tileset.json and one glTF binary (.glb) per tile,
+    /// surfaces coloured by kind, buildings with feature IDs and their attributes
+    /// (EXT_mesh_features, EXT_structural_metadata), for CesiumJS and other viewers.
+    #[command(name = "3dtiles")]
+    Tiles3d(super::export_3dtiles::Tiles3dArgs),
 }
 
 #[derive(Debug, Args)]
@@ -52,54 +57,76 @@ pub(crate) struct ObjArgs {
 pub(crate) struct FilterArgs {
     /// Only buildings meeting this box: xmin,ymin,xmax,ymax.
     #[arg(long, value_name = "XMIN,YMIN,XMAX,YMAX", value_parser = super::parse_bbox, allow_hyphen_values = true)]
-    bbox: Option<[f64; 4]>,
+    pub(crate) bbox: Option<[f64; 4]>,
     /// EPSG code of --bbox (default: the database's).
     #[arg(long, requires = "bbox")]
-    bbox_srid: Option<i32>,
+    pub(crate) bbox_srid: Option<i32>,
     /// Only buildings for which this SQL expression is true, over tetto.building
     /// (alias b) and tetto.footprint (alias f), e.g. "b.lod = '2.2'". Runs read-only.
     #[arg(long = "where", value_name = "SQL")]
     where_sql: Option<String>,
 }
 
+/// The export filter of the flags, `--bbox` in the database's SRID unless named.
+pub(crate) fn filter_of(args: &FilterArgs, srid: i32) -> ExportFilter {
+    ExportFilter {
+        bbox: args.bbox.map(|b| (b, args.bbox_srid.unwrap_or(srid))),
+        where_sql: args.where_sql.clone(),
+    }
+}
+
+/// The exports that write one file.
+enum FileFormat {
+    Cityjson,
+    Cityjsonseq,
+    Obj { lod: Option<String> },
+}
+
 pub(crate) fn run(global: &Global, cmd: ExportCommand) -> anyhow::Result<ExitCode> {
+    match cmd {
+        ExportCommand::Cityjson(a) => run_file(global, FileFormat::Cityjson, &a.out, &a.filter),
+        ExportCommand::Cityjsonseq(a) => {
+            run_file(global, FileFormat::Cityjsonseq, &a.out, &a.filter)
+        }
+        ExportCommand::Obj(a) => {
+            run_file(global, FileFormat::Obj { lod: a.lod }, &a.out, &a.filter)
+        }
+        ExportCommand::Tiles3d(a) => super::export_3dtiles::run(global, a),
+    }
+}
+
+fn run_file(
+    global: &Global,
+    format: FileFormat,
+    out: &Path,
+    filter_args: &FilterArgs,
+) -> anyhow::Result<ExitCode> {
     let target = global.target()?;
     runtime()?.block_on(async {
         let mut client = target.connect().await?;
         let srid = database_srid(&client).await?;
-        let (out, filter_args) = match &cmd {
-            ExportCommand::Cityjson(a) | ExportCommand::Cityjsonseq(a) => {
-                (a.out.clone(), &a.filter)
-            }
-            ExportCommand::Obj(a) => (a.out.clone(), &a.filter),
-        };
-        let filter = ExportFilter {
-            bbox: filter_args
-                .bbox
-                .map(|b| (b, filter_args.bbox_srid.unwrap_or(srid))),
-            where_sql: filter_args.where_sql.clone(),
-        };
-        let tmp = temp_path(&out);
+        let filter = filter_of(filter_args, srid);
+        let tmp = temp_path(out);
         let file = BufWriter::new(
             File::create(&tmp).with_context(|| format!("creating {}", tmp.display()))?,
         );
         let result: anyhow::Result<u64> = async {
-            let n = match &cmd {
-                ExportCommand::Cityjson(_) => {
+            let n = match &format {
+                FileFormat::Cityjson => {
                     let mut w = CityJsonWriter::new(file, Some(srid as u32), 0.001)?;
                     let n = for_each_building(&mut client, &filter, |b| Ok(w.add(&b)?)).await?;
                     w.finish()?;
                     n
                 }
-                ExportCommand::Cityjsonseq(_) => {
+                FileFormat::Cityjsonseq => {
                     let mut w = CityJsonSeqWriter::new(file, Some(srid as u32), 0.001)?;
                     let n = for_each_building(&mut client, &filter, |b| Ok(w.add(&b)?)).await?;
                     w.finish()?;
                     n
                 }
-                ExportCommand::Obj(a) => {
+                FileFormat::Obj { lod } => {
                     let opts = ObjOptions {
-                        lod: a.lod.clone(),
+                        lod: lod.clone(),
                         origin: [0.0; 3],
                     };
                     let mut w = ObjWriter::new(file, opts)?;
@@ -112,7 +139,7 @@ pub(crate) fn run(global: &Global, cmd: ExportCommand) -> anyhow::Result<ExitCod
                         stats.f_lines,
                         stats.triangulated,
                         stats.skipped,
-                        a.lod.as_deref().unwrap_or("best")
+                        lod.as_deref().unwrap_or("best")
                     );
                     n
                 }
@@ -130,7 +157,7 @@ pub(crate) fn run(global: &Global, cmd: ExportCommand) -> anyhow::Result<ExitCod
                 return Err(e.context(out.display().to_string()));
             }
         };
-        std::fs::rename(&tmp, &out)
+        std::fs::rename(&tmp, out)
             .with_context(|| format!("renaming {} to {}", tmp.display(), out.display()))?;
         println!("{}: {n} buildings", out.display());
         Ok(ExitCode::SUCCESS)

@@ -10,11 +10,14 @@ mod demo;
 mod detect;
 mod eval;
 mod export;
+mod export_3dtiles;
 mod import;
 mod qgis;
+mod report;
 mod reprocess;
 mod status;
 mod synth;
+mod view;
 mod work;
 
 use std::process::ExitCode;
@@ -64,9 +67,17 @@ enum Command {
     Demo(demo::DemoArgs),
     /// Generate a synthetic town with exact truth (LAZ, GeoJSON footprints, GeoTIFF DTM).
     Synth(synth::SynthArgs),
-    /// Write the results as CityJSON, CityJSONSeq or OBJ.
+    /// Write the results as CityJSON, CityJSONSeq, OBJ or 3D Tiles.
     #[command(subcommand)]
     Export(export::ExportCommand),
+    /// Write a run report: one HTML file with the counts per LoD and fallback reason,
+    /// RMSE and time histograms, RMSE against point density, a map coloured by RMSE
+    /// and the twenty worst buildings pictured over their points.
+    Report(report::ReportArgs),
+    /// Serve a web page over the database: the buildings in 3D (CesiumJS, offline),
+    /// coloured by surface kind, roof type, RMSE, LoD or height; click for attributes,
+    /// search by ref. Reload after the workers store new results to see them.
+    View(view::ViewArgs),
     /// Load footprints, points or a DTM into the database.
     #[command(subcommand)]
     Import(import::ImportCommand),
@@ -103,6 +114,8 @@ pub fn run() -> anyhow::Result<ExitCode> {
         Command::Import(cmd) => import::run(&global, cmd),
         Command::Demo(args) => demo::run(&global, args),
         Command::Export(cmd) => export::run(&global, cmd),
+        Command::Report(args) => report::run(&global, args),
+        Command::View(args) => view::run(&global, args),
         Command::Synth(args) => synth::run(args),
         Command::Work(args) => work::run(&global, args),
         Command::Status(args) => status::run(&global, args),

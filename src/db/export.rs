@@ -3,13 +3,19 @@
 
 use futures_util::{pin_mut, TryStreamExt};
 use tokio_postgres::types::ToSql;
-use tokio_postgres::Client;
+use tokio_postgres::{Client, IsolationLevel, Transaction};
 
 use super::DbError;
 use crate::geom::model::{kind_by_normal, ExportBuilding};
 use crate::geom::{wkb, Face, Solid, SurfaceKind};
+use crate::io::report::ReportBuilding;
+use crate::io::tiles3d::{Extent4979, TileBuilding};
 
 const BUILDING_EXPORT: &str = include_str!("../../sql/building_export.sql");
+const BUILDING_TILE_PLACES: &str = include_str!("../../sql/building_tile_places.sql");
+const BUILDING_TILE_CONTENT: &str = include_str!("../../sql/building_tile_content.sql");
+const REPORT_BUILDINGS: &str = include_str!("../../sql/report_buildings.sql");
+const REPORT_SOLIDS: &str = include_str!("../../sql/report_solids.sql");
 const SPATIAL_REF_SYS_HAS: &str = include_str!("../../sql/spatial_ref_sys_has.sql");
 
 /// Which buildings to export.
@@ -54,32 +60,14 @@ pub async fn for_each_building(
         .start()
         .await
         .map_err(DbError::query("starting the export"))?;
-    if let Some((_, srid)) = filter.bbox {
-        let known: bool = tx
-            .query_one(SPATIAL_REF_SYS_HAS, &[&srid])
-            .await
-            .map_err(DbError::query("checking the bbox SRID"))?
-            .get(0);
-        if !known {
-            return Err(ExportError::UnknownSrid(srid));
-        }
-    }
-    let sql = BUILDING_EXPORT.replace("{where}", filter.where_sql.as_deref().unwrap_or("true"));
-    let (b, srid) = match filter.bbox {
-        Some((b, s)) => (b.map(Some), Some(s)),
-        None => ([None; 4], None),
-    };
+    check_bbox_srid(&tx, filter).await?;
+    let sql = with_where(BUILDING_EXPORT, filter);
+    let (b, srid) = bbox_params(filter);
     let params: [&(dyn ToSql + Sync); 5] = [&b[0], &b[1], &b[2], &b[3], &srid];
     let rows = tx
         .query_raw(&sql, params)
         .await
-        .map_err(|e| match e.as_db_error() {
-            Some(d) if filter.where_sql.is_some() => ExportError::BadWhere(d.message().to_string()),
-            _ => ExportError::Db(DbError::Query {
-                context: "reading buildings".into(),
-                source: e,
-            }),
-        })?;
+        .map_err(|e| filter_error(filter, e))?;
     pin_mut!(rows);
     let mut n = 0;
     while let Some(row) = rows
@@ -120,6 +108,192 @@ pub async fn for_each_building(
         .await
         .map_err(DbError::query("ending the export"))?;
     Ok(n)
+}
+
+/// A read-only transaction on one snapshot, for an export that reads in several
+/// statements (3D Tiles: the placements, then tile by tile).
+pub async fn snapshot(client: &mut Client) -> Result<Transaction<'_>, ExportError> {
+    Ok(client
+        .build_transaction()
+        .read_only(true)
+        .isolation_level(IsolationLevel::RepeatableRead)
+        .start()
+        .await
+        .map_err(DbError::query("starting the export"))?)
+}
+
+async fn check_bbox_srid(tx: &Transaction<'_>, filter: &ExportFilter) -> Result<(), ExportError> {
+    if let Some((_, srid)) = filter.bbox {
+        let known: bool = tx
+            .query_one(SPATIAL_REF_SYS_HAS, &[&srid])
+            .await
+            .map_err(DbError::query("checking the bbox SRID"))?
+            .get(0);
+        if !known {
+            return Err(ExportError::UnknownSrid(srid));
+        }
+    }
+    Ok(())
+}
+
+fn with_where(sql: &str, filter: &ExportFilter) -> String {
+    sql.replace("{where}", filter.where_sql.as_deref().unwrap_or("true"))
+}
+
+type BboxParams = ([Option<f64>; 4], Option<i32>);
+
+fn bbox_params(filter: &ExportFilter) -> BboxParams {
+    match filter.bbox {
+        Some((b, s)) => (b.map(Some), Some(s)),
+        None => ([None; 4], None),
+    }
+}
+
+/// A query error of a filtered statement: the user's `--where` when there is one.
+fn filter_error(filter: &ExportFilter, e: tokio_postgres::Error) -> ExportError {
+    match e.as_db_error() {
+        Some(d) if filter.where_sql.is_some() => ExportError::BadWhere(d.message().to_string()),
+        _ => ExportError::Db(DbError::Query {
+            context: "reading buildings".into(),
+            source: e,
+        }),
+    }
+}
+
+/// Where the matching buildings go in a 3D Tiles quadtree: `(footprint id, centroid)`
+/// of those that have `lod` (`None`: each building's best), and how many do not.
+pub async fn tile_placements(
+    tx: &Transaction<'_>,
+    filter: &ExportFilter,
+    lod: Option<&str>,
+) -> Result<(Vec<(i64, [f64; 2])>, u64), ExportError> {
+    check_bbox_srid(tx, filter).await?;
+    let sql = with_where(BUILDING_TILE_PLACES, filter);
+    let (b, srid) = bbox_params(filter);
+    let rows = tx
+        .query(&sql, &[&b[0], &b[1], &b[2], &b[3], &srid, &lod])
+        .await
+        .map_err(|e| filter_error(filter, e))?;
+    let mut placed = Vec::with_capacity(rows.len());
+    let mut without_lod = 0;
+    for row in rows {
+        if row.get::<_, bool>(3) {
+            placed.push((row.get(0), [row.get(1), row.get(2)]));
+        } else {
+            without_lod += 1;
+        }
+    }
+    Ok((placed, without_lod))
+}
+
+/// The buildings of one tile, with their solids in the database CRS and in ECEF.
+pub async fn tile_buildings(
+    tx: &Transaction<'_>,
+    ids: &[i64],
+    lod: Option<&str>,
+) -> Result<Vec<TileBuilding>, ExportError> {
+    let rows = tx
+        .query(BUILDING_TILE_CONTENT, &[&ids, &lod])
+        .await
+        .map_err(DbError::query("reading a tile's buildings"))?;
+    rows.into_iter()
+        .map(|row| {
+            let id: i64 = row.get(0);
+            let geometry = |source| ExportError::Geometry { id, source };
+            let solid = solid_from_wkb(&row.get::<_, Vec<u8>>(8)).map_err(geometry)?;
+            let ecef = open_rings_z(&row.get::<_, Vec<u8>>(9)).map_err(geometry)?;
+            Ok(TileBuilding {
+                id,
+                reference: row.get(1),
+                lod: row.get(2),
+                roof_type: row.get(3),
+                lod_reason: row.get(4),
+                rmse: row.get(5),
+                h_max: row.get(6),
+                height: row.get(7),
+                solid,
+                ecef,
+                extent: Extent4979 {
+                    lon: [row.get(10), row.get(12)],
+                    lat: [row.get(11), row.get(13)],
+                    height: [row.get(14), row.get(15)],
+                },
+            })
+        })
+        .collect()
+}
+
+/// The matching buildings as the run report shows them.
+pub async fn report_buildings(
+    tx: &Transaction<'_>,
+    filter: &ExportFilter,
+) -> Result<Vec<ReportBuilding>, ExportError> {
+    check_bbox_srid(tx, filter).await?;
+    let sql = with_where(REPORT_BUILDINGS, filter);
+    let (b, srid) = bbox_params(filter);
+    let rows = tx
+        .query(&sql, &[&b[0], &b[1], &b[2], &b[3], &srid])
+        .await
+        .map_err(|e| filter_error(filter, e))?;
+    rows.into_iter()
+        .map(|row| {
+            let id: i64 = row.get(0);
+            let (footprint, _) = wkb::read_multipolygon(&row.get::<_, Vec<u8>>(9))
+                .map_err(|source| ExportError::Geometry { id, source })?;
+            Ok(ReportBuilding {
+                id,
+                reference: row.get(1),
+                lod: row.get(2),
+                lod_reason: row.get(3),
+                roof_type: row.get(4),
+                rmse: row.get(5),
+                elapsed_ms: row.get(6),
+                point_density: row.get(7),
+                valid: row.get(8),
+                footprint,
+            })
+        })
+        .collect()
+}
+
+/// The best solids of `ids`, by id.
+pub async fn best_solids(
+    tx: &Transaction<'_>,
+    ids: &[i64],
+) -> Result<std::collections::BTreeMap<i64, Solid>, ExportError> {
+    let rows = tx
+        .query(REPORT_SOLIDS, &[&ids])
+        .await
+        .map_err(DbError::query("reading solids"))?;
+    rows.into_iter()
+        .map(|row| {
+            let id: i64 = row.get(0);
+            let solid = solid_from_wkb(&row.get::<_, Vec<u8>>(1))
+                .map_err(|source| ExportError::Geometry { id, source })?;
+            Ok((id, solid))
+        })
+        .collect()
+}
+
+/// The vertices of a stored MultiPolygonZ, polygon by polygon, each polygon's rings
+/// open and one after the other: the order of `face_vertices` over
+/// [`solid_from_wkb`]'s faces.
+fn open_rings_z(bytes: &[u8]) -> Result<Vec<Vec<[f64; 3]>>, wkb::WkbError> {
+    Ok(wkb::read_polygons_z(bytes)?
+        .into_iter()
+        .filter(|rings| !rings.is_empty())
+        .map(|rings| {
+            rings
+                .into_iter()
+                .flat_map(|mut r| {
+                    if r.len() > 1 && r.first() == r.last() {
+                        r.pop();
+                    }
+                    r.into_iter().map(|p| [p.x, p.y, p.z])
+                })
+                .collect()
+        })
+        .collect())
 }
 
 /// A stored MultiPolygonZ as a solid. The semantics follow from the faces' outward

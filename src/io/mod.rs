@@ -1,5 +1,5 @@
-//! File formats: LAS/LAZ, footprint files (GeoJSON, GeoPackage), GeoTIFF, CityJSON and
-//! OBJ writers. Readers stream and report errors naming the file and the record.
+//! File formats: LAS/LAZ, footprint files (GeoJSON, GeoPackage), GeoTIFF, CityJSON, OBJ and
+//! 3D Tiles writers, the HTML run report. Readers stream and report errors naming the file and the record.
 
 pub mod cityjson;
 pub mod footprints;
@@ -8,3 +8,5 @@ pub mod las;
 pub mod obj;
 pub mod pgraster;
 pub mod qgis_project;
+pub mod report;
+pub mod tiles3d;
