@@ -61,6 +61,11 @@ pub(crate) fn run(global: &Global, args: ReportArgs) -> anyhow::Result<ExitCode>
     let target = global.target()?;
     let (source, buildings, worst) = runtime()?.block_on(async {
         let mut client = target.connect().await?;
+        // Read-only for the session, the points read after the snapshot included.
+        client
+            .batch_execute("SET default_transaction_read_only = on")
+            .await
+            .context("making the session read-only")?;
         let source = client
             .query_one("SELECT current_database()", &[])
             .await

@@ -24,12 +24,11 @@ use axum::routing::get;
 use axum::Router;
 use bytes::Bytes;
 use clap::Args;
-use futures_util::StreamExt;
-use tokio_postgres::AsyncMessage;
 use tower_http::services::ServeDir;
 
 use super::export_3dtiles::build_tileset;
 use super::{runtime, Global};
+use crate::db::connect::forward_notifications;
 use crate::db::export::ExportFilter;
 use crate::db::DbTarget;
 
@@ -246,23 +245,8 @@ async fn building(State(state): State<Arc<ViewState>>, Query(q): Query<RefQuery>
 async fn drop_cache_on_notify(state: Arc<ViewState>) {
     loop {
         match state.target.connect_raw().await {
-            Ok((client, mut connection)) => {
-                let (tx, mut rx) = tokio::sync::mpsc::unbounded_channel::<()>();
-                let driver = tokio::spawn(async move {
-                    let mut messages =
-                        futures_util::stream::poll_fn(move |cx| connection.poll_message(cx));
-                    while let Some(m) = messages.next().await {
-                        match m {
-                            Ok(AsyncMessage::Notification(_)) => {
-                                if tx.send(()).is_err() {
-                                    return;
-                                }
-                            }
-                            Ok(_) => {}
-                            Err(_) => return,
-                        }
-                    }
-                });
+            Ok((client, connection)) => {
+                let (driver, mut rx) = forward_notifications(connection);
                 match client.batch_execute(VIEW_LISTEN).await {
                     Ok(()) => {
                         *state.cache.lock().await = None;

@@ -353,6 +353,43 @@ impl fmt::Debug for DbTarget {
     }
 }
 
+/// Drives `connection` in a task of its own and passes on a `()` for each of its
+/// notifications, until it closes (the receiver then ends) or the task is aborted.
+///
+/// tokio-postgres hands notifications only to whoever polls the connection with
+/// `Connection::poll_message`; the usual `connection.await` drops them.
+pub fn forward_notifications<S, T>(
+    mut connection: Connection<S, T>,
+) -> (
+    tokio::task::JoinHandle<()>,
+    tokio::sync::mpsc::UnboundedReceiver<()>,
+)
+where
+    S: AsyncRead + AsyncWrite + Unpin + Send + 'static,
+    T: AsyncRead + AsyncWrite + Unpin + Send + 'static,
+{
+    use futures_util::StreamExt;
+    let (tx, rx) = tokio::sync::mpsc::unbounded_channel();
+    let driver = tokio::spawn(async move {
+        let mut messages = futures_util::stream::poll_fn(move |cx| connection.poll_message(cx));
+        while let Some(m) = messages.next().await {
+            match m {
+                Ok(tokio_postgres::AsyncMessage::Notification(_)) => {
+                    if tx.send(()).is_err() {
+                        return;
+                    }
+                }
+                Ok(_) => {}
+                Err(e) => {
+                    tracing::debug!(error = %e, "notification connection closed");
+                    return;
+                }
+            }
+        }
+    });
+    (driver, rx)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -171,7 +171,12 @@ fn bars(
             Histogram::vertical(&chart)
                 .margin(12)
                 .style(BLUE.mix(0.7).filled())
-                .data(counts.iter().enumerate().map(|(i, &c)| (i as u32, c as f64))),
+                .data(
+                    counts
+                        .iter()
+                        .enumerate()
+                        .map(|(i, &c)| (i as u32, c as f64)),
+                ),
         )?;
         chart.draw_series(counts.iter().enumerate().map(|(i, &c)| {
             Text::new(
