@@ -1,5 +1,5 @@
 -- building_tile_places: where each building to export as 3D Tiles goes, its footprint's
--- centroid, in footprint id order. $1..$5 and {where} as in building_export.sql; $6 the
+-- centroid, in footprint id order. {filter} is building_export_filter.sql ($1..$5); $6 the
 -- LoD to write ('1.2', '1.3', '2.2'; NULL: each building's best). Returns footprint_id,
 -- x, y, and whether the building has that LoD.
 SELECT b.footprint_id, st_x(c.p), st_y(c.p),
@@ -10,7 +10,5 @@ SELECT b.footprint_id, st_x(c.p), st_y(c.p),
 FROM tetto.building b
 JOIN tetto.footprint f ON f.id = b.footprint_id
 CROSS JOIN LATERAL (SELECT st_centroid(f.geom) AS p) c
-WHERE ($1::float8 IS NULL
-       OR b.geom && st_transform(st_makeenvelope($1, $2, $3, $4, $5::integer), (SELECT srid FROM tetto.settings)))
-  AND ({where})
+WHERE {filter}
 ORDER BY b.footprint_id

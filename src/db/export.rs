@@ -3,15 +3,17 @@
 
 use futures_util::{pin_mut, TryStreamExt};
 use tokio_postgres::types::ToSql;
-use tokio_postgres::{Client, IsolationLevel, Transaction};
+use tokio_postgres::{Client, IsolationLevel, Row, RowStream, Transaction};
 
 use super::DbError;
 use crate::geom::model::{kind_by_normal, ExportBuilding};
+use crate::geom::triangulate::face_vertices;
 use crate::geom::{wkb, Face, Solid, SurfaceKind};
 use crate::io::report::ReportBuilding;
 use crate::io::tiles3d::{Extent4979, TileBuilding};
 
 const BUILDING_EXPORT: &str = include_str!("../../sql/building_export.sql");
+const BUILDING_EXPORT_FILTER: &str = include_str!("../../sql/building_export_filter.sql");
 const BUILDING_TILE_PLACES: &str = include_str!("../../sql/building_tile_places.sql");
 const BUILDING_TILE_CONTENT: &str = include_str!("../../sql/building_tile_content.sql");
 const REPORT_BUILDINGS: &str = include_str!("../../sql/report_buildings.sql");
@@ -60,14 +62,7 @@ pub async fn for_each_building(
         .start()
         .await
         .map_err(DbError::query("starting the export"))?;
-    check_bbox_srid(&tx, filter).await?;
-    let sql = with_where(BUILDING_EXPORT, filter);
-    let (b, srid) = bbox_params(filter);
-    let params: [&(dyn ToSql + Sync); 5] = [&b[0], &b[1], &b[2], &b[3], &srid];
-    let rows = tx
-        .query_raw(&sql, params)
-        .await
-        .map_err(|e| filter_error(filter, e))?;
+    let rows = query_filtered(&tx, BUILDING_EXPORT, filter, &[]).await?;
     pin_mut!(rows);
     let mut n = 0;
     while let Some(row) = rows
@@ -136,8 +131,45 @@ async fn check_bbox_srid(tx: &Transaction<'_>, filter: &ExportFilter) -> Result<
     Ok(())
 }
 
-fn with_where(sql: &str, filter: &ExportFilter) -> String {
-    sql.replace("{where}", filter.where_sql.as_deref().unwrap_or("true"))
+/// `template` run with the export filter in place of its `{filter}`
+/// (building_export_filter.sql): `$1..$5` the box, then `extra` from `$6`.
+async fn query_filtered(
+    tx: &Transaction<'_>,
+    template: &str,
+    filter: &ExportFilter,
+    extra: &[&(dyn ToSql + Sync)],
+) -> Result<RowStream, ExportError> {
+    check_bbox_srid(tx, filter).await?;
+    // Comment lines are dropped first: they name the placeholders too.
+    let code = |sql: &str| -> String {
+        sql.lines()
+            .filter(|l| !l.trim_start().starts_with("--"))
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    let condition = code(BUILDING_EXPORT_FILTER)
+        .replace("{where}", filter.where_sql.as_deref().unwrap_or("true"));
+    let sql = code(template).replace("{filter}", &condition);
+    let (b, srid) = bbox_params(filter);
+    let mut params: Vec<&(dyn ToSql + Sync)> = vec![&b[0], &b[1], &b[2], &b[3], &srid];
+    params.extend_from_slice(extra);
+    tx.query_raw(&sql, params)
+        .await
+        .map_err(|e| filter_error(filter, e))
+}
+
+/// A filtered statement's rows, all of them.
+async fn rows_filtered(
+    tx: &Transaction<'_>,
+    template: &str,
+    filter: &ExportFilter,
+    extra: &[&(dyn ToSql + Sync)],
+) -> Result<Vec<Row>, ExportError> {
+    Ok(query_filtered(tx, template, filter, extra)
+        .await?
+        .try_collect()
+        .await
+        .map_err(DbError::query("reading buildings"))?)
 }
 
 type BboxParams = ([Option<f64>; 4], Option<i32>);
@@ -167,13 +199,7 @@ pub async fn tile_placements(
     filter: &ExportFilter,
     lod: Option<&str>,
 ) -> Result<(Vec<(i64, [f64; 2])>, u64), ExportError> {
-    check_bbox_srid(tx, filter).await?;
-    let sql = with_where(BUILDING_TILE_PLACES, filter);
-    let (b, srid) = bbox_params(filter);
-    let rows = tx
-        .query(&sql, &[&b[0], &b[1], &b[2], &b[3], &srid, &lod])
-        .await
-        .map_err(|e| filter_error(filter, e))?;
+    let rows = rows_filtered(tx, BUILDING_TILE_PLACES, filter, &[&lod]).await?;
     let mut placed = Vec::with_capacity(rows.len());
     let mut without_lod = 0;
     for row in rows {
@@ -201,7 +227,14 @@ pub async fn tile_buildings(
             let id: i64 = row.get(0);
             let geometry = |source| ExportError::Geometry { id, source };
             let solid = solid_from_wkb(&row.get::<_, Vec<u8>>(8)).map_err(geometry)?;
-            let ecef = open_rings_z(&row.get::<_, Vec<u8>>(9)).map_err(geometry)?;
+            // The same polygons read the same way, so their vertices line up with the
+            // solid's face by face (the kinds it derives in ECEF are not used).
+            let ecef = solid_from_wkb(&row.get::<_, Vec<u8>>(9))
+                .map_err(geometry)?
+                .faces
+                .iter()
+                .map(|f| face_vertices(f).map(|p| [p.x, p.y, p.z]).collect())
+                .collect();
             Ok(TileBuilding {
                 id,
                 reference: row.get(1),
@@ -228,13 +261,7 @@ pub async fn report_buildings(
     tx: &Transaction<'_>,
     filter: &ExportFilter,
 ) -> Result<Vec<ReportBuilding>, ExportError> {
-    check_bbox_srid(tx, filter).await?;
-    let sql = with_where(REPORT_BUILDINGS, filter);
-    let (b, srid) = bbox_params(filter);
-    let rows = tx
-        .query(&sql, &[&b[0], &b[1], &b[2], &b[3], &srid])
-        .await
-        .map_err(|e| filter_error(filter, e))?;
+    let rows = rows_filtered(tx, REPORT_BUILDINGS, filter, &[]).await?;
     rows.into_iter()
         .map(|row| {
             let id: i64 = row.get(0);
@@ -273,27 +300,6 @@ pub async fn best_solids(
             Ok((id, solid))
         })
         .collect()
-}
-
-/// The vertices of a stored MultiPolygonZ, polygon by polygon, each polygon's rings
-/// open and one after the other: the order of `face_vertices` over
-/// [`solid_from_wkb`]'s faces.
-fn open_rings_z(bytes: &[u8]) -> Result<Vec<Vec<[f64; 3]>>, wkb::WkbError> {
-    Ok(wkb::read_polygons_z(bytes)?
-        .into_iter()
-        .filter(|rings| !rings.is_empty())
-        .map(|rings| {
-            rings
-                .into_iter()
-                .flat_map(|mut r| {
-                    if r.len() > 1 && r.first() == r.last() {
-                        r.pop();
-                    }
-                    r.into_iter().map(|p| [p.x, p.y, p.z])
-                })
-                .collect()
-        })
-        .collect())
 }
 
 /// A stored MultiPolygonZ as a solid. The semantics follow from the faces' outward

@@ -109,3 +109,23 @@ impl Ground for FlatGround {
         Vec::new()
     }
 }
+
+/// The box `[xmin, ymin, xmax, ymax]` around `boxes` (inverted infinities when none).
+pub fn union_bbox(boxes: impl IntoIterator<Item = [f64; 4]>) -> [f64; 4] {
+    boxes.into_iter().fold(
+        [
+            f64::INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NEG_INFINITY,
+        ],
+        |a, b| {
+            [
+                a[0].min(b[0]),
+                a[1].min(b[1]),
+                a[2].max(b[2]),
+                a[3].max(b[3]),
+            ]
+        },
+    )
+}

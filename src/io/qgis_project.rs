@@ -15,6 +15,8 @@
 
 use std::fmt::Write as _;
 
+use super::markup_escape as esc;
+
 /// Where QGIS should connect: the libpq keywords of a PostGIS data source, without the
 /// password.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -508,24 +510,6 @@ fn renderer_3d(layer_id: &str, diffuse: (u8, u8, u8), edges: bool) -> String {
         b / 3,
         u8::from(edges)
     )
-}
-
-/// XML-escapes text for both element content and attribute values.
-fn esc(s: &str) -> String {
-    let mut out = String::with_capacity(s.len());
-    for c in s.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            '\'' => out.push_str("&apos;"),
-            // Control characters other than tab and newlines are not allowed in XML 1.0.
-            c if (c as u32) < 0x20 && !matches!(c, '\t' | '\n' | '\r') => {}
-            c => out.push(c),
-        }
-    }
-    out
 }
 
 #[cfg(test)]

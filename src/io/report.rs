@@ -15,7 +15,9 @@ use geo::{BoundingRect, MultiPolygon};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::geom::{Solid, SurfaceKind};
+use super::markup_escape;
+use crate::geom::{union_bbox, Solid, SurfaceKind};
+use crate::recon::points::quantile;
 
 /// How many of the worst buildings are pictured.
 pub const WORST: usize = 20;
@@ -103,21 +105,6 @@ fn ramp(t: f64) -> RGBColor {
     RGBColor((r * 220.0) as u8, (g * 190.0) as u8, 40)
 }
 
-fn quantile(sorted: &[f64], q: f64) -> Option<f64> {
-    if sorted.is_empty() {
-        return None;
-    }
-    let i = ((sorted.len() - 1) as f64 * q).round() as usize;
-    sorted.get(i).copied()
-}
-
-fn escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
-}
-
 /// An SVG of `size` drawn by `draw`; the figure's id names a failure.
 fn svg(
     figure: &str,
@@ -140,6 +127,20 @@ fn svg(
     Ok(out)
 }
 
+/// The frame of the report's x-y charts: a caption and room for both axes' labels.
+fn plot_frame<'a, 'b>(
+    root: &'a DrawingArea<SVGBackend<'b>, Shift>,
+    title: &str,
+) -> ChartBuilder<'a, 'b, SVGBackend<'b>> {
+    let mut frame = ChartBuilder::on(root);
+    frame
+        .caption(title, ("sans-serif", 18))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(50);
+    frame
+}
+
 /// A bar chart of `counts` under `labels`.
 fn bars(
     figure: &str,
@@ -150,12 +151,8 @@ fn bars(
     let max = counts.iter().copied().max().unwrap_or(0).max(1) as f64 * 1.1;
     let n = labels.len().max(1) as u32;
     svg(figure, (560, 320), |root| {
-        let mut chart = ChartBuilder::on(root)
-            .caption(title, ("sans-serif", 18))
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(50)
-            .build_cartesian_2d((0..n).into_segmented(), 0.0..max)?;
+        let mut chart =
+            plot_frame(root, title).build_cartesian_2d((0..n).into_segmented(), 0.0..max)?;
         // One label at the centre of each bar's segment.
         chart
             .configure_mesh()
@@ -206,12 +203,7 @@ fn histogram(
     }
     let max = counts.iter().copied().max().unwrap_or(0).max(1) as f64 * 1.1;
     svg(figure, (560, 320), |root| {
-        let mut chart = ChartBuilder::on(root)
-            .caption(title, ("sans-serif", 18))
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(50)
-            .build_cartesian_2d(0.0..top, 0.0..max)?;
+        let mut chart = plot_frame(root, title).build_cartesian_2d(0.0..top, 0.0..max)?;
         chart
             .configure_mesh()
             .x_desc(x_desc)
@@ -238,11 +230,7 @@ fn scatter(buildings: &[ReportBuilding]) -> Result<String, ReportError> {
     let dmax = pts.iter().map(|p| p.0).fold(1.0f64, f64::max) * 1.05;
     let rmax = pts.iter().map(|p| p.1).fold(0.1f64, f64::max).min(3.0) * 1.05;
     svg("rmse-density", (560, 360), |root| {
-        let mut chart = ChartBuilder::on(root)
-            .caption("Roof RMSE against point density", ("sans-serif", 18))
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(50)
+        let mut chart = plot_frame(root, "Roof RMSE against point density")
             .build_cartesian_2d(0.0..dmax, 0.0..rmax)?;
         chart
             .configure_mesh()
@@ -259,20 +247,14 @@ fn scatter(buildings: &[ReportBuilding]) -> Result<String, ReportError> {
 
 /// The footprints, filled by RMSE (grey: none).
 fn map(buildings: &[ReportBuilding]) -> Result<String, ReportError> {
-    let rects: Vec<geo::Rect<f64>> = buildings
-        .iter()
-        .filter_map(|b| b.footprint.bounding_rect())
-        .collect();
-    let Some(first) = rects.first() else {
+    let [x0, y0, x1, y1] = union_bbox(
+        buildings
+            .iter()
+            .filter_map(|b| b.footprint.bounding_rect())
+            .map(|r| [r.min().x, r.min().y, r.max().x, r.max().y]),
+    );
+    if !(x1 >= x0 && y1 >= y0) {
         return svg("rmse-map", (400, 100), |_| Ok(()));
-    };
-    let (mut x0, mut y0, mut x1, mut y1) =
-        (first.min().x, first.min().y, first.max().x, first.max().y);
-    for r in &rects {
-        x0 = x0.min(r.min().x);
-        y0 = y0.min(r.min().y);
-        x1 = x1.max(r.max().x);
-        y1 = y1.max(r.max().y);
     }
     let (w, h) = ((x1 - x0).max(1.0), (y1 - y0).max(1.0));
     let width = 760u32;
@@ -317,22 +299,12 @@ fn plan_view(figure: &str, pic: &WorstPicture) -> Result<String, ReportError> {
     let (zmin, zmax) = zs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, &z| {
         (a.0.min(z), a.1.max(z))
     });
-    let (mut x0, mut y0, mut x1, mut y1) = (
-        f64::INFINITY,
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-        f64::NEG_INFINITY,
+    let [x0, y0, x1, y1] = union_bbox(
+        roofs
+            .iter()
+            .flat_map(|f| f.exterior.iter().map(|p| [p.x, p.y, p.x, p.y]))
+            .chain(pic.points.iter().map(|p| [p[0], p[1], p[0], p[1]])),
     );
-    for (x, y) in roofs
-        .iter()
-        .flat_map(|f| f.exterior.iter().map(|p| (p.x, p.y)))
-        .chain(pic.points.iter().map(|p| (p[0], p[1])))
-    {
-        x0 = x0.min(x);
-        y0 = y0.min(y);
-        x1 = x1.max(x);
-        y1 = y1.max(y);
-    }
     if !(x1 > x0 && y1 > y0) {
         return svg(figure, (220, 220), |_| Ok(()));
     }
@@ -466,7 +438,7 @@ pub fn html(input: &ReportInput) -> Result<String, ReportError> {
          table{{border-collapse:collapse}}td,th{{border:1px solid #ccc;padding:4px 8px;text-align:left}}\
          .worst td{{vertical-align:top}}pre{{background:#f4f4f4;padding:1em}}\
          </style></head><body>\n<h1>tetto report: {src}</h1>",
-        src = escape(&input.source)
+        src = markup_escape(&input.source)
     );
     let _ = writeln!(
         w,
@@ -491,7 +463,7 @@ pub fn html(input: &ReportInput) -> Result<String, ReportError> {
         let _ = writeln!(
             w,
             "<figure id=\"{id}\">{svg}<figcaption>{}</figcaption></figure>",
-            escape(caption)
+            markup_escape(caption)
         );
     }
     let _ = writeln!(w, "</div>");
@@ -514,11 +486,11 @@ pub fn html(input: &ReportInput) -> Result<String, ReportError> {
             "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>\
              <td><figure id=\"{figure}\">{view}</figure></td></tr>",
             i + 1,
-            escape(&x.reference),
-            escape(&x.lod),
-            escape(x.roof_type.as_deref().unwrap_or("-")),
+            markup_escape(&x.reference),
+            markup_escape(&x.lod),
+            markup_escape(x.roof_type.as_deref().unwrap_or("-")),
             fmt(x.rmse, "m"),
-            escape(x.lod_reason.as_deref().unwrap_or("-")),
+            markup_escape(x.lod_reason.as_deref().unwrap_or("-")),
         );
     }
     let _ = writeln!(w, "</table>");
@@ -526,7 +498,7 @@ pub fn html(input: &ReportInput) -> Result<String, ReportError> {
         let _ = writeln!(
             w,
             "<section id=\"reference\"><h2>Footprints against the reference</h2><pre>{}</pre></section>",
-            escape(text)
+            markup_escape(text)
         );
     }
     let _ = writeln!(w, "</body></html>");

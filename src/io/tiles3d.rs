@@ -26,7 +26,7 @@ use gltf::json::validation::USize64;
 use serde_json::{json, Value};
 
 use crate::geom::triangulate::{face_triangles, face_vertices};
-use crate::geom::{Solid, SurfaceKind};
+use crate::geom::{union_bbox, Solid, SurfaceKind};
 
 /// Base colours (linear RGBA) of the surface kinds: roofs terracotta, walls off-white,
 /// ground grey, as 3D BAG viewers and CityGML styles colour them.
@@ -308,12 +308,7 @@ pub fn glb(buildings: &[TileBuilding]) -> Result<TileContent, TilesError> {
 
     let mut prims: [PrimitiveArrays; 3] = Default::default();
     let mut triangles = 0;
-    let mut bbox = [
-        f64::INFINITY,
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-        f64::NEG_INFINITY,
-    ];
+    let mut bbox = union_bbox([]);
     for (feature, b) in buildings.iter().enumerate() {
         let feature = feature as u32;
         if b.ecef.len() != b.solid.faces.len() {
@@ -329,14 +324,9 @@ pub fn glb(buildings: &[TileBuilding]) -> Result<TileContent, TilesError> {
                     face: fi,
                 });
             }
-            for p in face_vertices(face) {
-                bbox = [
-                    bbox[0].min(p.x),
-                    bbox[1].min(p.y),
-                    bbox[2].max(p.x),
-                    bbox[3].max(p.y),
-                ];
-            }
+            bbox = union_bbox(
+                std::iter::once(bbox).chain(face_vertices(face).map(|p| [p.x, p.y, p.x, p.y])),
+            );
             let tris = face_triangles(face).ok_or_else(|| TilesError::Triangulation {
                 reference: b.reference.clone(),
                 face: fi,
@@ -689,22 +679,7 @@ fn tile_json(
         return children.into_iter().next();
     }
     let region = children.iter().map(|c| c.1).reduce(|a, b| a.union(&b))?;
-    let bbox = children.iter().map(|c| c.2).fold(
-        [
-            f64::INFINITY,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::NEG_INFINITY,
-        ],
-        |a, b| {
-            [
-                a[0].min(b[0]),
-                a[1].min(b[1]),
-                a[2].max(b[2]),
-                a[3].max(b[3]),
-            ]
-        },
-    );
+    let bbox = union_bbox(children.iter().map(|c| c.2));
     let tile = json!({
         "boundingVolume": {"region": region.0},
         "geometricError": diagonal(&bbox),
@@ -717,40 +692,16 @@ fn tile_json(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geom::Face;
-    use nalgebra::Point3;
+    use crate::geom::prism::prism;
+    use geo::{polygon, MultiPolygon};
 
     /// A 10 x 6 m box, 5 m high, at (x0, 0); its "ECEF" is the same coordinates
     /// shifted, which is all [`glb`] needs to be checked.
     fn box_building(id: i64, x0: f64) -> TileBuilding {
-        let p = |x: f64, y: f64, z: f64| Point3::new(x0 + x, y, z);
-        let ring = [(0.0, 0.0), (10.0, 0.0), (10.0, 6.0), (0.0, 6.0)];
-        let mut faces = vec![
-            Face {
-                kind: SurfaceKind::Ground,
-                exterior: ring.iter().rev().map(|&(x, y)| p(x, y, 0.0)).collect(),
-                interiors: vec![],
-            },
-            Face {
-                kind: SurfaceKind::Roof,
-                exterior: ring.iter().map(|&(x, y)| p(x, y, 5.0)).collect(),
-                interiors: vec![],
-            },
-        ];
-        for i in 0..4 {
-            let (a, b) = (ring[i], ring[(i + 1) % 4]);
-            faces.push(Face {
-                kind: SurfaceKind::Wall,
-                exterior: vec![
-                    p(a.0, a.1, 0.0),
-                    p(b.0, b.1, 0.0),
-                    p(b.0, b.1, 5.0),
-                    p(a.0, a.1, 5.0),
-                ],
-                interiors: vec![],
-            });
-        }
-        let solid = Solid { faces };
+        let footprint = MultiPolygon(vec![polygon![
+            (x: x0, y: 0.0), (x: x0 + 10.0, y: 0.0), (x: x0 + 10.0, y: 6.0), (x: x0, y: 6.0)
+        ]]);
+        let solid = prism(&footprint, 0.0, 5.0).unwrap();
         let ecef = solid
             .faces
             .iter()

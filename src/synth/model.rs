@@ -340,7 +340,7 @@ impl SynthBuilding {
 
     /// `[xmin, ymin, xmax, ymax]` of the footprint.
     pub fn bbox(&self) -> [f64; 4] {
-        union_bbox(self.wings.iter().map(|w| w.rect.bbox()))
+        crate::geom::union_bbox(self.wings.iter().map(|w| w.rect.bbox()))
     }
 
     /// Lowest eave over the wings.
@@ -409,25 +409,6 @@ impl Tree {
         let q = (dx * dx + dy * dy) / (self.radius_m * self.radius_m);
         (q < 1.0).then(|| self.top_z - self.crown_depth_m * (1.0 - (1.0 - q).sqrt()))
     }
-}
-
-pub(crate) fn union_bbox(boxes: impl IntoIterator<Item = [f64; 4]>) -> [f64; 4] {
-    boxes.into_iter().fold(
-        [
-            f64::INFINITY,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::NEG_INFINITY,
-        ],
-        |a, b| {
-            [
-                a[0].min(b[0]),
-                a[1].min(b[1]),
-                a[2].max(b[2]),
-                a[3].max(b[3]),
-            ]
-        },
-    )
 }
 
 #[cfg(test)]

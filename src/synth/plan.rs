@@ -129,7 +129,7 @@ pub(crate) fn plan_town(p: &TownParams) -> TownPlan {
             buildings.push(realize(lb, reference, world, g.rotation, &terrain));
         }
         let range = first..buildings.len();
-        let bbox = super::model::union_bbox(buildings[range.clone()].iter().map(|b| b.bbox()));
+        let bbox = crate::geom::union_bbox(buildings[range.clone()].iter().map(|b| b.bbox()));
         let region = [
             bbox[0] - GROUND_MARGIN_M,
             bbox[1] - GROUND_MARGIN_M,
@@ -151,7 +151,7 @@ pub(crate) fn plan_town(p: &TownParams) -> TownPlan {
     let extent = if lots.is_empty() {
         [p.origin.0, p.origin.1, p.origin.0 + 10.0, p.origin.1 + 10.0]
     } else {
-        super::model::union_bbox(lots.iter().map(|l| l.region))
+        crate::geom::union_bbox(lots.iter().map(|l| l.region))
     };
     TownPlan {
         params: p.clone(),
@@ -264,9 +264,9 @@ impl Group {
     /// Bounding box of the rotated group around its own origin.
     fn rotated_bbox(&self) -> [f64; 4] {
         let (s, c) = self.rotation.sin_cos();
-        super::model::union_bbox(self.buildings.iter().flat_map(|b| &b.wings).map(|w| {
+        crate::geom::union_bbox(self.buildings.iter().flat_map(|b| &b.wings).map(|w| {
             let r = w.r;
-            super::model::union_bbox(
+            crate::geom::union_bbox(
                 [[r.x0, r.y0], [r.x1, r.y0], [r.x1, r.y1], [r.x0, r.y1]].map(|[x, y]| {
                     let p = [c * x - s * y, s * x + c * y];
                     [p[0], p[1], p[0], p[1]]
