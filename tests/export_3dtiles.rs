@@ -12,7 +12,7 @@ use std::process::Command;
 
 use serde_json::Value;
 
-use common::{data, output_text, worked_demo_town, TestDb};
+use common::{output_text, worked_demo_town, TestDb, DELFT};
 
 /// One tile's content as the test reads it back.
 struct Glb {
@@ -366,39 +366,13 @@ async fn bad_3dtiles_arguments_are_refused_and_touch_nothing() {
     );
 }
 
-const DELFT: &str = "delft-3dfier-ahn3-bgt";
-
 #[tokio::test]
 async fn delft_as_3d_tiles_passes_the_validators() {
     if !common::have_data(DELFT) {
         return;
     }
     let db = TestDb::migrated(28992).await;
-    let path = |rel: &str| {
-        data(&format!("{DELFT}/{rel}"))
-            .to_str()
-            .unwrap()
-            .to_string()
-    };
-    let (fp, laz1, laz2) = (
-        path("footprints_bgt_pand.gpkg"),
-        path("ahn3/ahn3_cropped_1.laz"),
-        path("ahn3/ahn3_cropped_2.laz"),
-    );
-    for args in [
-        vec![
-            "import",
-            "footprints",
-            &fp,
-            "--ref-field",
-            "identificatiebagpnd",
-        ],
-        vec!["import", "points", "--srid", "28992", &laz1, &laz2],
-        vec!["work", "--until-empty"],
-    ] {
-        let out = db.tetto(&args);
-        assert!(out.status.success(), "{}", output_text(&out));
-    }
+    common::work_delft(&db);
     let out_dir = tempfile::tempdir().unwrap();
     let dir = out_dir.path().join("delft");
     let out = db.tetto(&[

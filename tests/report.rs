@@ -4,9 +4,7 @@
 
 mod common;
 
-use common::{data, output_text, worked_demo_town, TestDb};
-
-const DELFT: &str = "delft-3dfier-ahn3-bgt";
+use common::{data, output_text, worked_demo_town, TestDb, DELFT};
 
 /// The inline SVG of the figure `id`, which must be there.
 fn figure<'a>(page: &'a str, id: &str) -> &'a str {
@@ -21,35 +19,12 @@ fn figure<'a>(page: &'a str, id: &str) -> &'a str {
     body
 }
 
-async fn work_delft(db: &TestDb) {
-    let path = |rel: &str| {
-        data(&format!("{DELFT}/{rel}"))
-            .to_str()
-            .unwrap()
-            .to_string()
-    };
-    let (fp, laz1, laz2) = (
-        path("footprints_bgt_pand.gpkg"),
-        path("ahn3/ahn3_cropped_1.laz"),
-        path("ahn3/ahn3_cropped_2.laz"),
-    );
-    for args in [
-        vec![
-            "import",
-            "footprints",
-            &fp,
-            "--ref-field",
-            "identificatiebagpnd",
-        ],
-        vec!["import", "points", "--srid", "28992", &laz1, &laz2],
-        vec!["work", "--until-empty"],
-        // The outlines the reference section scores (new ones are added and queued,
-        // not worked: the report is of the 160 worked buildings).
-        vec!["detect", "footprints", "--srid", "28992", &laz1, &laz2],
-    ] {
-        let out = db.tetto(&args);
-        assert!(out.status.success(), "{}", output_text(&out));
-    }
+/// Delft worked, then detected: the outlines the reference section scores (new ones
+/// are added and queued, not worked: the report is of the 160 worked buildings).
+fn work_and_detect_delft(db: &TestDb) {
+    let [laz1, laz2] = common::work_delft(db);
+    let out = db.tetto(&["detect", "footprints", "--srid", "28992", &laz1, &laz2]);
+    assert!(out.status.success(), "{}", output_text(&out));
 }
 
 #[tokio::test]
@@ -58,7 +33,7 @@ async fn delft_report_is_one_small_file_with_every_figure() {
         return;
     }
     let db = TestDb::migrated(28992).await;
-    work_delft(&db).await;
+    work_and_detect_delft(&db);
     let dir = tempfile::tempdir().unwrap();
     let out_path = dir.path().join("delft.html");
     let reference = data(&format!("{DELFT}/footprints_bgt_pand.gpkg"));

@@ -12,9 +12,7 @@ use std::process::{Child, Command, Stdio};
 
 use serde_json::Value;
 
-use common::{data, output_text, tetto_cmd, TestDb};
-
-const DELFT: &str = "delft-3dfier-ahn3-bgt";
+use common::{output_text, tetto_cmd, TestDb, DELFT};
 
 /// A `tetto view` process, killed when dropped.
 struct Viewer {
@@ -102,31 +100,7 @@ async fn the_viewer_shows_delft_in_its_colours_and_follows_an_edit() {
         return;
     };
     let db = TestDb::migrated(28992).await;
-    let path = |rel: &str| {
-        data(&format!("{DELFT}/{rel}"))
-            .to_str()
-            .unwrap()
-            .to_string()
-    };
-    let (fp, laz1, laz2) = (
-        path("footprints_bgt_pand.gpkg"),
-        path("ahn3/ahn3_cropped_1.laz"),
-        path("ahn3/ahn3_cropped_2.laz"),
-    );
-    for args in [
-        vec![
-            "import",
-            "footprints",
-            &fp,
-            "--ref-field",
-            "identificatiebagpnd",
-        ],
-        vec!["import", "points", "--srid", "28992", &laz1, &laz2],
-        vec!["work", "--until-empty"],
-    ] {
-        let out = db.tetto(&args);
-        assert!(out.status.success(), "{}", output_text(&out));
-    }
+    common::work_delft(&db);
     // A mid-sized LoD2.2 building with the fewest close neighbours.
     let client = db.connect().await;
     let reference: String = client

@@ -190,6 +190,36 @@ pub async fn worked_demo_town() -> (TestDb, tempfile::TempDir) {
     (db, town)
 }
 
+/// The Delft test area in `../shared/data`.
+pub const DELFT: &str = "delft-3dfier-ahn3-bgt";
+
+/// Delft's BGT footprints (refs from `identificatiebagpnd`) and both AHN3 tiles
+/// imported into `db` and reconstructed by `tetto work`; returns the two LAZ paths. The
+/// caller asked [`have_data`] for [`DELFT`] first.
+pub fn work_delft(db: &TestDb) -> [String; 2] {
+    let path = |rel: &str| data(&format!("{DELFT}/{rel}")).display().to_string();
+    let fp = path("footprints_bgt_pand.gpkg");
+    let laz = [
+        path("ahn3/ahn3_cropped_1.laz"),
+        path("ahn3/ahn3_cropped_2.laz"),
+    ];
+    for args in [
+        vec![
+            "import",
+            "footprints",
+            &fp,
+            "--ref-field",
+            "identificatiebagpnd",
+        ],
+        vec!["import", "points", "--srid", "28992", &laz[0], &laz[1]],
+        vec!["work", "--until-empty"],
+    ] {
+        let out = db.tetto(&args);
+        assert!(out.status.success(), "{}", output_text(&out));
+    }
+    laz
+}
+
 /// The host of a test database as GDAL and QGIS connection strings want it.
 pub fn host_of(db: &TestDb) -> String {
     match db.target.config().get_hosts().first() {
