@@ -15,7 +15,8 @@ spec:
       metadata:
         # About 500 pending buildings per worker.
         targetQueryValue: "500"
-        query: "SELECT count(*) FROM tetto.job WHERE state = 'pending' AND run_after <= now()"
+        # tetto.queue_status reads kept counts (schema V10): cheap at any queue size.
+        query: "SELECT ready FROM tetto.queue_status"
       authenticationRef:
         name: tetto-db
 ---

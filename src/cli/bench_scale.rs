@@ -6,9 +6,12 @@
 //! not by reconstructing anything. Then, with the share of jobs done set to 0 %, 50 %
 //! and 99 %, it times one-job claims (claim, then release); at 50 % it runs 1, 8 and 32
 //! in-process workers with the no-op reconstruction of `tetto bench queue` (the store
-//! path included: building row, six surfaces, completion) for a fixed number of jobs.
-//! Last, `reprocess` of a bounding box holding 1 % of the footprints and of
-//! everything, the two queries of `tetto status`, what autovacuum did while the jobs
+//! path included: building row, six surfaces, completion) for a fixed number of jobs,
+//! at each claim batch size, with the workers' own claim and store round trips. Last,
+//! `reprocess` of a bounding box holding 1 % of the footprints, of everything in one
+//! transaction (`tetto.reprocess_all()`) and in batches (`tetto reprocess --all`, with
+//! 8 workers running: their longest claim and store are what the batches kept them
+//! waiting), the two queries of `tetto status`, what autovacuum did while the jobs
 //! cycled, and the tables' and indexes' sizes.
 
 use std::process::ExitCode;
@@ -22,6 +25,7 @@ use super::Global;
 use crate::db::bench::{self as db_bench, QueueReset};
 use crate::db::queue::{self, Selection};
 use crate::db::DbTarget;
+use crate::worker::metrics::{Histogram, Metrics};
 use crate::worker::{self, WorkConfig};
 
 #[derive(Debug, Args)]
@@ -33,7 +37,11 @@ pub(crate) struct ScaleBench {
     /// connections: mind the server's max_connections).
     #[arg(long, value_delimiter = ',', default_values_t = [1, 8, 32])]
     workers: Vec<usize>,
-    /// Jobs per throughput run, at least 100 and at most 1 % of the footprints.
+    /// Jobs claimed at a time by each worker, comma separated.
+    #[arg(long, value_delimiter = ',', default_values_t = [1, 50])]
+    batch: Vec<usize>,
+    /// Jobs per throughput run at batch 1, at least 100 and at most 1 % of the
+    /// footprints; a run at batch b does (1 + b/10) times as many.
     #[arg(long, default_value_t = 5_000)]
     jobs: usize,
     /// Claims timed per latency measurement, at least 10.
@@ -63,6 +71,11 @@ impl ScaleBench {
             !self.workers.is_empty() && self.workers.iter().all(|w| (1..=64).contains(w)),
             "--workers {:?}: each between 1 and 64",
             self.workers
+        );
+        anyhow::ensure!(
+            !self.batch.is_empty() && self.batch.iter().all(|b| (1..=1000).contains(b)),
+            "--batch {:?}: each between 1 and 1000",
+            self.batch
         );
         anyhow::ensure!(
             self.samples >= 10,
@@ -136,26 +149,38 @@ async fn bench(target: &DbTarget, args: &ScaleBench) -> anyhow::Result<()> {
     }
 
     println!(
-        "throughput at 50 % done, no-op reconstruction, {} jobs per run (claim + store + complete, batch 1):",
-        args.jobs
+        "throughput at 50 % done, no-op reconstruction (claim + store + complete), with the workers' round trips:"
     );
-    println!("{:>8} {:>10} {:>10}", "workers", "seconds", "jobs/s");
-    for &workers in &args.workers {
-        db_bench::queue_reset(
-            &mut client,
-            QueueReset {
-                pending: n / 2,
-                keep_done: None,
-                clear_results: true,
-            },
-        )
-        .await?;
-        let secs = throughput(target, &client, workers, args.jobs).await?;
-        println!(
-            "{workers:>8} {secs:>10.2} {:>10.0}",
-            args.jobs as f64 / secs
-        );
+    println!(
+        "{:>8} {:>6} {:>8} {:>9} {:>9} {:>14} {:>14}",
+        "workers", "batch", "jobs", "seconds", "jobs/s", "claim p50/p99", "store p50/p99"
+    );
+    for &batch in &args.batch {
+        for &workers in &args.workers {
+            db_bench::queue_reset(
+                &mut client,
+                QueueReset {
+                    pending: n / 2,
+                    keep_done: None,
+                    clear_results: true,
+                },
+            )
+            .await?;
+            let jobs = (args.jobs * (1 + batch / 10)).min(n / 4);
+            let run = throughput(target, &client, workers, batch, jobs).await?;
+            let ms = |h: &Histogram, q: f64| h.quantile_bound(q).map_or(f64::NAN, |s| s * 1e3);
+            println!(
+                "{workers:>8} {batch:>6} {jobs:>8} {:>9.2} {:>9.0} {:>6.1} /{:>6.1} {:>6.1} /{:>6.1}",
+                run.seconds,
+                jobs as f64 / run.seconds,
+                ms(&run.metrics.claim_seconds, 0.5),
+                ms(&run.metrics.claim_seconds, 0.99),
+                ms(&run.metrics.store_seconds, 0.5),
+                ms(&run.metrics.store_seconds, 0.99),
+            );
+        }
     }
+    println!("  (round trips in ms, as bucket bounds of the workers' histograms: an upper bound)");
     let after = db_bench::job_vacuum_stats(&client).await?;
     println!(
         "autovacuum on tetto.job while the jobs cycled: {} runs, {} analyzes; {} live and {} dead rows after",
@@ -170,7 +195,7 @@ async fn bench(target: &DbTarget, args: &ScaleBench) -> anyhow::Result<()> {
     let bbox = [85000.0, 447000.0, 85199.0, 447000.0 + 20.0 * rows];
     for (what, selection) in [
         ("reprocess(bbox, 1 %)", Selection::Bbox(bbox)),
-        ("reprocess_all", Selection::All),
+        ("reprocess_all() in one transaction", Selection::All),
     ] {
         db_bench::queue_reset(
             &mut client,
@@ -182,14 +207,18 @@ async fn bench(target: &DbTarget, args: &ScaleBench) -> anyhow::Result<()> {
         )
         .await?;
         let t = Instant::now();
-        let queued = queue::reprocess(&client, &selection, None)
-            .await
-            .map_err(|e| anyhow::anyhow!("{what}: {e}"))?;
+        let queued = match selection {
+            Selection::All => db_bench::reprocess_all_one_transaction(&client).await?,
+            _ => queue::reprocess(&client, &selection, None)
+                .await
+                .map_err(|e| anyhow::anyhow!("{what}: {e}"))?,
+        };
         println!(
             "{what}: {queued} jobs queued in {:.2} s",
             t.elapsed().as_secs_f64()
         );
     }
+    reprocess_beside_workers(target, &mut client, n).await?;
     let t = Instant::now();
     queue::status(&client, 5).await?;
     let status_s = t.elapsed().as_secs_f64();
@@ -204,34 +233,26 @@ async fn bench(target: &DbTarget, args: &ScaleBench) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Seconds `workers` no-op workers take to finish `jobs` jobs (they are stopped then).
-/// The results were cleared before, so the progress is the few stored buildings, not a
-/// count over every done job, which would load the server being measured.
+/// One throughput run: its wall time and the workers' metrics.
+struct Throughput {
+    seconds: f64,
+    metrics: Arc<Metrics>,
+}
+
+/// Runs `workers` no-op workers claiming `batch` jobs at a time until `jobs` buildings
+/// are stored, then stops them. The results were cleared before, so the progress is
+/// the few stored buildings, not a count over every done job, which would load the
+/// server being measured.
 async fn throughput(
     target: &DbTarget,
     client: &tokio_postgres::Client,
     workers: usize,
+    batch: usize,
     jobs: usize,
-) -> anyhow::Result<f64> {
-    let (stop, shutdown) = worker::shutdown::channel();
+) -> anyhow::Result<Throughput> {
+    let (stop, handles, metrics) = start_workers(target, workers, batch);
     let t = Instant::now();
-    let mut handles = Vec::with_capacity(workers);
-    for _ in 0..workers {
-        let cfg = WorkConfig {
-            threads: 1,
-            batch: 1,
-            poll_only: true,
-            poll_interval: Duration::from_millis(50),
-            ..WorkConfig::default()
-        };
-        handles.push(tokio::spawn(worker::run(
-            target.clone(),
-            cfg,
-            Arc::new(NoopPrism),
-            shutdown.clone(),
-        )));
-    }
-    let secs = loop {
+    let seconds = loop {
         tokio::time::sleep(Duration::from_millis(50)).await;
         if db_bench::buildings_stored(client).await? >= jobs as i64 {
             break t.elapsed().as_secs_f64();
@@ -241,15 +262,92 @@ async fn throughput(
             break f64::NAN;
         }
     };
+    stop_workers(stop, handles).await?;
+    anyhow::ensure!(
+        seconds.is_finite(),
+        "a worker stopped before {jobs} jobs were done"
+    );
+    Ok(Throughput { seconds, metrics })
+}
+
+type WorkerHandle = tokio::task::JoinHandle<Result<worker::WorkReport, worker::WorkerError>>;
+
+/// Starts `workers` no-op workers sharing one set of metrics.
+fn start_workers(
+    target: &DbTarget,
+    workers: usize,
+    batch: usize,
+) -> (worker::shutdown::Trigger, Vec<WorkerHandle>, Arc<Metrics>) {
+    let (stop, shutdown) = worker::shutdown::channel();
+    let metrics = Arc::new(Metrics::default());
+    let handles = (0..workers)
+        .map(|_| {
+            let cfg = WorkConfig {
+                threads: 1,
+                batch,
+                poll_only: true,
+                poll_interval: Duration::from_millis(50),
+                metrics: metrics.clone(),
+                ..WorkConfig::default()
+            };
+            tokio::spawn(worker::run(
+                target.clone(),
+                cfg,
+                Arc::new(NoopPrism),
+                shutdown.clone(),
+            ))
+        })
+        .collect();
+    (stop, handles, metrics)
+}
+
+async fn stop_workers(
+    stop: worker::shutdown::Trigger,
+    handles: Vec<WorkerHandle>,
+) -> anyhow::Result<()> {
     stop.fire();
     for h in handles {
         h.await??;
     }
-    anyhow::ensure!(
-        secs.is_finite(),
-        "a worker stopped before {jobs} jobs were done"
+    Ok(())
+}
+
+/// `tetto reprocess --all` (batches that commit one by one) over a table half done,
+/// while 8 no-op workers claim and store: how long it takes, and the longest claim and
+/// store of the workers meanwhile, which is what the batches kept them waiting.
+async fn reprocess_beside_workers(
+    target: &DbTarget,
+    client: &mut tokio_postgres::Client,
+    n: usize,
+) -> anyhow::Result<()> {
+    db_bench::queue_reset(
+        client,
+        QueueReset {
+            pending: n / 2,
+            keep_done: None,
+            clear_results: true,
+        },
+    )
+    .await?;
+    let (stop, handles, metrics) = start_workers(target, 8, 50);
+    tokio::time::sleep(Duration::from_secs(2)).await;
+    let (claims_before, stores_before) =
+        (metrics.claim_seconds.count(), metrics.store_seconds.count());
+    let t = Instant::now();
+    let queued = queue::reprocess_all_in_batches(client, None, queue::REPROCESS_BATCH, |_| {})
+        .await
+        .map_err(|e| anyhow::anyhow!("reprocess --all: {e}"))?;
+    let secs = t.elapsed().as_secs_f64();
+    stop_workers(stop, handles).await?;
+    println!(
+        "reprocess --all in batches of {}: {queued} jobs queued in {secs:.2} s, beside 8 workers (batch 50) that claimed {} and stored {} times meanwhile, longest claim {:.0} ms, longest store {:.0} ms",
+        queue::REPROCESS_BATCH,
+        metrics.claim_seconds.count() - claims_before,
+        metrics.store_seconds.count() - stores_before,
+        metrics.claim_seconds.max() * 1e3,
+        metrics.store_seconds.max() * 1e3,
     );
-    Ok(secs)
+    Ok(())
 }
 
 async fn print_sizes(client: &tokio_postgres::Client, when: &str) -> anyhow::Result<()> {
@@ -271,6 +369,7 @@ mod tests {
         ScaleBench {
             footprints,
             workers,
+            batch: vec![1, 50],
             jobs,
             samples: 300,
         }
@@ -285,6 +384,13 @@ mod tests {
             (args(100_000, vec![1], 10), "--jobs 10"),
             (args(100_000, vec![0, 8], 500), "--workers [0, 8]"),
             (args(100_000, vec![], 500), "--workers []"),
+            (
+                ScaleBench {
+                    batch: vec![0],
+                    ..args(100_000, vec![1], 500)
+                },
+                "--batch [0]",
+            ),
         ] {
             let e = bad.check().expect_err(names).to_string();
             assert!(e.starts_with(names), "{e}");

@@ -6,8 +6,10 @@ use std::process::ExitCode;
 use anyhow::Context;
 use clap::Args;
 
+use indicatif::{ProgressBar, ProgressStyle};
+
 use super::{runtime, Global};
-use crate::db::queue::{ReprocessError, Selection};
+use crate::db::queue::{self, ReprocessError, Selection};
 
 #[derive(Debug, Args)]
 #[command(group(clap::ArgGroup::new("which").required(true).args(["ids", "bbox", "failed", "all"])))]
@@ -22,7 +24,9 @@ pub(crate) struct ReprocessArgs {
     /// Every failed footprint.
     #[arg(long)]
     failed: bool,
-    /// Every footprint.
+    /// Every footprint, in batches of 20,000 that commit one by one, so that workers
+    /// running meanwhile never wait long. Interrupted, the batches before stay queued;
+    /// running it again finishes the rest.
     #[arg(long)]
     all: bool,
     /// New job parameters for the queued jobs: a JSON object overriding defaults, e.g.
@@ -59,7 +63,25 @@ pub(crate) fn run(global: &Global, args: ReprocessArgs) -> anyhow::Result<ExitCo
     let target = global.target()?;
     runtime()?.block_on(async {
         let client = target.connect().await?;
-        let n = match crate::db::queue::reprocess(&client, &what, params.as_ref()).await {
+        let queued = if what == Selection::All {
+            let bar = ProgressBar::new_spinner();
+            bar.set_style(
+                ProgressStyle::with_template("{spinner} {human_pos} footprints queued, {per_sec}")
+                    .unwrap_or_else(|_| ProgressStyle::default_spinner()),
+            );
+            let n = queue::reprocess_all_in_batches(
+                &client,
+                params.as_ref(),
+                queue::REPROCESS_BATCH,
+                |n| bar.set_position(n.max(0) as u64),
+            )
+            .await;
+            bar.finish_and_clear();
+            n
+        } else {
+            queue::reprocess(&client, &what, params.as_ref()).await
+        };
+        let n = match queued {
             Ok(n) => n,
             // The database's reason is the whole story (ids that do not exist).
             Err(ReprocessError::Refused(why)) => anyhow::bail!(why),

@@ -18,6 +18,7 @@ const JOB_COUNT_DONE: &str = include_str!("../../sql/job_count_done.sql");
 const BENCH_BUILDING_COUNT: &str = include_str!("../../sql/bench_building_count.sql");
 const BENCH_TABLE_SIZES: &str = include_str!("../../sql/bench_table_sizes.sql");
 const BENCH_JOB_VACUUM_STATS: &str = include_str!("../../sql/bench_job_vacuum_stats.sql");
+const BENCH_REPROCESS_ALL: &str = include_str!("../../sql/bench_reprocess_all.sql");
 
 /// Adds synthetic 10 x 8 m footprints number `from .. from + n` (their jobs are queued
 /// by the trigger).
@@ -132,6 +133,16 @@ pub async fn buildings_stored(client: &Client) -> Result<i64, DbError> {
         .await
         .map_err(DbError::query("counting stored buildings"))?;
     Ok(r.get(0))
+}
+
+/// Every footprint queued again by `tetto.reprocess_all()`, one transaction; returns
+/// the jobs queued.
+pub async fn reprocess_all_one_transaction(client: &Client) -> Result<i64, DbError> {
+    let r = client
+        .query_one(BENCH_REPROCESS_ALL, &[])
+        .await
+        .map_err(DbError::query("tetto.reprocess_all()"))?;
+    Ok(i64::from(r.get::<_, i32>(0)))
 }
 
 /// One table or index of the tetto schema and its size on disk.

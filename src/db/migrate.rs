@@ -49,6 +49,10 @@ const MIGRATIONS: &[(&str, &str)] = &[
         "V9__footprint_detection",
         include_str!("../../migrations/V9__footprint_detection.sql"),
     ),
+    (
+        "V10__queue_at_scale",
+        include_str!("../../migrations/V10__queue_at_scale.sql"),
+    ),
 ];
 
 /// `pg_advisory_lock` key for migrations (any constant shared by all tetto processes).

@@ -32,7 +32,7 @@ const JOB_STATUS_ERRORS: &str = include_str!("../../sql/job_status_errors.sql");
 const JOB_REPROCESS_IDS: &str = include_str!("../../sql/job_reprocess_ids.sql");
 const JOB_REPROCESS_BBOX: &str = include_str!("../../sql/job_reprocess_bbox.sql");
 const JOB_REPROCESS_FAILED: &str = include_str!("../../sql/job_reprocess_failed.sql");
-const JOB_REPROCESS_ALL: &str = include_str!("../../sql/job_reprocess_all.sql");
+const JOB_REPROCESS_RANGE: &str = include_str!("../../sql/job_reprocess_range.sql");
 const JOB_LISTEN: &str = include_str!("../../sql/job_listen.sql");
 const BUILDING_NOTIFY_STORED: &str = include_str!("../../sql/building_notify_stored.sql");
 
@@ -342,8 +342,13 @@ pub enum Selection {
     /// min x, min y, max x, max y in the database's SRID.
     Bbox([f64; 4]),
     Failed,
+    /// Every footprint, in batches of [`REPROCESS_BATCH`] that commit one by one.
     All,
 }
+
+/// Footprints per transaction when everything is queued again: one batch takes about
+/// 0.1-0.2 s, the longest a finishing worker waits for its job's row.
+pub const REPROCESS_BATCH: i32 = 20_000;
 
 /// Why `tetto.reprocess*` queued nothing.
 #[derive(Debug, thiserror::Error)]
@@ -359,11 +364,12 @@ pub enum ReprocessError {
 /// Queues footprints again through `tetto.reprocess*`, optionally with new parameters
 /// (overrides, checked by the database against `tetto.job_param_key`); returns how many
 /// jobs were made pending. Ids that do not exist refuse the whole request.
+/// [`Selection::All`] goes through [`reprocess_all_in_batches`].
 pub async fn reprocess(
     client: &Client,
     what: &Selection,
     params: Option<&serde_json::Value>,
-) -> Result<i32, ReprocessError> {
+) -> Result<i64, ReprocessError> {
     let p = (&params as &(dyn ToSql + Sync), Type::JSONB);
     let row = match what {
         Selection::Ids(ids) => {
@@ -387,15 +393,59 @@ pub async fn reprocess(
                 .await
         }
         Selection::Failed => client.query_typed_one(JOB_REPROCESS_FAILED, &[p]).await,
-        Selection::All => client.query_typed_one(JOB_REPROCESS_ALL, &[p]).await,
+        Selection::All => {
+            return reprocess_all_in_batches(client, params, REPROCESS_BATCH, |_| {}).await
+        }
     }
-    .map_err(|e| match e.as_db_error() {
+    .map_err(reprocess_error)?;
+    Ok(i64::from(row.get::<_, i32>(0)))
+}
+
+/// Queues every footprint again, `batch` footprints (by id) per transaction, calling
+/// `progress` with the running total after each; returns the footprints queued. The
+/// parameters are checked before the first batch, so a refusal queues nothing. If the
+/// connection fails midway the batches before stay queued; running it again finishes
+/// the rest (jobs still pending and claimable are left alone).
+pub async fn reprocess_all_in_batches(
+    client: &Client,
+    params: Option<&serde_json::Value>,
+    batch: i32,
+    mut progress: impl FnMut(i64),
+) -> Result<i64, ReprocessError> {
+    let batch = batch.max(1);
+    let mut from = i64::MIN;
+    let mut queued = 0;
+    loop {
+        let row = client
+            .query_typed_one(
+                JOB_REPROCESS_RANGE,
+                &[
+                    (&from, Type::INT8),
+                    (&batch, Type::INT4),
+                    (&params, Type::JSONB),
+                ],
+            )
+            .await
+            .map_err(reprocess_error)?;
+        let Some(last) = row.get::<_, Option<i64>>("last_id") else {
+            return Ok(queued);
+        };
+        queued += row.get::<_, i64>("queued");
+        progress(queued);
+        match last.checked_add(1) {
+            Some(next) => from = next,
+            None => return Ok(queued),
+        }
+    }
+}
+
+fn reprocess_error(e: tokio_postgres::Error) -> ReprocessError {
+    match e.as_db_error() {
         Some(d) if *d.code() == SqlState::INVALID_PARAMETER_VALUE => {
             ReprocessError::Refused(d.message().to_string())
         }
         _ => DbError::query("queueing footprints again")(e).into(),
-    })?;
-    Ok(row.get(0))
+    }
 }
 
 /// Subscribes this session to [`CHANNEL`]; notifications arrive through the

@@ -21,6 +21,8 @@ pub struct Histogram {
     counts: Vec<AtomicU64>,
     /// Sum of observations, in millionths of the unit.
     sum_micros: AtomicU64,
+    /// The largest observation, in millionths of the unit.
+    max_micros: AtomicU64,
 }
 
 impl Histogram {
@@ -29,6 +31,7 @@ impl Histogram {
             bounds,
             counts: (0..=bounds.len()).map(|_| AtomicU64::new(0)).collect(),
             sum_micros: AtomicU64::new(0),
+            max_micros: AtomicU64::new(0),
         }
     }
 
@@ -40,8 +43,39 @@ impl Histogram {
             .position(|b| v <= *b)
             .unwrap_or(self.bounds.len());
         self.counts[i].fetch_add(1, Ordering::Relaxed);
-        self.sum_micros
-            .fetch_add((v.max(0.0) * 1e6) as u64, Ordering::Relaxed);
+        let micros = (v.max(0.0) * 1e6) as u64;
+        self.sum_micros.fetch_add(micros, Ordering::Relaxed);
+        self.max_micros.fetch_max(micros, Ordering::Relaxed);
+    }
+
+    /// Observations so far.
+    pub fn count(&self) -> u64 {
+        self.counts.iter().map(|c| c.load(Ordering::Relaxed)).sum()
+    }
+
+    /// The bound of the first bucket holding at least the share `q` of the
+    /// observations (an upper bound of the `q` quantile); the largest observation when
+    /// that is in the +Inf bucket or smaller; `None` before any observation.
+    pub fn quantile_bound(&self, q: f64) -> Option<f64> {
+        let n = self.count();
+        if n == 0 {
+            return None;
+        }
+        let max = self.max();
+        let want = (q.clamp(0.0, 1.0) * n as f64).ceil().max(1.0) as u64;
+        let mut cumulative = 0;
+        for (i, c) in self.counts.iter().enumerate() {
+            cumulative += c.load(Ordering::Relaxed);
+            if cumulative >= want {
+                return Some(self.bounds.get(i).map_or(max, |b| b.min(max)));
+            }
+        }
+        Some(max)
+    }
+
+    /// The largest observation (0 before any).
+    pub fn max(&self) -> f64 {
+        self.max_micros.load(Ordering::Relaxed) as f64 / 1e6
     }
 
     fn render(&self, name: &str, help: &str, out: &mut String) {
@@ -71,7 +105,16 @@ pub struct Metrics {
     pub rescued: AtomicU64,
     pub recon_seconds: Histogram,
     pub points: Histogram,
+    /// Round trip of a claim that returned jobs.
+    pub claim_seconds: Histogram,
+    /// Round trip of one finish: the models and completions of a group, one transaction.
+    pub store_seconds: Histogram,
 }
+
+/// Bounds for database round trips, s: fine where a healthy queue answers.
+const ROUND_TRIP_BOUNDS: &[f64] = &[
+    0.0005, 0.001, 0.002, 0.003, 0.005, 0.0075, 0.01, 0.02, 0.05, 0.1, 0.25, 0.5, 1.0, 2.5, 10.0,
+];
 
 impl Default for Metrics {
     fn default() -> Metrics {
@@ -86,6 +129,8 @@ impl Default for Metrics {
                 0.001, 0.002, 0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 5.0, 30.0,
             ]),
             points: Histogram::new(&[100.0, 300.0, 1e3, 3e3, 1e4, 3e4, 1e5, 1e6]),
+            claim_seconds: Histogram::new(ROUND_TRIP_BOUNDS),
+            store_seconds: Histogram::new(ROUND_TRIP_BOUNDS),
         }
     }
 }
@@ -133,6 +178,16 @@ impl Metrics {
         self.points.render(
             "tetto_building_points",
             "points stored per building",
+            &mut out,
+        );
+        self.claim_seconds.render(
+            "tetto_claim_seconds",
+            "round trip of a claim that returned jobs",
+            &mut out,
+        );
+        self.store_seconds.render(
+            "tetto_store_seconds",
+            "round trip of storing a group of results (one transaction)",
             &mut out,
         );
         out
@@ -192,5 +247,25 @@ mod tests {
             text.contains("tetto_reconstruction_seconds_count 2"),
             "{text}"
         );
+        assert!(text.contains("tetto_claim_seconds_count 0"), "{text}");
+    }
+
+    #[test]
+    fn a_quantile_bound_is_the_bucket_bound_that_covers_the_share_capped_by_the_max() {
+        let h = Histogram::new(&[0.001, 0.01, 0.1]);
+        assert_eq!(h.quantile_bound(0.5), None);
+        for v in [0.0005; 98] {
+            h.observe(v);
+        }
+        h.observe(0.05);
+        h.observe(0.07);
+        assert_eq!(h.count(), 100);
+        assert_eq!(h.quantile_bound(0.5), Some(0.001));
+        assert_eq!(h.quantile_bound(0.98), Some(0.001));
+        // The 99th observation is in (0.01, 0.1]; nothing was over 0.07.
+        assert_eq!(h.quantile_bound(0.99), Some(0.07));
+        assert_eq!(h.max(), 0.07);
+        h.observe(3.0);
+        assert_eq!(h.quantile_bound(1.0), Some(3.0));
     }
 }

@@ -336,6 +336,7 @@ async fn claim_loop<R: Reconstruct>(
         let Some(client) = reader.get(&mut shutdown).await else {
             return Ok(());
         };
+        let asked = Instant::now();
         let claims = match queue::claim(
             &client,
             &shared.owner,
@@ -347,6 +348,12 @@ async fn claim_loop<R: Reconstruct>(
         {
             Ok(c) => {
                 retry.reset();
+                if !c.is_empty() {
+                    shared
+                        .metrics
+                        .claim_seconds
+                        .observe(asked.elapsed().as_secs_f64());
+                }
                 c
             }
             Err(e) if e.is_transient() => {
@@ -738,7 +745,12 @@ async fn write_group(
             .released
             .fetch_add(ids.len() as u64, Ordering::Relaxed);
     }
+    let asked = Instant::now();
     let report = store::finish(client, shared.srid, &done, &failures).await?;
+    shared
+        .metrics
+        .store_seconds
+        .observe(asked.elapsed().as_secs_f64());
     if !report.stored.is_empty() {
         // QGIS layers with "refresh on notification" redraw as buildings arrive.
         if let Err(e) = queue::notify_stored(client).await {
