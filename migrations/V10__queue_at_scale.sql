@@ -202,7 +202,7 @@ RETURNS integer LANGUAGE sql AS $$
 $$;
 COMMENT ON FUNCTION tetto.reprocess_all(jsonb) IS 'rebuild every footprint, in one transaction (for many footprints: CALL tetto.reprocess_all_batched())';
 
-CREATE PROCEDURE tetto.reprocess_all_batched(new_params jsonb DEFAULT NULL, batch integer DEFAULT 20000,
+CREATE PROCEDURE tetto.reprocess_all_batched(new_params jsonb DEFAULT NULL, batch integer DEFAULT 10000,
                                              INOUT queued bigint DEFAULT 0)
 LANGUAGE plpgsql AS $$
 DECLARE

@@ -10,8 +10,8 @@
 //! at each claim batch size, with the workers' own claim and store round trips. Last,
 //! `reprocess` of a bounding box holding 1 % of the footprints, of everything in one
 //! transaction (`tetto.reprocess_all()`) and in batches (`tetto reprocess --all`, with
-//! 8 workers running: their longest claim and store are what the batches kept them
-//! waiting), the two queries of `tetto status`, what autovacuum did while the jobs
+//! 8 workers running on what it queues: their longest claim and store are what the
+//! batches kept them waiting), the two queries of `tetto status`, what autovacuum did while the jobs
 //! cycled, and the tables' and indexes' sizes.
 
 use std::process::ExitCode;
@@ -218,7 +218,7 @@ async fn bench(target: &DbTarget, args: &ScaleBench) -> anyhow::Result<()> {
             t.elapsed().as_secs_f64()
         );
     }
-    reprocess_beside_workers(target, &mut client, n).await?;
+    reprocess_beside_workers(target, &mut client).await?;
     let t = Instant::now();
     queue::status(&client, 5).await?;
     let status_s = t.elapsed().as_secs_f64();
@@ -312,18 +312,18 @@ async fn stop_workers(
     Ok(())
 }
 
-/// `tetto reprocess --all` (batches that commit one by one) over a table half done,
-/// while 8 no-op workers claim and store: how long it takes, and the longest claim and
-/// store of the workers meanwhile, which is what the batches kept them waiting.
+/// `tetto reprocess --all` (batches that commit one by one) over a table of done jobs,
+/// while 8 no-op workers claim and store the jobs the batches queue: how long it takes,
+/// and the longest claim and store of the workers meanwhile, which is what the batches
+/// kept them waiting.
 async fn reprocess_beside_workers(
     target: &DbTarget,
     client: &mut tokio_postgres::Client,
-    n: usize,
 ) -> anyhow::Result<()> {
     db_bench::queue_reset(
         client,
         QueueReset {
-            pending: n / 2,
+            pending: 0,
             keep_done: None,
             clear_results: true,
         },
@@ -340,7 +340,7 @@ async fn reprocess_beside_workers(
     let secs = t.elapsed().as_secs_f64();
     stop_workers(stop, handles).await?;
     println!(
-        "reprocess --all in batches of {}: {queued} jobs queued in {secs:.2} s, beside 8 workers (batch 50) that claimed {} and stored {} times meanwhile, longest claim {:.0} ms, longest store {:.0} ms",
+        "reprocess --all in batches of {}, all jobs done before: {queued} jobs queued in {secs:.2} s, beside 8 workers (batch 50) that claimed {} and stored {} times meanwhile, longest claim {:.0} ms, longest store {:.0} ms",
         queue::REPROCESS_BATCH,
         metrics.claim_seconds.count() - claims_before,
         metrics.store_seconds.count() - stores_before,

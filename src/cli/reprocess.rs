@@ -24,7 +24,7 @@ pub(crate) struct ReprocessArgs {
     /// Every failed footprint.
     #[arg(long)]
     failed: bool,
-    /// Every footprint, in batches of 20,000 that commit one by one, so that workers
+    /// Every footprint, in batches of 10,000 that commit one by one, so that workers
     /// running meanwhile never wait long. Interrupted, the batches before stay queued;
     /// running it again finishes the rest.
     #[arg(long)]

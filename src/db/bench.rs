@@ -7,8 +7,7 @@ use super::DbError;
 
 const BENCH_FOOTPRINT_BOXES: &str = include_str!("../../sql/bench_footprint_boxes.sql");
 const BENCH_RESULTS_CLEAR: &str = include_str!("../../sql/bench_results_clear.sql");
-const BENCH_JOB_ALL_DONE: &str = include_str!("../../sql/bench_job_all_done.sql");
-const BENCH_JOB_FIRST_PENDING: &str = include_str!("../../sql/bench_job_first_pending.sql");
+const BENCH_JOB_RESET: &str = include_str!("../../sql/bench_job_reset.sql");
 const BENCH_JOB_KEEP_DONE: &str = include_str!("../../sql/bench_job_keep_done.sql");
 const BENCH_JOB_VACUUM: &str = include_str!("../../sql/bench_job_vacuum.sql");
 const BENCH_CHAOS_VERDICT: &str = include_str!("../../sql/bench_chaos_verdict.sql");
@@ -53,12 +52,9 @@ pub async fn queue_reset(client: &mut Client, reset: QueueReset) -> Result<(), D
             .await
             .map_err(q("clearing results"))?;
     }
-    tx.execute(BENCH_JOB_ALL_DONE, &[])
+    tx.execute(BENCH_JOB_RESET, &[&(reset.pending as i64)])
         .await
-        .map_err(q("all done"))?;
-    tx.execute(BENCH_JOB_FIRST_PENDING, &[&(reset.pending as i64)])
-        .await
-        .map_err(q("pending"))?;
+        .map_err(q("pending and done"))?;
     if let Some(keep) = reset.keep_done {
         tx.execute(BENCH_JOB_KEEP_DONE, &[&(keep as i64)])
             .await

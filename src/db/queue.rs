@@ -346,9 +346,10 @@ pub enum Selection {
     All,
 }
 
-/// Footprints per transaction when everything is queued again: one batch takes about
-/// 0.1-0.2 s, the longest a finishing worker waits for its job's row.
-pub const REPROCESS_BATCH: i32 = 20_000;
+/// Footprints per transaction when everything is queued again. A batch is the longest
+/// a finishing worker waits for its job's row: with 8 busy workers on 2 cores, 20,000
+/// took 1.2 s at 10 M jobs (`bench scale`), so half that.
+pub const REPROCESS_BATCH: i32 = 10_000;
 
 /// Why `tetto.reprocess*` queued nothing.
 #[derive(Debug, thiserror::Error)]
