@@ -126,10 +126,10 @@ fn kubernetes_worker_keda_and_secret_agree() {
     let query = scaled["spec"]["triggers"][0]["metadata"]["query"]
         .as_str()
         .unwrap();
-    assert!(
-        query.contains("tetto.job") && query.contains("'pending'"),
-        "{query}"
-    );
+    // The kept counts (schema V10), not a count over every job each poll; that the
+    // query runs and gives the claimable jobs is checked against PostGIS in
+    // tests/queue_scale.rs.
+    assert!(query.contains("tetto.queue_status"), "{query}");
     let auth = keda
         .iter()
         .find(|d| d["kind"] == "TriggerAuthentication")

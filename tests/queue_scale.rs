@@ -11,6 +11,7 @@ mod q;
 use std::time::Duration;
 
 use common::TestDb;
+use serde::Deserialize;
 use tetto::db::queue::{self, Failure, Lease, ReprocessError, Selection};
 use tetto::db::store::{self, BuildingAttrs, BuildingModel, Finished, Lod};
 use tokio_postgres::Client;
@@ -31,6 +32,23 @@ fn finished(lease: Lease) -> Finished {
         params_hash: "test".into(),
         elapsed_ms: 1.0,
     }
+}
+
+/// The query KEDA's PostgreSQL scaler runs (`deploy/k8s/keda-scaledobject.yaml`).
+fn keda_query() -> String {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/deploy/k8s/keda-scaledobject.yaml"
+    );
+    let text = std::fs::read_to_string(path).expect("the KEDA manifest");
+    let docs: Vec<serde_yaml::Value> = serde_yaml::Deserializer::from_str(&text)
+        .map(|d| serde_yaml::Value::deserialize(d).expect("YAML"))
+        .collect();
+    docs.iter()
+        .find(|d| d["kind"] == "ScaledObject")
+        .and_then(|d| d["spec"]["triggers"][0]["metadata"]["query"].as_str())
+        .expect("a ScaledObject with a query")
+        .to_string()
 }
 
 /// `tetto status`'s counts against count(*) over tetto.job, with `step` in the message.
@@ -88,6 +106,9 @@ async fn kept_job_counts_equal_counting_the_jobs_after_every_kind_of_change() {
         s.pending - 2,
         "the 2 retries wait out their backoff"
     );
+    // What KEDA scales the workers on is the same number.
+    let keda: i64 = c.query_one(&keda_query(), &[]).await.unwrap().get(0);
+    assert_eq!(keda, s.ready, "the KEDA query gives the claimable jobs");
 
     c.execute(
         "UPDATE tetto.job SET lease_until = now() - interval '1 s' WHERE footprint_id = ANY($1)",

@@ -11,8 +11,8 @@
 //! `reprocess` of a bounding box holding 1 % of the footprints, of everything in one
 //! transaction (`tetto.reprocess_all()`) and in batches (`tetto reprocess --all`, with
 //! 8 workers running on what it queues: their longest claim and store are what the
-//! batches kept them waiting), the two queries of `tetto status`, what autovacuum did while the jobs
-//! cycled, and the tables' and indexes' sizes.
+//! batches kept them waiting), the two queries of `tetto status`, what autovacuum did
+//! while the jobs cycled, and the tables' and indexes' sizes.
 
 use std::process::ExitCode;
 use std::sync::Arc;
