@@ -14,7 +14,10 @@
 --    The view tetto.queue_status reads them, for `tetto status`, KEDA and dashboards.
 -- 2. Failed jobs get a partial index: the commonest errors and reprocess_failed read
 --    only them.
--- 3. Reprocessing by id range, in batches that commit one by one: tetto.queue_range
+-- 3. Autovacuum on tetto.job at 1 % dead rows, not the default 20 %: at 10 M jobs the
+--    default waits for 2 M dead rows, while claims walk the dead entries at the front
+--    of the claim index (bench scale at 10 M saw 182,000 dead rows and no autovacuum).
+-- 4. Reprocessing by id range, in batches that commit one by one: tetto.queue_range
 --    queues the footprints of one batch with a plain UPDATE of the jobs they have
 --    (jobs already pending, claimable and with the same parameters are left as they
 --    are) and an INSERT of the ones they lack; CALL tetto.reprocess_all_batched() runs
@@ -151,6 +154,8 @@ FROM counts c, waiting w;
 COMMENT ON VIEW tetto.queue_status IS 'job counts per state (kept by triggers), finishes in the last minute, and the pending jobs claimable now';
 
 CREATE INDEX job_failed_idx ON tetto.job (footprint_id) WHERE state = 'failed';
+
+ALTER TABLE tetto.job SET (autovacuum_vacuum_scale_factor = 0.01, autovacuum_analyze_scale_factor = 0.02);
 
 -- Queues the footprints with ids in [lo, hi]: the jobs they have are made pending again
 -- (as tetto.queue_footprints does; a job already pending, claimable now, never tried
