@@ -51,6 +51,19 @@ fn keda_query() -> String {
         .to_string()
 }
 
+/// Every job's state, by footprint id.
+async fn job_states(c: &Client) -> Vec<(i64, String)> {
+    c.query(
+        "SELECT footprint_id, state::text FROM tetto.job ORDER BY 1",
+        &[],
+    )
+    .await
+    .unwrap()
+    .iter()
+    .map(|r| (r.get(0), r.get(1)))
+    .collect()
+}
+
 /// `tetto status`'s counts against count(*) over tetto.job, with `step` in the message.
 async fn assert_counts_kept(c: &Client, step: &str) -> queue::QueueStatus {
     let s = queue::status(c, 0).await.unwrap();
@@ -233,30 +246,12 @@ async fn reprocess_all_in_batches_queues_every_footprint_once_and_fences_running
     .await
     .unwrap();
     // leases[3] is still running: its result must be refused after the requeue.
-    let before: Vec<(i64, String)> = c
-        .query(
-            "SELECT footprint_id, state::text FROM tetto.job ORDER BY 1",
-            &[],
-        )
-        .await
-        .unwrap()
-        .iter()
-        .map(|r| (r.get(0), r.get(1)))
-        .collect();
+    let before = job_states(&c).await;
     match queue::reprocess_all_in_batches(&c, Some(&bad), 3, |_| {}).await {
         Err(ReprocessError::Refused(_)) => {}
         other => panic!("bad parameters: {other:?}"),
     }
-    let unchanged: Vec<(i64, String)> = c
-        .query(
-            "SELECT footprint_id, state::text FROM tetto.job ORDER BY 1",
-            &[],
-        )
-        .await
-        .unwrap()
-        .iter()
-        .map(|r| (r.get(0), r.get(1)))
-        .collect();
+    let unchanged = job_states(&c).await;
     assert_eq!(before, unchanged, "a refusal queues nothing");
 
     let mut totals = Vec::new();
