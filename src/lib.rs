@@ -13,6 +13,7 @@
 //!   ground from points.
 //! - [`io`]: file formats (LAS/LAZ, GeoJSON/GeoPackage footprints, GeoTIFF,
 //!   CityJSON and OBJ writers).
+//! - [`error`]: errors as one line of text, every cause included.
 //! - [`params`]: the job parameters ([`params::JobParams`]), their keys and the one-line
 //!   refusals of bad ones.
 //! - [`db`]: tokio-postgres: connection, migrations, the job queue, loading inputs and
@@ -32,6 +33,7 @@
 pub mod cli;
 pub mod db;
 pub mod detect;
+pub mod error;
 pub mod geom;
 pub mod import;
 pub mod io;

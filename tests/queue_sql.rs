@@ -408,3 +408,22 @@ async fn storing_notifies_the_qgis_channel() {
         .expect("a notification within 10 s");
     assert_eq!(channel.as_deref(), Some("qgis"));
 }
+
+/// Worker logs and `last_error` print a database error's Display alone, so it must
+/// carry the server's reason, not only the driver's "db error".
+#[tokio::test]
+async fn a_database_error_names_the_server_reason() {
+    let db = TestDb::migrated(28992).await;
+    let c = db.connect().await;
+    let e = c
+        .query("SELECT 1 / 0", &[])
+        .await
+        .map_err(tetto::db::DbError::query("storing 3 buildings"))
+        .unwrap_err();
+    let text = e.to_string();
+    assert!(
+        text.starts_with("storing 3 buildings: ") && text.contains("division by zero"),
+        "{text}"
+    );
+    assert!(!e.is_transient(), "a query error is not retried");
+}

@@ -187,7 +187,7 @@ fn filter_error(filter: &ExportFilter, e: tokio_postgres::Error) -> ExportError 
         Some(d) if filter.where_sql.is_some() => ExportError::BadWhere(d.message().to_string()),
         _ => ExportError::Db(DbError::Query {
             context: "reading buildings".into(),
-            source: e,
+            cause: e,
         }),
     }
 }

@@ -142,7 +142,7 @@ async fn create_extensions(client: &Client) -> Result<(), DbError> {
             }
             return Err(DbError::Query {
                 context: format!("creating extension {ext}"),
-                source: e,
+                cause: e,
             });
         }
     }

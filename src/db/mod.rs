@@ -20,6 +20,7 @@ pub mod settings;
 pub mod store;
 pub mod tls;
 
+pub use crate::error::chain as error_chain;
 pub use connect::DbTarget;
 
 /// Errors at the database edge. Messages name the object and never a password.
@@ -41,11 +42,12 @@ pub enum DbError {
     NotMigrated,
     #[error("migration failed: {0}")]
     Migration(String),
-    #[error("{context}: {source}")]
+    // As in `Connect`: the driver's Display is only "db error"; the server's message
+    // is its source, and worker logs print Display alone.
+    #[error("{context}: {}", error_chain(cause))]
     Query {
         context: String,
-        #[source]
-        source: tokio_postgres::Error,
+        cause: tokio_postgres::Error,
     },
 }
 
@@ -53,7 +55,7 @@ impl DbError {
     /// Wraps a driver error with what was being done.
     pub fn query(context: impl Into<String>) -> impl FnOnce(tokio_postgres::Error) -> DbError {
         let context = context.into();
-        move |source| DbError::Query { context, source }
+        move |cause| DbError::Query { context, cause }
     }
 
     /// True when retrying later may succeed (connection lost, server shutting down,
@@ -61,25 +63,10 @@ impl DbError {
     pub fn is_transient(&self) -> bool {
         match self {
             DbError::Connect { .. } => true,
-            DbError::Query { source, .. } => is_transient_pg(source),
+            DbError::Query { cause, .. } => is_transient_pg(cause),
             _ => false,
         }
     }
-}
-
-/// An error and its causes on one line: "error connecting to server: Connection refused".
-pub fn error_chain(e: &dyn std::error::Error) -> String {
-    let mut s = e.to_string();
-    let mut cur = e.source();
-    while let Some(c) = cur {
-        let next = c.to_string();
-        if !s.ends_with(&next) {
-            s.push_str(": ");
-            s.push_str(&next);
-        }
-        cur = c.source();
-    }
-    s
 }
 
 /// Whether a driver error is worth a retry.

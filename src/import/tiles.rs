@@ -176,12 +176,7 @@ fn index_reason(path: &Path, e: &FootprintError) -> String {
             format!("{feature}: the path field is empty")
         }
         _ => {
-            let mut text = e.to_string();
-            let mut source = std::error::Error::source(e);
-            while let Some(s) = source {
-                text.push_str(&format!(": {s}"));
-                source = s.source();
-            }
+            let text = crate::error::chain(e);
             let opening = format!("footprint file '{}': ", path.display());
             text.strip_prefix(&opening).unwrap_or(&text).to_string()
         }

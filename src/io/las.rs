@@ -436,7 +436,11 @@ pub fn open_with(path: impl AsRef<Path>, parallel: bool) -> Result<LasSource, La
         reason,
     };
     let laz_vlr = if compressed {
-        Some(header.laz_vlr().map_err(|e| corrupt(error_chain(&e)))?)
+        Some(
+            header
+                .laz_vlr()
+                .map_err(|e| corrupt(crate::error::chain(&e)))?,
+        )
     } else {
         None
     };
@@ -516,8 +520,12 @@ impl LasSource {
             }
             None => {
                 let (reader, raw) = (&mut self.reader, &mut self.raw);
-                let got = guarded(|| reader.fill_points(want, raw).map_err(|e| error_chain(&e)))
-                    .map_err(|reason| corrupt(self.read, reason))?;
+                let got = guarded(|| {
+                    reader
+                        .fill_points(want, raw)
+                        .map_err(|e| crate::error::chain(&e))
+                })
+                .map_err(|reason| corrupt(self.read, reason))?;
                 if got < want {
                     return Err(ends_early(self.read + got));
                 }
@@ -688,17 +696,6 @@ fn panic_message(panic: &(dyn std::any::Any + Send)) -> String {
         .or_else(|| panic.downcast_ref::<String>().cloned())
         .unwrap_or_else(|| "unknown".into());
     format!("decoder panicked: {msg}")
-}
-
-fn error_chain(e: &dyn std::error::Error) -> String {
-    let mut s = e.to_string();
-    let mut cur = e.source();
-    while let Some(c) = cur {
-        s.push_str(": ");
-        s.push_str(&c.to_string());
-        cur = c.source();
-    }
-    s
 }
 
 /// Reads the CRS records of a header, applying the module doc's rule.
