@@ -43,6 +43,15 @@ WITH input AS (
               h_max, volume, roof_area, rmse, point_count, point_density, valid, codes,
               params_hash, tetto_version, elapsed_ms, token, open_area, density_params)
 ),
+-- Jobs are locked in footprint_id order, as every statement that waits for job rows
+-- does (schema V11): two orders could deadlock with a reprocess sweeping the table.
+locked AS MATERIALIZED (
+    SELECT j.footprint_id
+    FROM tetto.job j
+    WHERE j.footprint_id = ANY ($1::bigint[])
+    ORDER BY j.footprint_id
+    FOR NO KEY UPDATE
+),
 done AS (
     UPDATE tetto.job j
     SET state = 'done',
@@ -54,6 +63,7 @@ done AS (
         lease_token = NULL,
         updated_at = now()
     FROM input u
+    JOIN locked l ON l.footprint_id = u.id
     WHERE j.footprint_id = u.id
       AND j.state = 'running'
       AND j.lease_token = u.token

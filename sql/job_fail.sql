@@ -10,6 +10,15 @@
 -- $5 float8[]   backoff in seconds before the next attempt (jitter already applied)
 --
 -- Returns: footprint_id bigint, state text (the new state)
+-- Locked in footprint_id order, as every statement that waits for job rows does
+-- (schema V11).
+WITH locked AS MATERIALIZED (
+    SELECT footprint_id
+    FROM tetto.job
+    WHERE footprint_id = ANY ($1::bigint[])
+    ORDER BY footprint_id
+    FOR NO KEY UPDATE
+)
 UPDATE tetto.job j
 SET state = CASE WHEN f.permanent OR j.attempts >= j.max_attempts
                  THEN 'failed'::tetto.job_state ELSE 'pending'::tetto.job_state END,
@@ -24,6 +33,7 @@ SET state = CASE WHEN f.permanent OR j.attempts >= j.max_attempts
     updated_at = now()
 FROM unnest($1::bigint[], $2::bigint[], $3::text[], $4::boolean[], $5::float8[])
      AS f(id, token, error, permanent, backoff)
+JOIN locked l ON l.footprint_id = f.id
 WHERE j.footprint_id = f.id
   AND j.state = 'running'
   AND j.lease_token = f.token

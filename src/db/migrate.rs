@@ -53,6 +53,10 @@ const MIGRATIONS: &[(&str, &str)] = &[
         "V10__queue_at_scale",
         include_str!("../../migrations/V10__queue_at_scale.sql"),
     ),
+    (
+        "V11__job_lock_order",
+        include_str!("../../migrations/V11__job_lock_order.sql"),
+    ),
 ];
 
 /// `pg_advisory_lock` key for migrations (any constant shared by all tetto processes).

@@ -180,7 +180,9 @@ fn split(leases: &[Lease]) -> (Vec<i64>, Vec<i64>) {
 }
 
 /// Extends the leases in hand by `lease` from now; returns the footprint ids whose lease
-/// is still ours (the others were rescued or requeued meanwhile).
+/// was extended. The others were rescued or requeued meanwhile, or are held by another
+/// transaction this moment (being stored or requeued), which the heartbeat does not
+/// wait for.
 pub async fn heartbeat(
     client: &Client,
     leases: &[Lease],
@@ -402,6 +404,10 @@ pub async fn reprocess(
     Ok(i64::from(row.get::<_, i32>(0)))
 }
 
+/// How often one batch of [`reprocess_all_in_batches`] is tried before its error is
+/// returned.
+const BATCH_TRIES: u64 = 5;
+
 /// Queues every footprint again, `batch` footprints (by id) per transaction, calling
 /// `progress` with the running total after each; returns the footprints queued. The
 /// parameters are checked before the first batch, so a refusal queues nothing. If the
@@ -417,17 +423,32 @@ pub async fn reprocess_all_in_batches(
     let mut from = i64::MIN;
     let mut queued = 0;
     loop {
-        let row = client
-            .query_typed_one(
-                JOB_REPROCESS_RANGE,
-                &[
-                    (&from, Type::INT8),
-                    (&batch, Type::INT4),
-                    (&params, Type::JSONB),
-                ],
-            )
-            .await
-            .map_err(reprocess_error)?;
+        let mut tries = 1;
+        let row = loop {
+            let result = client
+                .query_typed_one(
+                    JOB_REPROCESS_RANGE,
+                    &[
+                        (&from, Type::INT8),
+                        (&batch, Type::INT4),
+                        (&params, Type::JSONB),
+                    ],
+                )
+                .await;
+            match result {
+                // A batch is one transaction and queueing is idempotent: one that lost a
+                // deadlock or a serialization conflict (class 40, transaction rollback) (with an editor's SQL, say) is
+                // simply run again; an hour-long sweep should not end on it.
+                Err(e)
+                    if tries < BATCH_TRIES
+                        && e.code().is_some_and(|c| c.code().starts_with("40")) =>
+                {
+                    tokio::time::sleep(Duration::from_millis(100 * tries)).await;
+                    tries += 1;
+                }
+                other => break other.map_err(reprocess_error)?,
+            }
+        };
         let Some(last) = row.get::<_, Option<i64>>("last_id") else {
             return Ok(queued);
         };
