@@ -478,3 +478,107 @@ async fn delft_class6_points_stored_per_footprint_match_an_independent_st_contai
         "and no others"
     );
 }
+
+/// The DTM tiles (file name and raster, hex) and every footprint's stored points (per
+/// ref, the chunks' digests by file path and chunk) of a database.
+async fn dtm_and_points(client: &tokio_postgres::Client) -> (Vec<String>, Vec<String>) {
+    let dtm = client
+        .query(
+            "SELECT filename || ' ' || md5(rast::text) FROM tetto.dtm
+             ORDER BY filename, ST_UpperLeftX(rast), ST_UpperLeftY(rast)",
+            &[],
+        )
+        .await
+        .unwrap()
+        .iter()
+        .map(|r| r.get(0))
+        .collect();
+    let points = client
+        .query(
+            "SELECT f.ref || ' ' || string_agg(md5(p.data), ',' ORDER BY pf.path, p.chunk)
+             FROM tetto.footprint_points p
+             JOIN tetto.footprint f ON f.id = p.footprint_id
+             JOIN tetto.point_file pf ON pf.id = p.file_id
+             GROUP BY f.ref ORDER BY f.ref",
+            &[],
+        )
+        .await
+        .unwrap()
+        .iter()
+        .map(|r| r.get(0))
+        .collect();
+    (dtm, points)
+}
+
+#[tokio::test]
+async fn delft_points_with_dtm_store_what_the_two_imports_store() {
+    if !common::have_data(DELFT) {
+        return;
+    }
+    let files = laz_files();
+    let named: Vec<&str> = files.iter().map(|p| s(p)).collect();
+
+    // One pass: the points and the DTM of their ground.
+    let once = TestDb::migrated(28992).await;
+    import_gpkg(&once);
+    let mut args = vec!["import", "points", "--srid", "28992", "--dtm"];
+    args.extend(&named);
+    let out = once.tetto(&args);
+    assert!(out.status.success(), "{}", output_text(&out));
+    let stdout = String::from_utf8_lossy(&out.stdout).replace([',', '_'], "");
+    assert!(
+        stdout.contains("848942 points read"),
+        "{}",
+        output_text(&out)
+    );
+    assert!(
+        stdout.contains("ground points (class 2)") && stdout.contains("stored in tetto.dtm"),
+        "{}",
+        output_text(&out)
+    );
+
+    // Two passes: `import dtm --from-points`, then `import points`.
+    let twice = TestDb::migrated(28992).await;
+    import_gpkg(&twice);
+    let mut args = vec!["import", "dtm", "--from-points", "--srid", "28992"];
+    args.extend(&named);
+    let out = twice.tetto(&args);
+    assert!(out.status.success(), "{}", output_text(&out));
+    let mut args = vec!["import", "points", "--srid", "28992"];
+    args.extend(&named);
+    let out = twice.tetto(&args);
+    assert!(out.status.success(), "{}", output_text(&out));
+
+    let (dtm_once, points_once) = dtm_and_points(&once.connect().await).await;
+    let (dtm_twice, points_twice) = dtm_and_points(&twice.connect().await).await;
+    assert!(!dtm_once.is_empty() && !points_once.is_empty());
+    assert_eq!(dtm_once, dtm_twice, "the same DTM tiles, byte for byte");
+    assert_eq!(points_once, points_twice, "the same points per footprint");
+}
+
+#[test]
+fn a_dtm_cell_that_is_no_size_is_refused_before_anything_is_read() {
+    for bad in ["0", "-1", "nan", "1e9"] {
+        let out = common::tetto_cmd()
+            .args([
+                "import",
+                "points",
+                "--dtm",
+                &format!("--dtm-cell={bad}"),
+                "no-such.laz",
+            ])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            !out.status.success() && err.contains("--dtm-cell"),
+            "{bad}: {err}"
+        );
+    }
+    let out = common::tetto_cmd()
+        .args(["import", "points", "--dtm-cell", "1", "no-such.laz"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("--dtm"), "{err}");
+}

@@ -52,7 +52,7 @@ pub(crate) struct DtmArgs {
     #[arg(long)]
     from_points: bool,
     /// Cell size of a DTM built from points, metres.
-    #[arg(long, default_value_t = 0.5)]
+    #[arg(long, default_value_t = 0.5, value_parser = parse_cell)]
     cell: f64,
     /// EPSG code for files without one.
     #[arg(long)]
@@ -60,6 +60,22 @@ pub(crate) struct DtmArgs {
     /// Tile size in cells, like raster2pgsql -t.
     #[arg(long, default_value = "256x256", value_parser = parse_tile)]
     tile: (usize, usize),
+}
+
+fn parse_cell(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(c) if c.is_finite() && c > 0.0 && c <= 100.0 => Ok(c),
+        _ => Err(format!(
+            "'{s}': a cell size in metres, above 0 and at most 100"
+        )),
+    }
+}
+
+fn parse_jobs(s: &str) -> Result<usize, String> {
+    match s.trim().parse::<usize>() {
+        Ok(n) if (1..=64).contains(&n) => Ok(n),
+        _ => Err(format!("'{s}': files at once, 1 to 64")),
+    }
 }
 
 fn parse_tile(s: &str) -> Result<(usize, usize), String> {
@@ -126,8 +142,17 @@ pub(crate) struct PointArgs {
     #[arg(long, default_value_t = 0.5)]
     buffer: f64,
     /// Files imported at once.
-    #[arg(long, default_value_t = 2)]
+    #[arg(long, default_value_t = 2, value_parser = parse_jobs)]
     jobs: usize,
+    /// Also build the DTM from the files' ground points, as `import dtm --from-points`
+    /// does, reading each file once for both. The DTM is one raster of every file
+    /// read, so a tile set is read whole (as with --force); clouds without a ground
+    /// class are read a second time, for the ground filter.
+    #[arg(long)]
+    dtm: bool,
+    /// Cell size of that DTM, metres.
+    #[arg(long, default_value_t = 0.5, value_parser = parse_cell, requires = "dtm")]
+    dtm_cell: f64,
 }
 
 pub(crate) fn run(global: &Global, cmd: ImportCommand) -> anyhow::Result<ExitCode> {
@@ -170,6 +195,10 @@ impl From<PointArgs> for PointConfig {
             srid: a.srid,
             buffer_m: a.buffer,
             jobs: a.jobs,
+            dtm: a.dtm.then_some(import::PointDtm {
+                cell_m: a.dtm_cell,
+                tile: DTM_TILE,
+            }),
         }
     }
 }
@@ -330,6 +359,9 @@ pub(crate) async fn import_points(target: &DbTarget, cfg: PointConfig) -> anyhow
             summary.changed_since
         );
     }
+    if let Some(d) = &summary.dtm {
+        print_dtm(d, DTM_TILE);
+    }
     let secs = started.elapsed().as_secs_f64();
     println!(
         "{} files: {read} points read, {kept} stored, {:.1} s ({:.2} M points/s)",
@@ -342,24 +374,28 @@ pub(crate) async fn import_points(target: &DbTarget, cfg: PointConfig) -> anyhow
 
 /// Runs the import and prints what it did (also for `tetto demo`).
 pub(crate) async fn import_dtm(target: &DbTarget, cfg: DtmConfig) -> anyhow::Result<ExitCode> {
-    let (tw, th) = cfg.tile;
-    import::dtm(target, &cfg, |s: &DtmStored| {
-        if let Some(g) = &s.from_points {
-            let how = if g.classified {
-                "classified by the ground filter"
-            } else {
-                "class 2"
-            };
-            println!(
-                "{}: {} ground points ({how}) -> {}x{} cells of {} m",
-                s.name, g.ground_points, g.width, g.height, g.cell_m
-            );
-        }
-        println!(
-            "{}: {} tiles of {tw}x{th} cells stored in tetto.dtm",
-            s.name, s.tiles
-        );
-    })
-    .await?;
+    let tile = cfg.tile;
+    import::dtm(target, &cfg, |s: &DtmStored| print_dtm(s, tile)).await?;
     Ok(ExitCode::SUCCESS)
+}
+
+/// The tiles of a DTM `import points --dtm` builds: `import dtm`'s default.
+const DTM_TILE: (usize, usize) = (256, 256);
+
+fn print_dtm(s: &DtmStored, (tw, th): (usize, usize)) {
+    if let Some(g) = &s.from_points {
+        let how = if g.classified {
+            "classified by the ground filter"
+        } else {
+            "class 2"
+        };
+        println!(
+            "{}: {} ground points ({how}) -> {}x{} cells of {} m",
+            s.name, g.ground_points, g.width, g.height, g.cell_m
+        );
+    }
+    println!(
+        "{}: {} tiles of {tw}x{th} cells stored in tetto.dtm",
+        s.name, s.tiles
+    );
 }

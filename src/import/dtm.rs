@@ -46,17 +46,10 @@ pub async fn dtm(
     let db_srid = import::database_srid(&client).await?;
     let tile = cfg.tile;
     if let DtmSource::Points { cell_m } = cfg.source {
-        let name = format!(
-            "points:{}",
-            cfg.files
-                .iter()
-                .map(|f| f.display().to_string())
-                .collect::<Vec<_>>()
-                .join(",")
-        );
+        let name = points_dtm_name(&cfg.files);
         let files = cfg.files.clone();
         let srid = cfg.srid;
-        let (raster, epsg, ground_points, classified) = tokio::task::spawn_blocking(move || {
+        let built = tokio::task::spawn_blocking(move || {
             dtm_from_point_files(&files, srid, db_srid, cell_m)
         })
         .await
@@ -64,19 +57,7 @@ pub async fn dtm(
             what: "DTM builder thread",
             source,
         })??;
-        let tiles = encode_tiles(&name, &raster, epsg, db_srid, tile)?;
-        let n = store_tiles(&mut client, &name, &tiles).await?;
-        stored(&DtmStored {
-            name,
-            tiles: n,
-            from_points: Some(GroundRaster {
-                ground_points,
-                classified,
-                width: raster.width,
-                height: raster.height,
-                cell_m,
-            }),
-        });
+        stored(&store_point_raster(&mut client, name, built, db_srid, tile).await?);
         return Ok(());
     }
     let (tx, mut rx) = tokio::sync::mpsc::channel::<Result<(String, Vec<Vec<u8>>), ImportError>>(1);
@@ -170,15 +151,58 @@ async fn store_tiles(
         })
 }
 
+/// The name a DTM built from the points of `files` is stored under.
+pub(super) fn points_dtm_name(files: &[PathBuf]) -> String {
+    format!(
+        "points:{}",
+        files
+            .iter()
+            .map(|f| f.display().to_string())
+            .collect::<Vec<_>>()
+            .join(",")
+    )
+}
+
+/// A DTM built from points, before it is stored.
+pub(super) struct PointRaster {
+    raster: Raster,
+    ground_points: usize,
+    classified: bool,
+    cell_m: f64,
+}
+
+/// Encodes and stores a DTM built from points (replacing an earlier one of that name).
+pub(super) async fn store_point_raster(
+    client: &mut tokio_postgres::Client,
+    name: String,
+    built: PointRaster,
+    db_srid: i32,
+    tile: (usize, usize),
+) -> Result<DtmStored, ImportError> {
+    // The points were checked against the database's CRS as they were read.
+    let tiles = encode_tiles(&name, &built.raster, db_srid, db_srid, tile)?;
+    let n = store_tiles(client, &name, &tiles).await?;
+    Ok(DtmStored {
+        name,
+        tiles: n,
+        from_points: Some(GroundRaster {
+            ground_points: built.ground_points,
+            classified: built.classified,
+            width: built.raster.width,
+            height: built.raster.height,
+            cell_m: built.cell_m,
+        }),
+    })
+}
+
 /// Reads every point of `files`, keeps the ground (classifying it first when no point
-/// is class 2) and rasterises its TIN. Returns the raster, its EPSG code, the number of
-/// ground points and whether the ground filter ran.
-fn dtm_from_point_files(
+/// is class 2) and rasterises its TIN.
+pub(super) fn dtm_from_point_files(
     files: &[PathBuf],
     srid: Option<i32>,
     db_srid: i32,
     cell: f64,
-) -> Result<(Raster, i32, usize, bool), ImportError> {
+) -> Result<PointRaster, ImportError> {
     let mut points: Vec<LidarPoint> = Vec::new();
     for path in files {
         let mut src = las::open(path)?;
@@ -191,6 +215,16 @@ fn dtm_from_point_files(
             );
         }
     }
+    ground_raster(points, files, cell)
+}
+
+/// The DTM of `points` (the points of `files`): the TIN of their ground, classified
+/// first when no point is class 2.
+pub(super) fn ground_raster(
+    mut points: Vec<LidarPoint>,
+    files: &[PathBuf],
+    cell: f64,
+) -> Result<PointRaster, ImportError> {
     let mut classified = false;
     if !points.iter().any(|p| p.class == class::GROUND) {
         // A cloud classified into buildings but without ground is an extract of the
@@ -214,5 +248,10 @@ fn dtm_from_point_files(
         outside_hull: terrain::OutsideHull::Nodata,
     };
     let raster = terrain::dtm_from_points(&points, cell, &opts)?;
-    Ok((raster, db_srid, points.len(), classified))
+    Ok(PointRaster {
+        raster,
+        ground_points: points.len(),
+        classified,
+        cell_m: cell,
+    })
 }

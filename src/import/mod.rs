@@ -87,6 +87,21 @@ pub struct PointConfig {
     pub buffer_m: f64,
     /// Files imported at once (at least 1).
     pub jobs: usize,
+    /// Also build a DTM from the ground points of the files read, reading each once
+    /// for both (`tetto import points --dtm`).
+    pub dtm: Option<PointDtm>,
+}
+
+/// The DTM a point import builds from the ground points of its files, as
+/// `tetto import dtm --from-points` would from the same files: the same raster under
+/// the same name, without a second pass over the files. Clouds without a ground class
+/// are the exception: the ground filter needs every point, so they are read again.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PointDtm {
+    /// Cell size, m.
+    pub cell_m: f64,
+    /// Tile size in cells (width, height), like raster2pgsql -t.
+    pub tile: (usize, usize),
 }
 
 /// The tile index field `tetto import points` reads by default: what `gdaltindex`,
@@ -104,6 +119,7 @@ impl PointConfig {
             srid: None,
             buffer_m: 0.5,
             jobs: 2,
+            dtm: None,
         }
     }
 }

@@ -18,12 +18,13 @@ use std::sync::Arc;
 use futures_util::{stream, StreamExt, TryStreamExt};
 use rayon::prelude::*;
 
+use super::dtm::{self, DtmStored};
 use super::{tiles, ImportError, PointConfig};
 use crate::db::import::{self, FileStamp};
 use crate::db::points::{PackedChunk, PointBinner};
 use crate::db::DbTarget;
 use crate::geom::footprint_index::FootprintIndex;
-use crate::geom::{wkb, LidarPoint};
+use crate::geom::{class, wkb, LidarPoint};
 use crate::io::las::{self, Bounds3, CrsSource, LasError, LasSource, LinearUnit};
 
 /// Points per stored chunk, and the most points held in memory before chunks are
@@ -63,7 +64,7 @@ pub struct PointFileReport {
 }
 
 /// What a point import did.
-#[derive(Debug, Clone, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct PointImport {
     /// The files imported, in the order they finished.
     pub files: Vec<PointFileReport>,
@@ -80,6 +81,8 @@ pub struct PointImport {
     /// Footprints added or changed, since their import, within the skipped files:
     /// they have none of those files' points until `--force`.
     pub changed_since: u64,
+    /// The DTM built from the files' ground points, when asked for.
+    pub dtm: Option<DtmStored>,
 }
 
 /// A file to import, as its header says.
@@ -106,7 +109,7 @@ pub async fn points(
     cfg: &PointConfig,
     progress: Arc<dyn PointProgress>,
 ) -> Result<PointImport, ImportError> {
-    let client = target.connect().await?;
+    let mut client = target.connect().await?;
     let db_srid = import::database_srid(&client).await?;
     let mut report = PointImport::default();
 
@@ -196,8 +199,9 @@ pub async fn points(
     }
     report.listed += named.len() + set.len();
 
-    // Resume: what was imported as it is now is not opened again.
-    if !cfg.force && !set.is_empty() {
+    // Resume: what was imported as it is now is not opened again. Not when a DTM is
+    // built from the files: it is one raster of every file read.
+    if !cfg.force && cfg.dtm.is_none() && !set.is_empty() {
         let stamps: Vec<FileStamp> = set
             .iter()
             .filter_map(|f| {
@@ -262,23 +266,54 @@ pub async fn points(
         }
         headers = kept;
     }
-    drop(client);
 
     progress.files(headers.len());
     progress.total(headers.iter().map(|h| h.point_count).sum());
-    report.files = stream::iter(headers)
-        .map(|h| {
+    let paths: Vec<PathBuf> = headers.iter().map(|h| h.path.clone()).collect();
+    let keep_ground = cfg.dtm.is_some();
+    let mut done: Vec<(usize, PointFileReport, Vec<LidarPoint>)> = stream::iter(headers)
+        .enumerate()
+        .map(|(k, h)| {
             let progress = progress.clone();
             async move {
                 let path = h.path.clone();
-                let r = point_file(target, h, cfg.buffer_m, progress.clone()).await?;
+                let (r, ground) =
+                    point_file(target, h, cfg.buffer_m, keep_ground, progress.clone()).await?;
                 progress.file_done(&path);
-                Ok::<_, ImportError>(r)
+                Ok::<_, ImportError>((k, r, ground))
             }
         })
         .buffer_unordered(cfg.jobs.max(1))
         .try_collect()
         .await?;
+    let mut ground_by_file = Vec::with_capacity(done.len());
+    for (k, r, ground) in done.drain(..) {
+        report.files.push(r);
+        ground_by_file.push((k, ground));
+    }
+    if let Some(d) = cfg.dtm {
+        // In the order the files were given, as `import dtm --from-points` reads them:
+        // the TIN of points in another order could differ where cells are co-circular.
+        ground_by_file.sort_by_key(|(k, _)| *k);
+        let ground: Vec<LidarPoint> = ground_by_file.into_iter().flat_map(|(_, g)| g).collect();
+        let srid = cfg.srid;
+        let built = tokio::task::spawn_blocking(move || {
+            if ground.is_empty() {
+                // No ground class: the ground filter needs every point, a second pass.
+                dtm::dtm_from_point_files(&paths, srid, db_srid, d.cell_m)
+            } else {
+                dtm::ground_raster(ground, &paths, d.cell_m)
+            }
+        })
+        .await
+        .map_err(|source| ImportError::Thread {
+            what: "DTM builder thread",
+            source,
+        })??;
+        let name = dtm::points_dtm_name(&cfg.files);
+        report.dtm =
+            Some(dtm::store_point_raster(&mut client, name, built, db_srid, d.tile).await?);
+    }
     Ok(report)
 }
 
@@ -345,12 +380,15 @@ pub(super) fn check_crs(
     Ok(())
 }
 
+/// Imports one file; returns what it did and, when `keep_ground`, its ground-class
+/// points in file order.
 async fn point_file(
     target: &DbTarget,
     src: Header,
     buffer: f64,
+    keep_ground: bool,
     progress: Arc<dyn PointProgress>,
-) -> Result<PointFileReport, ImportError> {
+) -> Result<(PointFileReport, Vec<LidarPoint>), ImportError> {
     let file = src.path.display().to_string();
     let canonical = canonical(&src.path);
     // The file was opened a moment ago; a stat failing now only loses the resume stamp.
@@ -383,7 +421,8 @@ async fn point_file(
     let point_count = src.point_count as i64;
     // The LAS reader is not Send: it is opened again on the thread that reads it.
     let path = src.path;
-    let reader = tokio::task::spawn_blocking(move || -> Result<(u64, [f64; 4]), ImportError> {
+    type Read = (u64, [f64; 4], Vec<LidarPoint>);
+    let reader = tokio::task::spawn_blocking(move || -> Result<Read, ImportError> {
         let mut src = las::open(&path)?;
         let mut binner = PointBinner::new(CHUNK_POINTS, MAX_BUFFERED_POINTS);
         let mut extent = [
@@ -394,8 +433,12 @@ async fn point_file(
         ];
         let mut owners: Vec<(usize, i64)> = Vec::new();
         let mut read = 0u64;
+        let mut ground = Vec::new();
         while let Some(points) = src.next_chunk(READ_POINTS)? {
             read += points.len() as u64;
+            if keep_ground {
+                ground.extend(points.iter().filter(|p| p.class == class::GROUND));
+            }
             assign(&index, points, &mut owners);
             let mut out = Vec::new();
             for &(i, id) in &owners {
@@ -419,7 +462,7 @@ async fn point_file(
         if !out.is_empty() {
             let _ = tx.blocking_send(out);
         }
-        Ok((read, extent))
+        Ok((read, extent, ground))
     });
 
     let write = |source| ImportError::Write {
@@ -449,7 +492,7 @@ async fn point_file(
         }
     }
     drop(rx);
-    let (read, extent) = reader.await.map_err(|source| ImportError::Thread {
+    let (read, extent, ground) = reader.await.map_err(|source| ImportError::Thread {
         what: "point reader thread",
         source,
     })??;
@@ -460,12 +503,15 @@ async fn point_file(
         extent
     };
     let (footprints, kept) = writer.finish(extent).await.map_err(write)?;
-    Ok(PointFileReport {
-        file,
-        read,
-        kept,
-        footprints,
-    })
+    Ok((
+        PointFileReport {
+            file,
+            read,
+            kept,
+            footprints,
+        },
+        ground,
+    ))
 }
 
 /// `(point index, footprint id)` for every point and footprint it belongs to, in point
