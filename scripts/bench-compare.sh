@@ -6,7 +6,8 @@
 #   scripts/bench-compare.sh --delft      # ../shared/data/delft-3dfier-ahn3-bgt
 #
 # Each tetto run is the whole pipeline on a fresh database: db migrate, import
-# footprints, import dtm --from-points, import points, work --until-empty, with
+# footprints, import points --dtm (the points and the DTM from their ground in one
+# pass over the files; before session 18 two steps), work --until-empty, with
 # --threads reconstruction threads (default 2). Printed per run: each step's wall time,
 # the total and the per-building median and p95 of `tetto.building.elapsed_ms`; then
 # the median total over the runs. roofer runs with --jobs threads+1 (its reader takes one
@@ -72,8 +73,7 @@ for run in $(seq "$runs"); do
     }
     step migrate db migrate --srid "$srid"
     step footprints import footprints "$footprints" --ref-field "$ref_field"
-    step dtm import dtm --from-points --srid "$srid" "${laz[@]}"
-    step points import points --srid "$srid" "${laz[@]}"
+    step points+dtm import points --dtm --srid "$srid" "${laz[@]}"
     step work work --until-empty --threads "$threads"
     total=$(since "$start")
     totals+=("$total")
