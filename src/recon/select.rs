@@ -1173,6 +1173,42 @@ mod tests {
         assert_eq!(cell_adjacency(&graph), vec![(0, 1, 1.0)]);
     }
 
+    /// The square [0, 2] x [1, 3] cut along its diagonal from (2, 1) to (0, 3): two
+    /// triangles (three-sided cells, and no edge on an axis through the origin).
+    fn two_triangles() -> PlanarGraph {
+        PlanarGraph {
+            verts: vec![[0.0, 1.0], [2.0, 1.0], [0.0, 3.0], [2.0, 3.0]],
+            cells: vec![
+                Cell {
+                    rings: vec![vec![0, 1, 2]],
+                },
+                Cell {
+                    rings: vec![vec![1, 3, 2]],
+                },
+            ],
+        }
+    }
+
+    #[test]
+    fn a_point_in_a_cells_box_but_outside_the_cell_is_not_its_point() {
+        // (cargo mutants: keeping every point of the bounding box survived the tests,
+        // whose cells were rectangles.)
+        let graph = two_triangles();
+        let pts = [[0.5, 1.5, 4.0], [1.5, 2.5, 4.0]];
+        assert_eq!(points_per_cell(&graph, &pts), vec![vec![0], vec![1]]);
+    }
+
+    #[test]
+    fn three_sided_cells_share_their_diagonal_at_its_length() {
+        // (cargo mutants: walking the rings backwards and a length summed where it
+        // should be differenced survived on squares.)
+        let adj = cell_adjacency(&two_triangles());
+        assert_eq!(adj.len(), 1, "{adj:?}");
+        let (a, b, length) = adj[0];
+        assert_eq!((a, b), (0, 1));
+        assert!((length - 8f64.sqrt()).abs() < 1e-12, "{length}");
+    }
+
     /// A grid of `nx` x `ny` cells, columns and rows of uneven widths.
     fn grid(nx: usize, ny: usize) -> PlanarGraph {
         let at = |i: usize| i as f64 + 0.3 * ((i * 7) % 3) as f64;
