@@ -1191,8 +1191,8 @@ mod tests {
 
     #[test]
     fn a_point_in_a_cells_box_but_outside_the_cell_is_not_its_point() {
-        // (cargo mutants: keeping every point of the bounding box survived the tests,
-        // whose cells were rectangles.)
+        // (cargo mutants: keeping every point of the bounding box survived this
+        // module's tests, whose cells were rectangles; only whole buildings caught it.)
         let graph = two_triangles();
         let pts = [[0.5, 1.5, 4.0], [1.5, 2.5, 4.0]];
         assert_eq!(points_per_cell(&graph, &pts), vec![vec![0], vec![1]]);
