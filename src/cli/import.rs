@@ -7,14 +7,14 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
-use clap::{Args, Subcommand};
+use clap::{Args, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use super::{runtime, Global};
 use crate::db::import::InvalidPolicy;
 use crate::db::DbTarget;
 use crate::import::{
-    self, DtmConfig, DtmSource, DtmStored, FootprintConfig, PointConfig, PointProgress,
+    self, DtmConfig, DtmSource, DtmStored, FootprintConfig, PointConfig, PointProgress, PointsMode,
 };
 
 #[derive(Debug, Subcommand)]
@@ -153,6 +153,27 @@ pub(crate) struct PointArgs {
     /// Cell size of that DTM, metres.
     #[arg(long, default_value_t = 0.5, value_parser = parse_cell, requires = "dtm")]
     dtm_cell: f64,
+    /// `stored` packs each footprint's points into the database (14 bytes a point);
+    /// `reference` leaves them in the files and stores only which chunks of which file
+    /// hold them. Workers then read those chunks from the files, which must stay at
+    /// their paths, unchanged, and be seen by every worker (a shared filesystem).
+    #[arg(long, value_enum, default_value_t = PointsModeArg::Stored)]
+    points_mode: PointsModeArg,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub(crate) enum PointsModeArg {
+    Stored,
+    Reference,
+}
+
+impl From<PointsModeArg> for PointsMode {
+    fn from(m: PointsModeArg) -> PointsMode {
+        match m {
+            PointsModeArg::Stored => PointsMode::Stored,
+            PointsModeArg::Reference => PointsMode::Reference,
+        }
+    }
 }
 
 pub(crate) fn run(global: &Global, cmd: ImportCommand) -> anyhow::Result<ExitCode> {
@@ -199,6 +220,7 @@ impl From<PointArgs> for PointConfig {
                 cell_m: a.dtm_cell,
                 tile: DTM_TILE,
             }),
+            mode: a.points_mode.into(),
         }
     }
 }

@@ -8,7 +8,7 @@ use tokio_postgres::binary_copy::BinaryCopyInWriter;
 use tokio_postgres::types::{ToSql, Type};
 use tokio_postgres::{Client, Transaction};
 
-use super::points::PackedChunk;
+use super::points::{PackedChunk, PointRef, PointsMode};
 use super::DbError;
 
 const STAGE_CREATE: &str = include_str!("../../sql/footprint_stage_create.sql");
@@ -22,10 +22,12 @@ const FOOTPRINT_MERGE: &str = include_str!("../../sql/footprint_merge.sql");
 const FOOTPRINT_IN_BOX: &str = include_str!("../../sql/footprint_in_box.sql");
 const POINT_FILE_UPSERT: &str = include_str!("../../sql/point_file_upsert.sql");
 const POINT_FILE_CLEAR: &str = include_str!("../../sql/point_file_clear.sql");
+const POINT_FILE_CLEAR_REFS: &str = include_str!("../../sql/point_file_clear_refs.sql");
 const POINT_FILE_FINISH: &str = include_str!("../../sql/point_file_finish.sql");
 const POINT_FILE_DONE: &str = include_str!("../../sql/point_file_done.sql");
 const FOOTPRINT_TOUCHES_BOXES: &str = include_str!("../../sql/footprint_touches_boxes.sql");
 const POINTS_COPY: &str = include_str!("../../sql/footprint_points_copy.sql");
+const POINT_REFS_COPY: &str = include_str!("../../sql/footprint_point_ref_copy.sql");
 const DTM_CLEAR_FILE: &str = include_str!("../../sql/dtm_clear_file.sql");
 const DTM_INSERT_TILES: &str = include_str!("../../sql/dtm_insert_tiles.sql");
 
@@ -288,45 +290,66 @@ pub struct FileStamp {
     pub mtime_us: i64,
 }
 
-/// Which of `files` were imported as they are now, with the same `buffer`: their
-/// paths, with the number of footprints added or changed within each since.
+/// Which of `files` were imported as they are now, with the same `buffer` and `mode`:
+/// their paths, with the number of footprints added or changed within each since.
 pub async fn point_files_done(
     client: &Client,
     files: &[FileStamp],
     buffer: f64,
+    mode: PointsMode,
 ) -> Result<Vec<(String, i64)>, DbError> {
     let paths: Vec<&str> = files.iter().map(|f| f.path.as_str()).collect();
     let sizes: Vec<i64> = files.iter().map(|f| f.size_bytes).collect();
     let mtimes: Vec<i64> = files.iter().map(|f| f.mtime_us).collect();
     let rows = client
-        .query(POINT_FILE_DONE, &[&paths, &sizes, &mtimes, &buffer])
+        .query(
+            POINT_FILE_DONE,
+            &[&paths, &sizes, &mtimes, &buffer, &mode.as_str()],
+        )
         .await
         .map_err(DbError::query("looking up point files already imported"))?;
     Ok(rows.iter().map(|r| (r.get(0), r.get(1))).collect())
 }
 
-/// A point file's import in progress: one transaction, the file's old points cleared,
-/// chunks streamed in by binary COPY. Dropped without [`PointFileWriter::finish`], the
-/// transaction rolls back and the database is as before.
+/// A point file as `tetto.point_file` records it, for [`PointFileWriter::begin`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct PointFileRecord<'a> {
+    /// The canonical path: the file's identity, and where workers read a file imported
+    /// by reference.
+    pub path: &'a str,
+    pub size_bytes: i64,
+    /// Modification time in microseconds since 1970; `None` when the filesystem does
+    /// not say.
+    pub mtime_us: Option<i64>,
+    /// Distance around footprints within which points were kept, m.
+    pub buffer_m: f64,
+    /// Points in the file.
+    pub point_count: i64,
+    pub mode: PointsMode,
+    /// Points per chunk of an uncompressed file imported by reference.
+    pub chunk_points: Option<i32>,
+}
+
+/// A point file's import in progress: one transaction, the file's old points and
+/// references cleared, then chunks ([`PointsMode::Stored`]) or references
+/// ([`PointsMode::Reference`]) streamed in by binary COPY. Dropped without
+/// [`PointFileWriter::finish`], the transaction rolls back and the database is as
+/// before.
 pub struct PointFileWriter<'c> {
     tx: Transaction<'c>,
     file_id: i32,
+    mode: PointsMode,
     sink: std::pin::Pin<Box<BinaryCopyInWriter>>,
     chunks: std::collections::HashMap<i64, i32>,
     kept: u64,
 }
 
 impl<'c> PointFileWriter<'c> {
-    /// Starts the import of the file at `path` (its canonical path is its identity),
-    /// recording what a later resumed import compares: size, modification time
-    /// (microseconds since 1970, `None` when the filesystem does not say) and `buffer_m`.
+    /// Starts the import of `file`, recording what a later resumed import compares:
+    /// size, modification time, buffer and mode.
     pub async fn begin(
         client: &'c mut Client,
-        path: &str,
-        size_bytes: i64,
-        mtime_us: Option<i64>,
-        buffer_m: f64,
-        point_count: i64,
+        file: &PointFileRecord<'_>,
     ) -> Result<PointFileWriter<'c>, DbError> {
         let tx = client
             .transaction()
@@ -335,42 +358,72 @@ impl<'c> PointFileWriter<'c> {
         let file_id: i32 = tx
             .query_one(
                 POINT_FILE_UPSERT,
-                &[&path, &size_bytes, &point_count, &mtime_us, &buffer_m],
+                &[
+                    &file.path,
+                    &file.size_bytes,
+                    &file.point_count,
+                    &file.mtime_us,
+                    &file.buffer_m,
+                    &file.mode.as_str(),
+                    &file.chunk_points,
+                ],
             )
             .await
             .map_err(DbError::query("registering the point file"))?
             .get(0);
-        tx.execute(POINT_FILE_CLEAR, &[&file_id])
-            .await
-            .map_err(DbError::query("clearing the file's earlier points"))?;
+        for clear in [POINT_FILE_CLEAR, POINT_FILE_CLEAR_REFS] {
+            tx.execute(clear, &[&file_id])
+                .await
+                .map_err(DbError::query("clearing the file's earlier points"))?;
+        }
+        let (copy, types): (&str, &[Type]) = match file.mode {
+            PointsMode::Stored => (
+                POINTS_COPY,
+                &[
+                    Type::INT8,
+                    Type::INT4,
+                    Type::INT4,
+                    Type::INT4,
+                    Type::FLOAT8,
+                    Type::FLOAT8,
+                    Type::FLOAT8,
+                    Type::BYTEA,
+                ],
+            ),
+            PointsMode::Reference => (
+                POINT_REFS_COPY,
+                &[
+                    Type::INT8,
+                    Type::INT4,
+                    Type::INT4,
+                    Type::FLOAT8,
+                    Type::FLOAT8,
+                    Type::FLOAT8,
+                    Type::FLOAT8,
+                    Type::FLOAT8,
+                    Type::FLOAT8,
+                    Type::INT4_ARRAY,
+                ],
+            ),
+        };
         let sink = tx
-            .copy_in::<_, Bytes>(POINTS_COPY)
+            .copy_in::<_, Bytes>(copy)
             .await
             .map_err(DbError::query("loading points"))?;
-        let writer = BinaryCopyInWriter::new(
-            sink,
-            &[
-                Type::INT8,
-                Type::INT4,
-                Type::INT4,
-                Type::INT4,
-                Type::FLOAT8,
-                Type::FLOAT8,
-                Type::FLOAT8,
-                Type::BYTEA,
-            ],
-        );
+        let writer = BinaryCopyInWriter::new(sink, types);
         Ok(PointFileWriter {
             tx,
             file_id,
+            mode: file.mode,
             sink: Box::pin(writer),
             chunks: Default::default(),
             kept: 0,
         })
     }
 
-    /// Appends one chunk of a footprint's points.
+    /// Appends one chunk of a footprint's points (a stored import).
     pub async fn write(&mut self, footprint_id: i64, chunk: &PackedChunk) -> Result<(), DbError> {
+        debug_assert_eq!(self.mode, PointsMode::Stored);
         let seq = self.chunks.entry(footprint_id).or_insert(0);
         let this = *seq;
         *seq += 1;
@@ -394,8 +447,36 @@ impl<'c> PointFileWriter<'c> {
         Ok(())
     }
 
+    /// Records where a footprint's points are in the file (an import by reference).
+    pub async fn write_ref(&mut self, footprint_id: i64, r: &PointRef) -> Result<(), DbError> {
+        debug_assert_eq!(self.mode, PointsMode::Reference);
+        // A footprint with more points than an i32 holds is refused by the worker
+        // anyway (MAX_BUILDING_POINTS); saturate rather than wrap.
+        let n = i32::try_from(r.npoints).unwrap_or(i32::MAX);
+        let row: [&(dyn ToSql + Sync); 10] = [
+            &footprint_id,
+            &self.file_id,
+            &n,
+            &r.min[0],
+            &r.min[1],
+            &r.min[2],
+            &r.max[0],
+            &r.max[1],
+            &r.max[2],
+            &r.chunks,
+        ];
+        self.sink
+            .as_mut()
+            .write(&row)
+            .await
+            .map_err(DbError::query("loading point references"))?;
+        self.chunks.insert(footprint_id, 1);
+        self.kept += r.npoints;
+        Ok(())
+    }
+
     /// Ends the COPY, records the file's extent and commits. Returns the number of
-    /// footprints that received points and the points stored.
+    /// footprints that received points and the points stored (or referenced).
     pub async fn finish(mut self, extent: [f64; 4]) -> Result<(usize, u64), DbError> {
         self.sink
             .as_mut()

@@ -57,6 +57,10 @@ const MIGRATIONS: &[(&str, &str)] = &[
         "V11__job_lock_order",
         include_str!("../../migrations/V11__job_lock_order.sql"),
     ),
+    (
+        "V12__point_references",
+        include_str!("../../migrations/V12__point_references.sql"),
+    ),
 ];
 
 /// `pg_advisory_lock` key for migrations (any constant shared by all tetto processes).
@@ -121,7 +125,7 @@ async fn migrate_locked(client: &mut Client, srid: Option<i32>) -> Result<Migrat
     let report = runner
         .run_async(client)
         .await
-        .map_err(|e| DbError::Migration(e.to_string()))?;
+        .map_err(|e| DbError::Migration(crate::error::chain(&e)))?;
     Ok(MigrateReport {
         srid,
         applied: report

@@ -1,14 +1,114 @@
-//! The packed point format of `tetto.footprint_points` (see migration V1).
+//! The packed point format of `tetto.footprint_points` (see migration V1), and what
+//! `tetto.footprint_point_ref` keeps of points left in their files (migration V12).
 //!
 //! 14 bytes a point, little endian: x, y, z as `i32` millimetres relative to the chunk's
 //! origin `(ox, oy, oz)`, the ASPRS class, then return number (high nibble) and number of
 //! returns (low nibble). Millimetres keep LiDAR's own precision (AHN, IGN: 1 mm scale)
 //! and an i32 spans +-2,147 km around the origin, far beyond any footprint.
+//!
+//! A coordinate is rounded to the millimetre as a whole ([`to_millimetres`]) and the
+//! origin, a whole metre, taken off after; unpacking adds the two as integers and
+//! divides once. So a point reads back as the same `f64` whatever its chunk's origin,
+//! and the same as a point read from its file by reference ([`millimetre_point`]).
 
 use crate::geom::LidarPoint;
 
 /// Bytes per packed point.
 pub const POINT_BYTES: usize = 14;
+
+/// How an import keeps a file's points (`tetto import points --points-mode`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum PointsMode {
+    /// Packed into `tetto.footprint_points`.
+    #[default]
+    Stored,
+    /// Left in the file; `tetto.footprint_point_ref` says which chunks hold a
+    /// footprint's points, and workers read them from the file.
+    Reference,
+}
+
+impl PointsMode {
+    /// The name in `tetto.point_file.points_mode` and on the command line.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            PointsMode::Stored => "stored",
+            PointsMode::Reference => "reference",
+        }
+    }
+}
+
+/// A coordinate in whole millimetres, as stored.
+pub fn to_millimetres(v: f64) -> i64 {
+    (v * 1000.0).round() as i64
+}
+
+/// The point as stored points read back: coordinates rounded to the millimetre,
+/// return numbers kept to a nibble.
+pub fn millimetre_point(p: &LidarPoint) -> LidarPoint {
+    let m = |v: f64| to_millimetres(v) as f64 / 1000.0;
+    LidarPoint {
+        x: m(p.x),
+        y: m(p.y),
+        z: m(p.z),
+        class: p.class,
+        return_number: p.return_number.min(15),
+        number_of_returns: p.number_of_returns.min(15),
+    }
+}
+
+/// Where one footprint's points are in one file imported by reference: how many,
+/// their bounding box and the file's chunks that hold them, ascending.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PointRef {
+    pub npoints: u64,
+    pub min: [f64; 3],
+    pub max: [f64; 3],
+    pub chunks: Vec<i32>,
+}
+
+impl PointRef {
+    fn new() -> PointRef {
+        PointRef {
+            npoints: 0,
+            min: [f64::INFINITY; 3],
+            max: [f64::NEG_INFINITY; 3],
+            chunks: Vec::new(),
+        }
+    }
+
+    /// Counts a point of chunk `chunk`; chunks come in ascending order.
+    pub fn push(&mut self, p: &LidarPoint, chunk: i32) {
+        self.npoints += 1;
+        for (k, v) in [p.x, p.y, p.z].into_iter().enumerate() {
+            self.min[k] = self.min[k].min(v);
+            self.max[k] = self.max[k].max(v);
+        }
+        if self.chunks.last() != Some(&chunk) {
+            self.chunks.push(chunk);
+        }
+    }
+}
+
+/// The [`PointRef`]s of one file, per footprint, built point by point in file order.
+#[derive(Debug, Default)]
+pub struct RefBuilder {
+    refs: std::collections::BTreeMap<i64, PointRef>,
+}
+
+impl RefBuilder {
+    /// Adds a point of footprint `id` found in chunk `chunk`.
+    pub fn push(&mut self, id: i64, p: &LidarPoint, chunk: i32) {
+        self.refs
+            .entry(id)
+            .or_insert_with(PointRef::new)
+            .push(p, chunk);
+    }
+
+    /// Every footprint's reference, by ascending id.
+    pub fn finish(self) -> std::collections::BTreeMap<i64, PointRef> {
+        self.refs
+    }
+}
 
 /// A chunk of points of one footprint, packed relative to its origin.
 #[derive(Debug, Clone, PartialEq)]
@@ -45,9 +145,7 @@ impl ChunkBuilder {
             .origin
             .get_or_insert_with(|| [p.x.floor(), p.y.floor(), p.z.floor()]);
         let mm = |v: f64, o: f64| {
-            ((v - o) * 1000.0)
-                .round()
-                .clamp(i32::MIN as f64, i32::MAX as f64) as i32
+            (to_millimetres(v) - to_millimetres(o)).clamp(i32::MIN as i64, i32::MAX as i64) as i32
         };
         self.data.extend_from_slice(&mm(p.x, o[0]).to_le_bytes());
         self.data.extend_from_slice(&mm(p.y, o[1]).to_le_bytes());
@@ -143,14 +241,21 @@ pub fn unpack_into(
         });
     }
     out.reserve(npoints);
+    // Whole millimetres added as integers (exact in f64 below 2^53), then one division.
+    let o = origin.map(|v| to_millimetres(v) as f64);
     for rec in data.chunks_exact(POINT_BYTES) {
         let i = |k: usize| {
-            i32::from_le_bytes([rec[k], rec[k + 1], rec[k + 2], rec[k + 3]]) as f64 / 1000.0
+            f64::from(i32::from_le_bytes([
+                rec[k],
+                rec[k + 1],
+                rec[k + 2],
+                rec[k + 3],
+            ]))
         };
         out.push(LidarPoint {
-            x: origin[0] + i(0),
-            y: origin[1] + i(4),
-            z: origin[2] + i(8),
+            x: (o[0] + i(0)) / 1000.0,
+            y: (o[1] + i(4)) / 1000.0,
+            z: (o[2] + i(8)) / 1000.0,
             class: rec[12],
             return_number: rec[13] >> 4,
             number_of_returns: rec[13] & 0x0f,
@@ -201,6 +306,64 @@ mod tests {
                 (b.class, b.return_number, b.number_of_returns)
             );
         }
+    }
+
+    #[test]
+    fn a_point_reads_back_the_same_whatever_its_chunks_origin() {
+        // A first point a metre or a kilometre away changes the origin, not the value.
+        let p = LidarPoint {
+            x: 85012.3456,
+            y: 447512.0015,
+            z: 12.3445,
+            class: 6,
+            return_number: 2,
+            number_of_returns: 3,
+        };
+        let want = millimetre_point(&p);
+        assert_eq!((want.x, want.y, want.z), (85012.346, 447512.002, 12.345));
+        for first in [(0.0, 0.0, 0.0), (-0.7, 0.4, -3.0), (-1200.25, 900.5, 41.0)] {
+            let lead = LidarPoint {
+                x: p.x + first.0,
+                y: p.y + first.1,
+                z: p.z + first.2,
+                ..p
+            };
+            let mut b = ChunkBuilder::new();
+            b.push(&lead);
+            b.push(&p);
+            let c = b.take().unwrap();
+            let mut back = Vec::new();
+            unpack_into(c.origin, c.npoints, &c.data, &mut back).unwrap();
+            assert_eq!(back[1], want, "lead point offset by {first:?}");
+        }
+    }
+
+    #[test]
+    fn a_reference_counts_points_bounds_them_and_lists_each_chunk_once() {
+        let at = |x: f64, z: f64| LidarPoint {
+            x,
+            y: 2.0,
+            z,
+            class: 6,
+            return_number: 1,
+            number_of_returns: 1,
+        };
+        let mut b = RefBuilder::default();
+        b.push(7, &at(1.0, 5.0), 0);
+        b.push(7, &at(3.0, 4.0), 0);
+        b.push(9, &at(2.0, 1.0), 1);
+        b.push(7, &at(-1.0, 6.0), 4);
+        let refs = b.finish();
+        assert_eq!(
+            refs[&7],
+            PointRef {
+                npoints: 3,
+                min: [-1.0, 2.0, 4.0],
+                max: [3.0, 2.0, 6.0],
+                chunks: vec![0, 4],
+            }
+        );
+        assert_eq!(refs[&9].chunks, vec![1]);
     }
 
     #[test]

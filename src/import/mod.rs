@@ -16,7 +16,7 @@ mod detect;
 mod dtm;
 mod footprints;
 mod points;
-mod tiles;
+pub(crate) mod tiles;
 
 use std::path::PathBuf;
 
@@ -26,6 +26,7 @@ pub use footprints::{footprints, FootprintReport};
 pub use points::{points, PointFileReport, PointImport, PointProgress};
 
 use crate::db::import::InvalidPolicy;
+pub use crate::db::points::PointsMode;
 use crate::db::DbError;
 
 /// A footprint file to import.
@@ -90,6 +91,8 @@ pub struct PointConfig {
     /// Also build a DTM from the ground points of the files read, reading each once
     /// for both (`tetto import points --dtm`).
     pub dtm: Option<PointDtm>,
+    /// Store the points, or leave them in the files and store where they are.
+    pub mode: PointsMode,
 }
 
 /// The DTM a point import builds from the ground points of its files, as
@@ -120,6 +123,7 @@ impl PointConfig {
             buffer_m: 0.5,
             jobs: 2,
             dtm: None,
+            mode: PointsMode::Stored,
         }
     }
 }
@@ -236,6 +240,8 @@ pub enum ImportError {
     Classify(#[from] crate::detect::ClassifyError),
     #[error("{files}: none of the {points} points is a building return, in the files' classes (class 6) or by tetto's own classification; nothing detected, nothing written")]
     NoBuildingPoints { files: String, points: u64 },
+    #[error("{file}: the LAZ file cannot be read chunk by chunk (no chunk table, or chunks of over 4 M points); import it with --points-mode stored, or rewrite it with a chunk table (laszip, pdal translate)")]
+    NotChunked { file: String },
     #[error("{dir}: no .las or .laz file in this directory or below")]
     NoPointFiles { dir: String },
     #[error("{dir}: cannot list the directory")]

@@ -11,7 +11,7 @@
 //! ([`import::PointFileWriter`]). The channel between them holds two batches, which
 //! bounds the memory.
 
-use std::collections::HashSet;
+use std::collections::{BTreeMap, HashSet};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -20,8 +20,8 @@ use rayon::prelude::*;
 
 use super::dtm::{self, DtmStored};
 use super::{tiles, ImportError, PointConfig};
-use crate::db::import::{self, FileStamp};
-use crate::db::points::{PackedChunk, PointBinner};
+use crate::db::import::{self, FileStamp, PointFileRecord};
+use crate::db::points::{PackedChunk, PointBinner, PointRef, PointsMode, RefBuilder};
 use crate::db::DbTarget;
 use crate::geom::footprint_index::FootprintIndex;
 use crate::geom::{class, wkb, LidarPoint};
@@ -33,6 +33,9 @@ const CHUNK_POINTS: usize = 65_536;
 const MAX_BUFFERED_POINTS: usize = 4_000_000;
 /// Points decoded per read.
 pub(super) const READ_POINTS: usize = 1_000_000;
+/// Points per chunk of an uncompressed LAS file imported by reference (LAZ files have
+/// their own chunks); what a worker decodes to read one footprint's points from it.
+const LAS_CHUNK_POINTS: u64 = 50_000;
 
 /// Told how far a point import has come (a progress bar); `()` ignores it.
 pub trait PointProgress: Send + Sync {
@@ -90,6 +93,7 @@ struct Header {
     path: PathBuf,
     point_count: u64,
     bounds: Bounds3,
+    compressed: bool,
 }
 
 /// A file of a tile set (found in a directory or listed in the index) and what is
@@ -212,7 +216,7 @@ pub async fn points(
                 })
             })
             .collect();
-        let done = import::point_files_done(&client, &stamps, cfg.buffer_m).await?;
+        let done = import::point_files_done(&client, &stamps, cfg.buffer_m, cfg.mode).await?;
         report.changed_since = done.iter().map(|(_, n)| *n as u64).sum();
         let done: HashSet<String> = done.into_iter().map(|(p, _)| p).collect();
         let (skipped, rest): (Vec<TileFile>, Vec<TileFile>) =
@@ -226,10 +230,16 @@ pub async fn points(
     for path in named.iter().chain(set.iter().map(|f| &f.path)) {
         let src = las::open(path)?;
         check_crs(&src, cfg.srid, db_srid)?;
+        if cfg.mode == PointsMode::Reference && src.chunk_layout(LAS_CHUNK_POINTS).is_none() {
+            return Err(ImportError::NotChunked {
+                file: src.path.display().to_string(),
+            });
+        }
         headers.push(Header {
             path: src.path.clone(),
             point_count: src.point_count,
             bounds: src.bounds,
+            compressed: src.compressed,
         });
     }
     report.opened = headers.len();
@@ -277,8 +287,15 @@ pub async fn points(
             let progress = progress.clone();
             async move {
                 let path = h.path.clone();
-                let (r, ground) =
-                    point_file(target, h, cfg.buffer_m, keep_ground, progress.clone()).await?;
+                let (r, ground) = point_file(
+                    target,
+                    h,
+                    cfg.buffer_m,
+                    cfg.mode,
+                    keep_ground,
+                    progress.clone(),
+                )
+                .await?;
                 progress.file_done(&path);
                 Ok::<_, ImportError>((k, r, ground))
             }
@@ -386,6 +403,7 @@ async fn point_file(
     target: &DbTarget,
     src: Header,
     buffer: f64,
+    mode: PointsMode,
     keep_ground: bool,
     progress: Arc<dyn PointProgress>,
 ) -> Result<(PointFileReport, Vec<LidarPoint>), ImportError> {
@@ -419,11 +437,26 @@ async fn point_file(
     // The channel's small capacity is what bounds memory.
     let (tx, mut rx) = tokio::sync::mpsc::channel::<Vec<(i64, PackedChunk)>>(2);
     let point_count = src.point_count as i64;
+    let compressed = src.compressed;
     // The LAS reader is not Send: it is opened again on the thread that reads it.
     let path = src.path;
-    type Read = (u64, [f64; 4], Vec<LidarPoint>);
+    type Read = (u64, [f64; 4], Vec<LidarPoint>, BTreeMap<i64, PointRef>);
     let reader = tokio::task::spawn_blocking(move || -> Result<Read, ImportError> {
         let mut src = las::open(&path)?;
+        // Stored: points packed per footprint. Reference: per footprint, the chunks
+        // of the file its points are in (checked to exist with the header).
+        let layout = match mode {
+            PointsMode::Stored => None,
+            PointsMode::Reference => {
+                Some(
+                    src.chunk_layout(LAS_CHUNK_POINTS)
+                        .ok_or_else(|| ImportError::NotChunked {
+                            file: path.display().to_string(),
+                        })?,
+                )
+            }
+        };
+        let mut refs = RefBuilder::default();
         let mut binner = PointBinner::new(CHUNK_POINTS, MAX_BUFFERED_POINTS);
         let mut extent = [
             f64::INFINITY,
@@ -435,14 +468,27 @@ async fn point_file(
         let mut read = 0u64;
         let mut ground = Vec::new();
         while let Some(points) = src.next_chunk(READ_POINTS)? {
+            let first = read;
             read += points.len() as u64;
             if keep_ground {
                 ground.extend(points.iter().filter(|p| p.class == class::GROUND));
             }
             assign(&index, points, &mut owners);
             let mut out = Vec::new();
-            for &(i, id) in &owners {
-                binner.push(id, &points[i], &mut out);
+            match &layout {
+                None => {
+                    for &(i, id) in &owners {
+                        binner.push(id, &points[i], &mut out);
+                    }
+                }
+                Some(layout) => {
+                    for &(i, id) in &owners {
+                        // The layout covers every point the header declares, and the
+                        // reader stops there.
+                        let chunk = layout.chunk_of(first + i as u64).unwrap_or(0);
+                        refs.push(id, &points[i], chunk as i32);
+                    }
+                }
             }
             for p in points {
                 extent = [
@@ -462,23 +508,27 @@ async fn point_file(
         if !out.is_empty() {
             let _ = tx.blocking_send(out);
         }
-        Ok((read, extent, ground))
+        Ok((read, extent, ground, refs.finish()))
     });
 
     let write = |source| ImportError::Write {
         file: file.clone(),
         source,
     };
-    let mut writer = import::PointFileWriter::begin(
-        &mut client,
-        &canonical,
-        size,
+    let chunk_points =
+        (mode == PointsMode::Reference && !compressed).then_some(LAS_CHUNK_POINTS as i32);
+    let record = PointFileRecord {
+        path: &canonical,
+        size_bytes: size,
         mtime_us,
-        buffer,
+        buffer_m: buffer,
         point_count,
-    )
-    .await
-    .map_err(write)?;
+        mode,
+        chunk_points,
+    };
+    let mut writer = import::PointFileWriter::begin(&mut client, &record)
+        .await
+        .map_err(write)?;
     let mut write_result = Ok(());
     while let Some(batch) = rx.recv().await {
         for (id, chunk) in &batch {
@@ -492,11 +542,14 @@ async fn point_file(
         }
     }
     drop(rx);
-    let (read, extent, ground) = reader.await.map_err(|source| ImportError::Thread {
+    let (read, extent, ground, refs) = reader.await.map_err(|source| ImportError::Thread {
         what: "point reader thread",
         source,
     })??;
     write_result.map_err(write)?;
+    for (id, r) in &refs {
+        writer.write_ref(*id, r).await.map_err(write)?;
+    }
     let extent = if read == 0 {
         [b.min[0], b.min[1], b.max[0], b.max[1]]
     } else {

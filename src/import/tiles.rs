@@ -201,7 +201,7 @@ pub(super) fn stamp(path: &Path) -> Result<Option<(i64, Option<i64>)>, ImportErr
 }
 
 /// Modification time in microseconds since 1970, as `tetto.point_file.mtime` keeps it.
-fn mtime_us(meta: &std::fs::Metadata) -> Option<i64> {
+pub(crate) fn mtime_us(meta: &std::fs::Metadata) -> Option<i64> {
     let t = meta.modified().ok()?;
     Some(match t.duration_since(std::time::UNIX_EPOCH) {
         Ok(d) => d.as_micros() as i64,

@@ -545,6 +545,92 @@ impl LasSource {
         Ok(Some(&self.points))
     }
 
+    /// The file's points in chunks that [`LasSource::read_chunk`] decodes one by one:
+    /// the LAZ chunk table's chunks, or for uncompressed LAS runs of `las_chunk_points`.
+    /// `None` for a LAZ file that is decoded sequentially (opened so, or a chunk too
+    /// large for whole-chunk decoding).
+    pub fn chunk_layout(&self, las_chunk_points: u64) -> Option<ChunkLayout> {
+        if let Some(laz) = &self.laz {
+            return Some(ChunkLayout::from_sizes(laz.chunk_points()));
+        }
+        if self.compressed {
+            return None;
+        }
+        let size = las_chunk_points.max(1);
+        let full = self.point_count / size;
+        let rest = self.point_count % size;
+        let sizes = std::iter::repeat_n(size, full as usize).chain((rest > 0).then_some(rest));
+        Some(ChunkLayout::from_sizes(sizes))
+    }
+
+    /// Decodes the points of chunk `chunk` of `layout` (this file's
+    /// [`LasSource::chunk_layout`]) into the reused buffer. Random access: do not mix
+    /// with [`LasSource::next_chunk`] on one source.
+    pub fn read_chunk(
+        &mut self,
+        layout: &ChunkLayout,
+        chunk: usize,
+    ) -> Result<&[LidarPoint], LasError> {
+        let corrupt = |read: u64, reason: String| LasError::Corrupt {
+            path: self.path.clone(),
+            read,
+            declared: self.point_count,
+            reason,
+        };
+        let range = layout
+            .points(chunk)
+            .filter(|r| r.end <= self.point_count)
+            .ok_or_else(|| {
+                corrupt(
+                    0,
+                    format!("there is no chunk {chunk} (the file has {})", layout.len()),
+                )
+            })?;
+        let (bytes, record_len) = match self.laz.as_mut() {
+            Some(laz) => {
+                let record_len = laz.record_len();
+                let bytes = laz
+                    .decode_one(chunk, range.start)
+                    .map_err(|e| corrupt(e.first_point, e.reason))?;
+                (bytes, record_len)
+            }
+            None if !self.compressed => {
+                let (reader, raw) = (&mut self.reader, &mut self.raw);
+                let want = range.end - range.start;
+                let got = guarded(|| {
+                    reader
+                        .seek(range.start)
+                        .and_then(|()| reader.fill_points(want, raw))
+                        .map_err(|e| crate::error::chain(&e))
+                })
+                .map_err(|reason| corrupt(range.start, reason))?;
+                if got < want {
+                    return Err(corrupt(
+                        range.start + got,
+                        "the point data ends early".into(),
+                    ));
+                }
+                (self.raw.raw_bytes(), self.raw.record_len())
+            }
+            None => {
+                return Err(corrupt(
+                    0,
+                    "the LAZ file has no chunk table to read its chunks one by one".into(),
+                ))
+            }
+        };
+        self.points.clear();
+        let extended = self.raw.format().is_extended;
+        decode_records(
+            bytes,
+            record_len,
+            extended,
+            self.raw.transforms(),
+            &mut self.points,
+        );
+        Ok(&self.points)
+    }
+
     /// Streams all remaining points through `f`, `chunk` points at a time, in file
     /// order; returns the number of points passed. Stops at the first error of `f`.
     pub fn read_chunks<E>(
@@ -561,6 +647,46 @@ impl LasSource {
             f(points)?;
         }
         Ok(n)
+    }
+}
+
+/// A file's points in chunks that decode one by one: the LAZ chunk table's, or runs
+/// of a fixed number of points for uncompressed LAS ([`LasSource::chunk_layout`]).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ChunkLayout {
+    /// The first point of every chunk, then the number of points.
+    starts: Vec<u64>,
+}
+
+impl ChunkLayout {
+    /// Chunks of the given sizes, in file order.
+    fn from_sizes(sizes: impl IntoIterator<Item = u64>) -> ChunkLayout {
+        let mut starts = vec![0];
+        for n in sizes {
+            let last = starts[starts.len() - 1];
+            starts.push(last + n);
+        }
+        ChunkLayout { starts }
+    }
+
+    /// Number of chunks.
+    pub fn len(&self) -> usize {
+        self.starts.len() - 1
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The chunk holding point `index` (0-based, in file order); `None` past the end.
+    pub fn chunk_of(&self, index: u64) -> Option<usize> {
+        let k = self.starts.partition_point(|&s| s <= index);
+        (k > 0 && k < self.starts.len()).then(|| k - 1)
+    }
+
+    /// The points of chunk `chunk`, as indexes in file order; `None` past the end.
+    pub fn points(&self, chunk: usize) -> Option<std::ops::Range<u64>> {
+        Some(*self.starts.get(chunk)?..*self.starts.get(chunk + 1)?)
     }
 }
 
@@ -1001,6 +1127,68 @@ mod tests {
         let path = dir.path().join(name);
         std::fs::write(&path, &bytes).unwrap();
         Some((dir, path))
+    }
+
+    #[test]
+    fn a_chunk_layout_finds_each_points_chunk() {
+        let layout = ChunkLayout::from_sizes([3, 5, 2]);
+        assert_eq!(layout.len(), 3);
+        let chunks: Vec<Option<usize>> = (0..11).map(|i| layout.chunk_of(i)).collect();
+        let mut want = vec![Some(0); 3];
+        want.extend([Some(1); 5]);
+        want.extend([Some(2); 2]);
+        want.push(None);
+        assert_eq!(chunks, want);
+        assert_eq!(layout.points(1), Some(3..8));
+        assert_eq!(layout.points(3), None);
+    }
+
+    #[test]
+    fn chunks_read_one_by_one_in_any_order_are_the_stream() {
+        let Some(laz) = data("delft-3dfier-ahn3-bgt/ahn3/ahn3_cropped_1.laz") else {
+            return;
+        };
+        // The same points uncompressed, for LAS's fixed-size chunks.
+        let dir = tempfile::tempdir().unwrap();
+        let las_path = dir.path().join("cropped_1.las");
+        {
+            let mut reader = las::Reader::from_path(&laz).unwrap();
+            let header = reader.header().clone();
+            let mut writer = las::Writer::from_path(&las_path, header).unwrap();
+            writer.write_points(&reader.read_all().unwrap()).unwrap();
+            writer.close().unwrap();
+        }
+        for path in [laz, las_path] {
+            let mut stream = open(&path).unwrap();
+            let mut all = Vec::new();
+            stream
+                .read_chunks(100_000, |pts| {
+                    all.extend_from_slice(pts);
+                    Ok::<(), LasError>(())
+                })
+                .unwrap();
+            let mut src = open(&path).unwrap();
+            let layout = src.chunk_layout(30_000).unwrap();
+            assert!(
+                layout.len() > 2,
+                "{}: {} chunks",
+                path.display(),
+                layout.len()
+            );
+            let mut chunks = vec![Vec::new(); layout.len()];
+            for c in (0..layout.len()).rev() {
+                let pts = src.read_chunk(&layout, c).unwrap().to_vec();
+                let range = layout.points(c).unwrap();
+                assert_eq!(pts.len() as u64, range.end - range.start);
+                chunks[c] = pts;
+            }
+            assert_eq!(chunks.concat(), all, "{}", path.display());
+            let past = src.read_chunk(&layout, layout.len()).unwrap_err();
+            assert!(
+                past.to_string().contains(&path.display().to_string()),
+                "{past}"
+            );
+        }
     }
 
     #[test]

@@ -25,6 +25,7 @@ mod conn;
 mod listen;
 pub mod lod22;
 pub mod metrics;
+pub mod point_files;
 pub mod shutdown;
 #[cfg(feature = "test-hooks")]
 pub mod testhooks;
@@ -490,13 +491,33 @@ async fn run_batch<R: Reconstruct>(
             continue;
         };
         let ids: Vec<i64> = part.iter().map(|c| c.lease.footprint_id).collect();
-        let loaded = match inputs::load(&client, &ids, shared.cfg.dtm_margin).await {
+        let mut loaded = match inputs::load(&client, &ids, shared.cfg.dtm_margin).await {
             Ok(v) => v,
             Err(e) => {
                 fail_all(&part, &e);
                 continue;
             }
         };
+        let referenced = loaded
+            .iter()
+            .any(|(_, i)| i.as_ref().is_ok_and(|i| !i.point_refs.is_empty()));
+        if referenced {
+            let read = tokio::task::spawn_blocking(move || {
+                point_files::read_referenced(&mut loaded);
+                loaded
+            });
+            loaded = match read.await {
+                Ok(l) => l,
+                Err(e) => {
+                    tracing::warn!(error = %e, n = part.len(), "reading referenced points failed");
+                    for c in &part {
+                        let err = JobError::Retryable(format!("reading referenced points: {e}"));
+                        let _ = tx.send(Outcome::Failed(failure(&shared, c, &err)));
+                    }
+                    continue;
+                }
+            };
+        }
         for (claim, (_, input)) in part.into_iter().zip(loaded) {
             // Each building gives its share of the budget back when it ends.
             let n = counts.get(&claim.lease.footprint_id).copied().unwrap_or(0);
@@ -545,11 +566,13 @@ async fn building<R: Reconstruct>(
     let input = match input {
         Ok(i) => i,
         Err(e) => {
-            return Outcome::Failed(failure(
-                &shared,
-                &claim,
-                &JobError::Permanent(e.to_string()),
-            ))
+            let err = if e.is_retryable() {
+                JobError::Retryable(e.to_string())
+            } else {
+                JobError::Permanent(e.to_string())
+            };
+            tracing::warn!(error = %err, "building inputs unreadable");
+            return Outcome::Failed(failure(&shared, &claim, &err));
         }
     };
     span.record("footprint_ref", input.footprint_ref.as_str());

@@ -103,6 +103,37 @@ impl LazChunks {
         }))
     }
 
+    /// Points in each chunk, in file order.
+    pub(super) fn chunk_points(&self) -> impl Iterator<Item = u64> + '_ {
+        self.chunks.iter().map(|c| c.points)
+    }
+
+    /// Decodes chunk `index` alone, whatever has been streamed: its records. Used for
+    /// reading a few chunks of a file ([`super::LasSource::read_chunk`]), never mixed
+    /// with [`LazChunks::next`] on one decoder. `first_point` is the chunk's first
+    /// point, for the error.
+    pub(super) fn decode_one(
+        &mut self,
+        index: usize,
+        first_point: u64,
+    ) -> Result<&[u8], ChunkError> {
+        let error = |reason: String| ChunkError {
+            first_point,
+            reason,
+        };
+        let c = *self
+            .chunks
+            .get(index)
+            .ok_or_else(|| error(format!("there is no chunk {index}")))?;
+        let data = read_chunk(&mut self.file, &c, &self.vlr).map_err(|e| error(e.to_string()))?;
+        let record_len = self.record_len();
+        self.batch.clear();
+        self.batch.resize(c.points as usize * record_len, 0);
+        self.handed_out = self.batch.len();
+        decode_chunk(&self.vlr, data, &mut self.batch).map_err(error)?;
+        Ok(&self.batch)
+    }
+
     /// Bytes of one decoded point record.
     pub(super) fn record_len(&self) -> usize {
         self.vlr.items_size() as usize

@@ -1,0 +1,164 @@
+//! Points that stayed in their files (`import points --points-mode reference`): read
+//! from the files, for a loaded batch, into the inputs that need them.
+//!
+//! The import recorded, per footprint and file, which of the file's chunks hold the
+//! footprint's points (within its buffer). Here each file the batch needs is opened
+//! once, checked against what was imported (size and modification time), and only
+//! those chunks are decoded, one at a time and in file order. A chunk's points are
+//! given to the footprints that listed it and whose footprint (+ the file's buffer)
+//! they lie in, by the same test the import used ([`FootprintIndex`]), rounded to the
+//! millimetre as stored points are ([`millimetre_point`]). So an unchanged footprint
+//! gets the points, in the order and to the bit, that a stored import would have
+//! given it, and memory holds one decoded chunk besides the batch's own points.
+//!
+//! Which chunks a footprint reads comes from the import alone, never from the batch it
+//! is claimed in, so a model does not depend on its neighbours in the queue.
+
+use std::collections::BTreeMap;
+
+use crate::db::inputs::{BuildingInputs, FilePoints, InputError};
+use crate::db::points::millimetre_point;
+use crate::geom::footprint_index::FootprintIndex;
+use crate::geom::LidarPoint;
+use crate::io::las;
+
+/// One footprint's part of a file: where it is in the batch and its chunks.
+struct Reader {
+    slot: usize,
+    footprint_id: i64,
+    chunks: Vec<i32>,
+}
+
+/// Reads every referenced point of `batch` (as [`crate::db::inputs::load`] returns it)
+/// into its inputs, files in ascending id order. A footprint whose file cannot be read
+/// becomes an `Err` naming the file; the others go on.
+pub fn read_referenced(batch: &mut [(i64, Result<BuildingInputs, InputError>)]) {
+    // Files by id, with what the first footprint's row says of the file and every
+    // footprint's chunks of it.
+    let mut files: BTreeMap<i32, (FilePoints, Vec<Reader>)> = BTreeMap::new();
+    for (slot, (_, input)) in batch.iter_mut().enumerate() {
+        let Ok(input) = input else { continue };
+        for mut r in std::mem::take(&mut input.point_refs) {
+            let reader = Reader {
+                slot,
+                footprint_id: input.footprint_id,
+                chunks: std::mem::take(&mut r.chunks),
+            };
+            files
+                .entry(r.file_id)
+                .or_insert_with(|| (r, Vec::new()))
+                .1
+                .push(reader);
+        }
+    }
+    for (file, readers) in files.into_values() {
+        let footprints: Vec<_> = readers
+            .iter()
+            .filter_map(|r| match &batch[r.slot].1 {
+                Ok(input) => Some((r.footprint_id, input.footprint.clone())),
+                Err(_) => None,
+            })
+            .collect();
+        match read_file(&file, &readers, footprints) {
+            Ok(mut points) => {
+                for r in &readers {
+                    if let (Ok(input), Some(p)) = (&mut batch[r.slot].1, points.remove(&r.slot)) {
+                        input.points.extend(p);
+                    }
+                }
+            }
+            Err(e) => {
+                for r in &readers {
+                    let id = r.footprint_id;
+                    if batch[r.slot].1.is_ok() {
+                        batch[r.slot].1 = Err(e.for_footprint(id, &file.path));
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Why a file could not be read, before it is said of which footprint.
+enum FileError {
+    Unavailable(String),
+    Unusable(String),
+}
+
+impl FileError {
+    fn for_footprint(&self, id: i64, path: &str) -> InputError {
+        let path = path.to_string();
+        match self {
+            FileError::Unavailable(reason) => InputError::PointFileUnavailable {
+                id,
+                path,
+                reason: reason.clone(),
+            },
+            FileError::Unusable(reason) => InputError::PointFileUnusable {
+                id,
+                path,
+                reason: reason.clone(),
+            },
+        }
+    }
+}
+
+/// The points of `file` for each reader, by slot, in file order.
+fn read_file(
+    file: &FilePoints,
+    readers: &[Reader],
+    footprints: Vec<(i64, geo::MultiPolygon<f64>)>,
+) -> Result<BTreeMap<usize, Vec<LidarPoint>>, FileError> {
+    let meta = std::fs::metadata(&file.path).map_err(|e| {
+        FileError::Unavailable(format!(
+            "{e} (imported by reference: every worker must see the file at this path)"
+        ))
+    })?;
+    let size = meta.len() as i64;
+    let mtime = crate::import::tiles::mtime_us(&meta);
+    let mtime_changed = matches!((file.mtime_us, mtime), (Some(a), Some(b)) if a != b);
+    if size != file.size_bytes || mtime_changed {
+        return Err(FileError::Unusable(format!(
+            "changed since it was imported ({} bytes then, {size} now{}); import it again",
+            file.size_bytes,
+            if mtime_changed {
+                ", and a new modification time"
+            } else {
+                ""
+            }
+        )));
+    }
+    let unusable = |e: las::LasError| FileError::Unusable(crate::error::chain(&e));
+    let mut src = las::open(&file.path).map_err(unusable)?;
+    let chunk_points = file.chunk_points.map_or(1, |n| n.max(1) as u64);
+    let layout = src.chunk_layout(chunk_points).ok_or_else(|| {
+        FileError::Unusable("the LAZ file can no longer be read chunk by chunk".into())
+    })?;
+
+    // Which footprints read each chunk; a footprint takes points only from its own.
+    let mut by_chunk: BTreeMap<i32, Vec<i64>> = BTreeMap::new();
+    let mut slot_of: BTreeMap<i64, usize> = BTreeMap::new();
+    for r in readers {
+        slot_of.insert(r.footprint_id, r.slot);
+        for &c in &r.chunks {
+            by_chunk.entry(c).or_default().push(r.footprint_id);
+        }
+    }
+    let index = FootprintIndex::new(footprints, file.buffer_m);
+    let mut out: BTreeMap<usize, Vec<LidarPoint>> = BTreeMap::new();
+    for (chunk, ids) in by_chunk {
+        let chunk = usize::try_from(chunk)
+            .map_err(|_| FileError::Unusable(format!("chunk {chunk} does not exist")))?;
+        let points = src.read_chunk(&layout, chunk).map_err(unusable)?;
+        for p in points {
+            index.for_each_owner(p.x, p.y, |id| {
+                if ids.contains(&id) {
+                    if let Some(&slot) = slot_of.get(&id) {
+                        out.entry(slot).or_default().push(millimetre_point(p));
+                    }
+                }
+            });
+        }
+    }
+    Ok(out)
+}
