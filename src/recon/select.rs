@@ -1067,6 +1067,59 @@ mod tests {
     }
 
     #[test]
+    fn the_open_guard_measures_a_region_by_its_area_and_its_outer_rim() {
+        // cargo mutants: the region's rim taken with the shared edge added or divided
+        // instead of taken off twice, and cell perimeters walked to the wrong next
+        // vertex, survived every test; on the 4 m cells of the strip they move the
+        // width 2 x area / rim by a few per cent, so the guard is tried at its edge.
+        let graph = strip();
+        let adj = cell_adjacency(&graph);
+        let open = 1; // one plane, so label 1 is no roof
+        let guard = |labels: &[usize], ground: &[usize], min_width_m: f64| {
+            let mut cfg = open_cfg();
+            let o = cfg.open.as_mut().expect("open_cfg allows open cells");
+            o.min_width_m = min_width_m;
+            unbelievable_open_cells(&graph, &adj, labels, open, ground, o)
+        };
+        let none = Vec::<usize>::new();
+        // Cells 1 and 2 open: one region of 32 m2 inside a rim of 24 m (their shared
+        // edge is not rim), 2.667 m wide.
+        let (labels, ground) = ([0, open, open], [0, 200, 200]);
+        assert_eq!(guard(&labels, &ground, 2.66), none);
+        assert_eq!(guard(&labels, &ground, 2.67), vec![1, 2]);
+        // Cell 1 alone: 16 m2 inside 16 m, exactly 2 m wide.
+        let (labels, ground) = ([0, open, 0], [0, 200, 0]);
+        assert_eq!(guard(&labels, &ground, 2.0), none);
+        assert_eq!(guard(&labels, &ground, 2.01), vec![1]);
+    }
+
+    #[test]
+    fn ground_returns_outweigh_a_roof_at_the_cap_each() {
+        // cargo mutants: the cap added to the ground count instead of multiplying it
+        // survived; 80 ground points decided the other tests either way. A roofed
+        // cell with n ground returns costs 0.6 n; open costs 1.92 per m2 (30.72 on
+        // 16 m2) plus the walls it adds (3.8): open from 58 returns on.
+        let graph = strip();
+        let planes = [RoofPlane::flat(6.0)];
+        let anywhere = |_: usize, _: &RoofPlane| false;
+        let (pts, cells) = roof_points(&graph, &[0, 2]);
+        let labels = |n: usize| {
+            select(
+                &graph,
+                &planes,
+                &pts,
+                &cells,
+                &[0, n, 0],
+                &anywhere,
+                &open_cfg(),
+            )
+            .0
+        };
+        assert_eq!(labels(60), vec![Some(0), None, Some(0)]);
+        assert_eq!(labels(55), vec![Some(0); 3]);
+    }
+
+    #[test]
     fn candidates_are_the_labels_within_half_the_cap_per_point_and_the_neighbours() {
         // Cell 0: 4 points, best fit 0; half the cap per point is 4 * 0.25 = 1.0, so
         // label 1 (1.0) is in, label 2 (1.5) only as the neighbour's label, label 3
