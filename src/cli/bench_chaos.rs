@@ -151,7 +151,7 @@ async fn terminate_sessions(target: &DbTarget) -> anyhow::Result<i64> {
 
 fn prepare(url: &str, dir: &Path, buildings: usize) -> anyhow::Result<()> {
     let files = town(&dir.join(format!("town-{buildings}")), buildings, 8.0)?;
-    import_town(&files, url).map(|_| ())
+    import_town(&files, url, crate::db::points::PointsMode::Stored).map(|_| ())
 }
 
 pub(crate) fn run(global: &Global, args: ChaosBench) -> anyhow::Result<ExitCode> {

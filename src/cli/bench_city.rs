@@ -17,9 +17,11 @@ use anyhow::{bail, Context};
 use clap::Args;
 
 use super::demo::fresh_database;
+use super::import::PointsModeArg;
 use super::{runtime, Global};
 use crate::db::bench as db_bench;
 use crate::db::cluster::PrivateCluster;
+use crate::db::points::PointsMode;
 use crate::db::queue::{self, Selection};
 use crate::db::DbTarget;
 use crate::synth::{self, TownParams};
@@ -51,6 +53,9 @@ pub(crate) struct E2eBench {
     /// Working directory (town files, private cluster).
     #[arg(long, default_value = "target/bench")]
     dir: PathBuf,
+    /// How the points are imported (`import points --points-mode`).
+    #[arg(long, value_enum, default_value_t = PointsModeArg::Stored)]
+    points_mode: PointsModeArg,
 }
 
 pub(crate) const BENCH_DB: &str = "tetto_bench";
@@ -253,6 +258,7 @@ pub(crate) fn town(dir: &Path, buildings: usize, density: f64) -> anyhow::Result
 pub(crate) fn import_town(
     files: &synth::TownFiles,
     url: &str,
+    points_mode: PointsMode,
 ) -> anyhow::Result<Vec<(&'static str, Measured)>> {
     let migrate = run_tetto(&["db", "migrate", "--srid", "28992"], url)?;
     let footprints = path_str(&files.footprints);
@@ -263,7 +269,16 @@ pub(crate) fn import_town(
     let mut dtm: Vec<String> = vec!["import".into(), "dtm".into()];
     dtm.extend(files.dtm.iter().map(|p| path_str(p)));
     let dtm = run_tetto(&dtm.iter().map(String::as_str).collect::<Vec<_>>(), url)?;
-    let points = run_tetto(&["import", "points", &path_str(&files.points)], url)?;
+    let points = run_tetto(
+        &[
+            "import",
+            "points",
+            "--points-mode",
+            points_mode.as_str(),
+            &path_str(&files.points),
+        ],
+        url,
+    )?;
     Ok(vec![
         ("migrate", migrate),
         ("footprints", footprints),
@@ -307,8 +322,27 @@ pub(crate) fn run_e2e(global: &Global, args: E2eBench) -> anyhow::Result<ExitCod
         let files = town(&args.dir.join(format!("town-{n}")), n, args.density)?;
         let (target, url, _cluster) = bench_database(global, &args.dir)?;
         let t = Instant::now();
-        let steps = import_town(&files, &url)?;
+        let points_mode = PointsMode::from(args.points_mode);
+        let steps = import_town(&files, &url, points_mode)?;
         let import_secs = t.elapsed().as_secs_f64();
+        let sizes = runtime()?.block_on(async {
+            let client = target.connect().await?;
+            anyhow::Ok(db_bench::table_sizes(&client).await?)
+        })?;
+        let mb = |name: &str| {
+            sizes
+                .iter()
+                .filter(|r| r.name.starts_with(name))
+                .map(|r| r.bytes)
+                .sum::<i64>() as f64
+                / 1e6
+        };
+        println!(
+            "  points {}: tetto.footprint_points {:.1} MB, tetto.footprint_point_ref {:.2} MB (tables and indexes)",
+            points_mode.as_str(),
+            mb("footprint_points"),
+            mb("footprint_point_ref"),
+        );
         let detail: Vec<String> = steps
             .iter()
             .map(|(what, m)| {

@@ -187,6 +187,8 @@ struct Shared {
     metrics: Arc<metrics::Metrics>,
     /// One permit per loaded point, [`MAX_LOADED_POINTS`] in all.
     point_budget: Arc<Semaphore>,
+    /// Chunks of files imported by reference, decoded by earlier batches.
+    chunk_cache: point_files::ChunkCache,
 }
 
 impl Shared {
@@ -256,6 +258,7 @@ pub async fn run<R: Reconstruct>(
         wake: Notify::new(),
         metrics: cfg.metrics.clone(),
         point_budget: Arc::new(Semaphore::new(MAX_LOADED_POINTS as usize)),
+        chunk_cache: point_files::ChunkCache::new(point_files::CHUNK_CACHE_POINTS),
         cfg,
     });
     tracing::info!(
@@ -502,8 +505,9 @@ async fn run_batch<R: Reconstruct>(
             .iter()
             .any(|(_, i)| i.as_ref().is_ok_and(|i| !i.point_refs.is_empty()));
         if referenced {
+            let cached = shared.clone();
             let read = tokio::task::spawn_blocking(move || {
-                point_files::read_referenced(&mut loaded);
+                point_files::read_referenced(&mut loaded, &cached.chunk_cache);
                 loaded
             });
             loaded = match read.await {

@@ -13,14 +13,89 @@
 //!
 //! Which chunks a footprint reads comes from the import alone, never from the batch it
 //! is claimed in, so a model does not depend on its neighbours in the queue.
+//!
+//! Neighbouring footprints share chunks (a LAZ chunk holds 50,000 points, a flight
+//! strip's worth of a block), and the batches of one worker follow each other along
+//! the footprint ids. Decoded chunks are kept in a [`ChunkCache`] of bounded size, so
+//! that a chunk is mostly decoded once per worker, not once per batch.
 
 use std::collections::BTreeMap;
+use std::sync::{Arc, Mutex};
+
+use geo::BoundingRect;
+use lru::LruCache;
 
 use crate::db::inputs::{BuildingInputs, FilePoints, InputError};
 use crate::db::points::millimetre_point;
 use crate::geom::footprint_index::FootprintIndex;
 use crate::geom::LidarPoint;
 use crate::io::las;
+
+/// Points a worker's [`ChunkCache`] holds at most (32 bytes each: about 64 MB).
+pub const CHUNK_CACHE_POINTS: usize = 2_000_000;
+
+/// A decoded chunk as the file had it, known by the file's path, size and
+/// modification time at import (a file imported again after a change is another key).
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+struct ChunkKey {
+    path: String,
+    size_bytes: i64,
+    mtime_us: Option<i64>,
+    chunk: i32,
+}
+
+/// The most recently used decoded chunks, at most a given number of points in all.
+pub struct ChunkCache {
+    max_points: usize,
+    inner: Mutex<CacheInner>,
+}
+
+struct CacheInner {
+    chunks: LruCache<ChunkKey, Arc<Vec<LidarPoint>>>,
+    points: usize,
+}
+
+impl ChunkCache {
+    /// A cache of at most `max_points` points (0: keeps nothing).
+    pub fn new(max_points: usize) -> ChunkCache {
+        ChunkCache {
+            max_points,
+            inner: Mutex::new(CacheInner {
+                chunks: LruCache::unbounded(),
+                points: 0,
+            }),
+        }
+    }
+
+    fn get(&self, key: &ChunkKey) -> Option<Arc<Vec<LidarPoint>>> {
+        let mut inner = self.inner.lock().ok()?;
+        inner.chunks.get(key).cloned()
+    }
+
+    fn put(&self, key: ChunkKey, points: Arc<Vec<LidarPoint>>) {
+        if points.len() > self.max_points {
+            return;
+        }
+        let Ok(mut inner) = self.inner.lock() else {
+            return;
+        };
+        inner.points += points.len();
+        if let Some(old) = inner.chunks.put(key, points) {
+            inner.points -= old.len();
+        }
+        while inner.points > self.max_points {
+            match inner.chunks.pop_lru() {
+                Some((_, old)) => inner.points -= old.len(),
+                None => break,
+            }
+        }
+    }
+
+    /// Points held now.
+    pub fn points(&self) -> usize {
+        self.inner.lock().map_or(0, |i| i.points)
+    }
+}
 
 /// One footprint's part of a file: where it is in the batch and its chunks.
 struct Reader {
@@ -32,7 +107,10 @@ struct Reader {
 /// Reads every referenced point of `batch` (as [`crate::db::inputs::load`] returns it)
 /// into its inputs, files in ascending id order. A footprint whose file cannot be read
 /// becomes an `Err` naming the file; the others go on.
-pub fn read_referenced(batch: &mut [(i64, Result<BuildingInputs, InputError>)]) {
+pub fn read_referenced(
+    batch: &mut [(i64, Result<BuildingInputs, InputError>)],
+    cache: &ChunkCache,
+) {
     // Files by id, with what the first footprint's row says of the file and every
     // footprint's chunks of it.
     let mut files: BTreeMap<i32, (FilePoints, Vec<Reader>)> = BTreeMap::new();
@@ -59,7 +137,7 @@ pub fn read_referenced(batch: &mut [(i64, Result<BuildingInputs, InputError>)]) 
                 Err(_) => None,
             })
             .collect();
-        match read_file(&file, &readers, footprints) {
+        match read_file(&file, &readers, footprints, cache) {
             Ok(mut points) => {
                 for r in &readers {
                     if let (Ok(input), Some(p)) = (&mut batch[r.slot].1, points.remove(&r.slot)) {
@@ -108,6 +186,7 @@ fn read_file(
     file: &FilePoints,
     readers: &[Reader],
     footprints: Vec<(i64, geo::MultiPolygon<f64>)>,
+    cache: &ChunkCache,
 ) -> Result<BTreeMap<usize, Vec<LidarPoint>>, FileError> {
     let meta = std::fs::metadata(&file.path).map_err(|e| {
         FileError::Unavailable(format!(
@@ -128,12 +207,23 @@ fn read_file(
             }
         )));
     }
+    // Opened only when a chunk is not in the cache.
+    let mut opened: Option<(las::LasSource, las::ChunkLayout)> = None;
     let unusable = |e: las::LasError| FileError::Unusable(crate::error::chain(&e));
-    let mut src = las::open(&file.path).map_err(unusable)?;
-    let chunk_points = file.chunk_points.map_or(1, |n| n.max(1) as u64);
-    let layout = src.chunk_layout(chunk_points).ok_or_else(|| {
-        FileError::Unusable("the LAZ file can no longer be read chunk by chunk".into())
-    })?;
+    let mut decode = |chunk: usize| -> Result<Vec<LidarPoint>, FileError> {
+        if opened.is_none() {
+            let src = las::open(&file.path).map_err(unusable)?;
+            let chunk_points = file.chunk_points.map_or(1, |n| n.max(1) as u64);
+            let layout = src.chunk_layout(chunk_points).ok_or_else(|| {
+                FileError::Unusable("the LAZ file can no longer be read chunk by chunk".into())
+            })?;
+            opened = Some((src, layout));
+        }
+        let Some((src, layout)) = opened.as_mut() else {
+            unreachable!("opened above")
+        };
+        Ok(src.read_chunk(layout, chunk).map_err(unusable)?.to_vec())
+    };
 
     // Which footprints read each chunk; a footprint takes points only from its own.
     let mut by_chunk: BTreeMap<i32, Vec<i64>> = BTreeMap::new();
@@ -144,13 +234,54 @@ fn read_file(
             by_chunk.entry(c).or_default().push(r.footprint_id);
         }
     }
+    // Most of a chunk (a strip across the tile) lies away from a batch's footprints:
+    // their common box turns those points away before the index is asked.
+    let envelope = footprints
+        .iter()
+        .filter_map(|(_, mp)| mp.bounding_rect())
+        .reduce(|a, b| {
+            geo::Rect::new(
+                geo::coord! { x: a.min().x.min(b.min().x), y: a.min().y.min(b.min().y) },
+                geo::coord! { x: a.max().x.max(b.max().x), y: a.max().y.max(b.max().y) },
+            )
+        });
+    let Some(envelope) = envelope else {
+        return Ok(BTreeMap::new());
+    };
+    let b = file.buffer_m.max(0.0);
+    let (x0, y0, x1, y1) = (
+        envelope.min().x - b,
+        envelope.min().y - b,
+        envelope.max().x + b,
+        envelope.max().y + b,
+    );
     let index = FootprintIndex::new(footprints, file.buffer_m);
     let mut out: BTreeMap<usize, Vec<LidarPoint>> = BTreeMap::new();
+    let (chunks, mut hits) = (by_chunk.len(), 0usize);
     for (chunk, ids) in by_chunk {
-        let chunk = usize::try_from(chunk)
-            .map_err(|_| FileError::Unusable(format!("chunk {chunk} does not exist")))?;
-        let points = src.read_chunk(&layout, chunk).map_err(unusable)?;
-        for p in points {
+        let key = ChunkKey {
+            path: file.path.clone(),
+            size_bytes: file.size_bytes,
+            mtime_us: file.mtime_us,
+            chunk,
+        };
+        let points = match cache.get(&key) {
+            Some(p) => {
+                hits += 1;
+                p
+            }
+            None => {
+                let index = usize::try_from(chunk)
+                    .map_err(|_| FileError::Unusable(format!("chunk {chunk} does not exist")))?;
+                let p = Arc::new(decode(index)?);
+                cache.put(key, p.clone());
+                p
+            }
+        };
+        for p in points.iter() {
+            if p.x < x0 || p.x > x1 || p.y < y0 || p.y > y1 {
+                continue;
+            }
             index.for_each_owner(p.x, p.y, |id| {
                 if ids.contains(&id) {
                     if let Some(&slot) = slot_of.get(&id) {
@@ -160,5 +291,13 @@ fn read_file(
             });
         }
     }
+    tracing::debug!(
+        file = %file.path,
+        footprints = readers.len(),
+        chunks,
+        cached = hits,
+        cache_points = cache.points(),
+        "referenced points read"
+    );
     Ok(out)
 }
