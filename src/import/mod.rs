@@ -16,7 +16,7 @@ mod detect;
 mod dtm;
 mod footprints;
 mod points;
-pub(crate) mod tiles;
+mod tiles;
 
 use std::path::PathBuf;
 

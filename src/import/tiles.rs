@@ -197,16 +197,7 @@ pub(super) fn stamp(path: &Path) -> Result<Option<(i64, Option<i64>)>, ImportErr
             })
         }
     };
-    Ok(Some((meta.len() as i64, mtime_us(&meta))))
-}
-
-/// Modification time in microseconds since 1970, as `tetto.point_file.mtime` keeps it.
-pub(crate) fn mtime_us(meta: &std::fs::Metadata) -> Option<i64> {
-    let t = meta.modified().ok()?;
-    Some(match t.duration_since(std::time::UNIX_EPOCH) {
-        Ok(d) => d.as_micros() as i64,
-        Err(before) => -(before.duration().as_micros() as i64),
-    })
+    Ok(Some((meta.len() as i64, crate::io::mtime_us(&meta))))
 }
 
 #[cfg(test)]

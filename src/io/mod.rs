@@ -11,6 +11,16 @@ pub mod qgis_project;
 pub mod report;
 pub mod tiles3d;
 
+/// A file's modification time in microseconds since 1970, as `tetto.point_file.mtime`
+/// keeps it; `None` when the filesystem does not say.
+pub(crate) fn mtime_us(meta: &std::fs::Metadata) -> Option<i64> {
+    let t = meta.modified().ok()?;
+    Some(match t.duration_since(std::time::UNIX_EPOCH) {
+        Ok(d) => d.as_micros() as i64,
+        Err(before) => -(before.duration().as_micros() as i64),
+    })
+}
+
 /// Escapes text for XML and HTML, in element content and attribute values alike.
 pub(crate) fn markup_escape(s: &str) -> String {
     let mut out = String::with_capacity(s.len());

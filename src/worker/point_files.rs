@@ -194,7 +194,7 @@ fn read_file(
         ))
     })?;
     let size = meta.len() as i64;
-    let mtime = crate::import::tiles::mtime_us(&meta);
+    let mtime = crate::io::mtime_us(&meta);
     let mtime_changed = matches!((file.mtime_us, mtime), (Some(a), Some(b)) if a != b);
     if size != file.size_bytes || mtime_changed {
         return Err(FileError::Unusable(format!(
