@@ -2,7 +2,7 @@
 //! the points stay in the LAZ files, the database keeps only where each footprint's
 //! are, and `tetto work` reads them from the files. The models are byte for byte those
 //! of a stored import; a file changed or gone since the import fails its buildings with
-//! a line naming the file, and writes no model.
+//! a line naming the file, and writes no model. The run report reads them too.
 
 mod common;
 
@@ -122,6 +122,22 @@ async fn delft_models_from_points_left_in_the_files_are_those_of_stored_points()
     }
     assert_eq!(a.0.len(), b.0.len());
     assert_eq!(a.1, b.1, "surface rows differ");
+
+    // The run report pictures the worst buildings with their points, read from the files.
+    let dir = tempfile::tempdir().unwrap();
+    let page = dir.path().join("report.html");
+    let out = referenced.tetto(&["report", s(&page)]);
+    assert!(out.status.success(), "{}", output_text(&out));
+    let page = std::fs::read_to_string(&page).unwrap();
+    for i in 1..=tetto::io::report::WORST {
+        let open = format!("<figure id=\"worst-{i}\">");
+        let at = page
+            .find(&open)
+            .unwrap_or_else(|| panic!("no figure worst-{i}"));
+        let end = page[at..].find("</figure>").expect("a closed figure") + at;
+        let circles = page[at..end].matches("<circle").count();
+        assert!(circles >= 10, "worst-{i} draws {circles} points");
+    }
 
     // Imported again as stored points, a file's references go, and its points come in.
     let out = referenced.tetto(&["import", "points", "--srid", "28992", laz[0]]);

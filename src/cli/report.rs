@@ -81,7 +81,15 @@ pub(crate) fn run(global: &Global, args: ReportArgs) -> anyhow::Result<ExitCode>
         let worst_ids = report::worst_ids(&buildings);
         let mut solids = best_solids(&tx, &worst_ids).await?;
         tx.commit().await.context("ending the read")?;
-        let inputs = crate::db::inputs::load(&client, &worst_ids, 0.0).await?;
+        let mut inputs = crate::db::inputs::load(&client, &worst_ids, 0.0).await?;
+        // Points imported by reference are read from their files, as a worker reads them.
+        let inputs = tokio::task::spawn_blocking(move || {
+            let cache = crate::worker::point_files::ChunkCache::new(0);
+            crate::worker::point_files::read_referenced(&mut inputs, &cache);
+            inputs
+        })
+        .await
+        .context("reading the points of the worst buildings")?;
         let mut worst = Vec::with_capacity(worst_ids.len());
         for (id, input) in inputs {
             let Some(solid) = solids.remove(&id) else {
