@@ -25,7 +25,8 @@ pub(crate) enum ImportCommand {
     /// updated and queued again, unchanged ones left alone. A file lands whole or not
     /// at all.
     Footprints(FootprintArgs),
-    /// Import LAS/LAZ points, stored per footprint.
+    /// Import LAS/LAZ points, stored per footprint (or, with --points-mode reference,
+    /// left in the files with where each footprint's are).
     ///
     /// Points within --buffer of a footprint are kept with it. Re-importing a file
     /// replaces its points; the footprints concerned are queued again.
@@ -343,6 +344,10 @@ pub(crate) async fn import_points(target: &DbTarget, cfg: PointConfig) -> anyhow
     bar.finish_and_clear();
     let summary = summary?;
     let reports = &summary.files;
+    let kept_as = match cfg.mode {
+        PointsMode::Stored => "stored",
+        PointsMode::Reference => "referenced in the file",
+    };
     let (mut read, mut kept) = (0, 0);
     for r in reports {
         read += r.read;
@@ -351,7 +356,7 @@ pub(crate) async fn import_points(target: &DbTarget, cfg: PointConfig) -> anyhow
             println!("{}: the file holds no points; nothing imported", r.file);
         } else {
             println!(
-                "{}: {} points read, {} stored for {} footprints",
+                "{}: {} points read, {} {kept_as} for {} footprints",
                 r.file, r.read, r.kept, r.footprints
             );
         }
@@ -386,7 +391,7 @@ pub(crate) async fn import_points(target: &DbTarget, cfg: PointConfig) -> anyhow
     }
     let secs = started.elapsed().as_secs_f64();
     println!(
-        "{} files: {read} points read, {kept} stored, {:.1} s ({:.2} M points/s)",
+        "{} files: {read} points read, {kept} {kept_as}, {:.1} s ({:.2} M points/s)",
         reports.len(),
         secs,
         read as f64 / secs.max(1e-9) / 1e6
