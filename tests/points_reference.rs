@@ -248,4 +248,63 @@ async fn a_referenced_file_changed_or_gone_fails_its_buildings_naming_the_file()
             "{e}"
         );
     }
+
+    // Mounted elsewhere on this worker: told where, it reads the file there.
+    let elsewhere = tempfile::tempdir().unwrap();
+    std::fs::copy(
+        data(&format!("{DELFT}/ahn3/ahn3_cropped_1.laz")),
+        elsewhere.path().join("ahn3_cropped_1.laz"),
+    )
+    .unwrap();
+    let imported_dir = Path::new(&copy_name)
+        .parent()
+        .unwrap()
+        .display()
+        .to_string();
+    let root = format!("{imported_dir}={}", elsewhere.path().display());
+    let typo = format!("{imported_dir}={}/no-such-dir", elsewhere.path().display());
+    let out = db.tetto(&["work", "--until-empty", "--points-root", &typo]);
+    assert!(!out.status.success(), "a TO that is not there is refused");
+    assert!(
+        output_text(&out).contains("no-such-dir"),
+        "{}",
+        output_text(&out)
+    );
+    // The copy has another mtime than the imported file: imported again, then moved.
+    let moved = elsewhere.path().join("ahn3_cropped_1.laz");
+    std::fs::copy(&moved, &copy).unwrap();
+    let out = db.tetto(&[
+        "import",
+        "points",
+        "--srid",
+        "28992",
+        "--points-mode",
+        "reference",
+        s(&copy),
+    ]);
+    assert!(out.status.success(), "{}", output_text(&out));
+    std::fs::rename(&copy, &moved).unwrap();
+    let out = db.tetto(&["work", "--until-empty", "--points-root", &root]);
+    assert!(out.status.success(), "{}", output_text(&out));
+    let states: Vec<(String, Option<String>)> = client
+        .query(
+            "SELECT j.state::text, j.last_error FROM tetto.job j
+             WHERE j.footprint_id IN (SELECT footprint_id FROM tetto.footprint_point_ref)
+               AND NOT EXISTS (SELECT 1 FROM tetto.building b WHERE b.footprint_id = j.footprint_id)",
+            &[],
+        )
+        .await
+        .unwrap()
+        .iter()
+        .map(|r| (r.get(0), r.get(1)))
+        .collect();
+    // Footprints at the tile's edge with a point or two of it fail for that alone.
+    assert!(states.len() <= 2, "footprints without a model: {states:?}");
+    for (state, e) in &states {
+        let e = e.as_deref().unwrap_or_default();
+        assert!(
+            state == "failed" && e.contains("no usable roof points"),
+            "{state}: {e}"
+        );
+    }
 }

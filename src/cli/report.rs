@@ -85,7 +85,7 @@ pub(crate) fn run(global: &Global, args: ReportArgs) -> anyhow::Result<ExitCode>
         // Points imported by reference are read from their files, as a worker reads them.
         let inputs = tokio::task::spawn_blocking(move || {
             let cache = crate::worker::point_files::ChunkCache::new(0);
-            crate::worker::point_files::read_referenced(&mut inputs, &cache);
+            crate::worker::point_files::read_referenced(&mut inputs, &cache, None);
             inputs
         })
         .await

@@ -9,6 +9,7 @@ use anyhow::Context;
 use clap::Args;
 
 use super::{runtime, Global};
+use crate::worker::point_files::PointsRoot;
 #[cfg(feature = "test-hooks")]
 use crate::worker::testhooks;
 use crate::worker::{self, Lod22, WorkConfig};
@@ -53,6 +54,26 @@ pub(crate) struct WorkArgs {
     /// done, failed, rescued; reconstruction time and points per building.
     #[arg(long, value_name = "ADDR")]
     metrics_addr: Option<std::net::SocketAddr>,
+    /// Where this worker sees the files imported with `--points-mode reference` when
+    /// not at their import paths: FROM is the directory they were imported from, TO
+    /// where this machine mounts it (e.g. /data/ahn=/mnt/share/ahn).
+    #[arg(long, value_name = "FROM=TO", value_parser = parse_points_root)]
+    points_root: Option<PointsRoot>,
+}
+
+/// `FROM=TO`, two absolute paths, TO a directory this machine sees.
+fn parse_points_root(s: &str) -> Result<PointsRoot, String> {
+    let (from, to) = s
+        .split_once('=')
+        .ok_or_else(|| format!("'{s}' is not FROM=TO"))?;
+    let (from, to) = (std::path::PathBuf::from(from), std::path::PathBuf::from(to));
+    if !from.is_absolute() || !to.is_absolute() {
+        return Err(format!("'{s}': FROM and TO must be absolute paths"));
+    }
+    if !to.is_dir() {
+        return Err(format!("'{}' is not a directory here", to.display()));
+    }
+    Ok(PointsRoot { from, to })
 }
 
 fn secs(name: &str, s: f64) -> anyhow::Result<Duration> {
@@ -91,6 +112,7 @@ impl WorkArgs {
             building_timeout: secs("building-timeout-secs", self.building_timeout_secs)?,
             grace: secs("grace-secs", self.grace_secs)?,
             retry_base: secs("retry-secs", self.retry_secs)?,
+            points_root: self.points_root.clone(),
             ..d
         })
     }

@@ -114,6 +114,8 @@ pub struct WorkConfig {
     pub retry_cap: Duration,
     /// DTM tiles within this distance (CRS units) of a footprint are loaded.
     pub dtm_margin: f64,
+    /// Where files imported by reference are, when not at their import paths.
+    pub points_root: Option<point_files::PointsRoot>,
     /// Where the worker counts what it does (served by `--metrics-addr`).
     pub metrics: Arc<metrics::Metrics>,
 }
@@ -134,6 +136,7 @@ impl Default for WorkConfig {
             retry_base: Duration::from_secs(2),
             retry_cap: Duration::from_secs(600),
             dtm_margin: 5.0,
+            points_root: None,
             metrics: Arc::default(),
         }
     }
@@ -507,7 +510,8 @@ async fn run_batch<R: Reconstruct>(
         if referenced {
             let cached = shared.clone();
             let read = tokio::task::spawn_blocking(move || {
-                point_files::read_referenced(&mut loaded, &cached.chunk_cache);
+                let root = cached.cfg.points_root.as_ref();
+                point_files::read_referenced(&mut loaded, &cached.chunk_cache, root);
                 loaded
             });
             loaded = match read.await {

@@ -31,6 +31,25 @@ use crate::geom::footprint_index::FootprintIndex;
 use crate::geom::LidarPoint;
 use crate::io::las;
 
+/// Where this worker finds files imported by reference when it does not see them at
+/// their import paths (`tetto work --points-root FROM=TO`): a path under `from` is read
+/// under `to`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct PointsRoot {
+    pub from: std::path::PathBuf,
+    pub to: std::path::PathBuf,
+}
+
+impl PointsRoot {
+    /// The path to read a file imported at `path` from.
+    pub fn resolve(&self, path: &str) -> std::path::PathBuf {
+        match std::path::Path::new(path).strip_prefix(&self.from) {
+            Ok(rest) => self.to.join(rest),
+            Err(_) => path.into(),
+        }
+    }
+}
+
 /// Points a worker's [`ChunkCache`] holds at most (32 bytes each: about 64 MB).
 pub const CHUNK_CACHE_POINTS: usize = 2_000_000;
 
@@ -110,6 +129,7 @@ struct Reader {
 pub fn read_referenced(
     batch: &mut [(i64, Result<BuildingInputs, InputError>)],
     cache: &ChunkCache,
+    root: Option<&PointsRoot>,
 ) {
     // Files by id, with what the first footprint's row says of the file and every
     // footprint's chunks of it.
@@ -137,7 +157,11 @@ pub fn read_referenced(
                 Err(_) => None,
             })
             .collect();
-        match read_file(&file, &readers, footprints, cache) {
+        let path = match root {
+            Some(root) => root.resolve(&file.path),
+            None => file.path.clone().into(),
+        };
+        match read_file(&file, &path, &readers, footprints, cache) {
             Ok(mut points) => {
                 for r in &readers {
                     if let (Ok(input), Some(p)) = (&mut batch[r.slot].1, points.remove(&r.slot)) {
@@ -149,7 +173,7 @@ pub fn read_referenced(
                 for r in &readers {
                     let id = r.footprint_id;
                     if batch[r.slot].1.is_ok() {
-                        batch[r.slot].1 = Err(e.for_footprint(id, &file.path));
+                        batch[r.slot].1 = Err(e.for_footprint(id, &path.display().to_string()));
                     }
                 }
             }
@@ -181,16 +205,17 @@ impl FileError {
     }
 }
 
-/// The points of `file` for each reader, by slot, in file order.
+/// The points of `file`, read at `path`, for each reader, by slot, in file order.
 fn read_file(
     file: &FilePoints,
+    path: &std::path::Path,
     readers: &[Reader],
     footprints: Vec<(i64, geo::MultiPolygon<f64>)>,
     cache: &ChunkCache,
 ) -> Result<BTreeMap<usize, Vec<LidarPoint>>, FileError> {
-    let meta = std::fs::metadata(&file.path).map_err(|e| {
+    let meta = std::fs::metadata(path).map_err(|e| {
         FileError::Unavailable(format!(
-            "{e} (imported by reference: every worker must see the file at this path)"
+            "{e} (imported by reference: every worker must see the file at this path, or be told where with --points-root)"
         ))
     })?;
     let size = meta.len() as i64;
@@ -212,7 +237,7 @@ fn read_file(
     let unusable = |e: las::LasError| FileError::Unusable(crate::error::chain(&e));
     let mut decode = |chunk: usize| -> Result<Vec<LidarPoint>, FileError> {
         if opened.is_none() {
-            let src = las::open(&file.path).map_err(unusable)?;
+            let src = las::open(path).map_err(unusable)?;
             let chunk_points = file.chunk_points.map_or(1, |n| n.max(1) as u64);
             let layout = src.chunk_layout(chunk_points).ok_or_else(|| {
                 FileError::Unusable("the LAZ file can no longer be read chunk by chunk".into())
@@ -292,7 +317,7 @@ fn read_file(
         }
     }
     tracing::debug!(
-        file = %file.path,
+        file = %path.display(),
         footprints = readers.len(),
         chunks,
         cached = hits,
@@ -300,4 +325,26 @@ fn read_file(
         "referenced points read"
     );
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_points_root_moves_the_paths_under_it_and_no_other() {
+        let root = PointsRoot {
+            from: "/data/ahn".into(),
+            to: "/mnt/share/ahn".into(),
+        };
+        assert_eq!(
+            root.resolve("/data/ahn/37/C1.laz"),
+            std::path::PathBuf::from("/mnt/share/ahn/37/C1.laz")
+        );
+        assert_eq!(
+            root.resolve("/data/ahn4/C1.laz"),
+            std::path::PathBuf::from("/data/ahn4/C1.laz"),
+            "a prefix of a directory name is not the directory"
+        );
+    }
 }
