@@ -15,7 +15,10 @@ fn s(p: &Path) -> &str {
 }
 
 /// Imports Delft's footprints and the given LAZ files with `mode`, builds the DTM from
-/// them in the same pass, and works every job.
+/// them in the same pass, and works every job. The jobs get a solver time limit no
+/// building reaches: under a loaded machine the default 2 s cut a large roof's program
+/// short at a different point in each run (seen in CI), and the comparison is of the
+/// points, not of the clock.
 fn import_and_work(db: &TestDb, laz: &[&str], mode: &str) {
     let fp = data(&format!("{DELFT}/footprints_bgt_pand.gpkg"));
     let mut points = vec![
@@ -37,6 +40,12 @@ fn import_and_work(db: &TestDb, laz: &[&str], mode: &str) {
             "identificatiebagpnd",
         ],
         points,
+        vec![
+            "reprocess",
+            "--all",
+            "--params",
+            r#"{"recon":{"ilp_time_limit_s":600}}"#,
+        ],
         vec!["work", "--until-empty"],
     ] {
         let out = db.tetto(&args);
