@@ -340,7 +340,10 @@ pub struct PointFileWriter<'c> {
     file_id: i32,
     mode: PointsMode,
     sink: std::pin::Pin<Box<BinaryCopyInWriter>>,
+    /// Stored: the next chunk number of each footprint.
     chunks: std::collections::HashMap<i64, i32>,
+    /// Reference: footprints recorded (one row each).
+    referenced: usize,
     kept: u64,
 }
 
@@ -417,6 +420,7 @@ impl<'c> PointFileWriter<'c> {
             mode: file.mode,
             sink: Box::pin(writer),
             chunks: Default::default(),
+            referenced: 0,
             kept: 0,
         })
     }
@@ -470,7 +474,7 @@ impl<'c> PointFileWriter<'c> {
             .write(&row)
             .await
             .map_err(DbError::query("loading point references"))?;
-        self.chunks.insert(footprint_id, 1);
+        self.referenced += 1;
         self.kept += r.npoints;
         Ok(())
     }
@@ -502,7 +506,7 @@ impl<'c> PointFileWriter<'c> {
             .commit()
             .await
             .map_err(DbError::query("committing the point import"))?;
-        Ok((self.chunks.len(), self.kept))
+        Ok((self.chunks.len() + self.referenced, self.kept))
     }
 }
 

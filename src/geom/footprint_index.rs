@@ -78,6 +78,17 @@ impl FootprintIndex {
     }
 
     /// Calls `f(id)` for every footprint the point `(x, y)` belongs to.
+    /// The box holding every footprint grown by the buffer, `[xmin, ymin, xmax, ymax]`;
+    /// `None` when there is no footprint. A point outside it has no owner.
+    pub fn envelope(&self) -> Option<[f64; 4]> {
+        if self.tree.size() == 0 {
+            return None;
+        }
+        let e = self.tree.root().envelope();
+        let ([x0, y0], [x1, y1]) = (e.lower(), e.upper());
+        Some([x0, y0, x1, y1])
+    }
+
     pub fn for_each_owner(&self, x: f64, y: f64, mut f: impl FnMut(i64)) {
         let q = AABB::from_point([x, y]);
         for e in self.tree.locate_in_envelope_intersecting(&q) {
@@ -132,6 +143,18 @@ mod tests {
         idx.for_each_owner(x, y, |id| v.push(id));
         v.sort();
         v
+    }
+
+    #[test]
+    fn the_envelope_is_every_footprint_grown_by_the_buffer() {
+        let a = polygon![(x: 0.0, y: 0.0), (x: 10.0, y: 0.0), (x: 10.0, y: 5.0)];
+        let b = polygon![(x: 20.0, y: -3.0), (x: 25.0, y: -3.0), (x: 25.0, y: 1.0)];
+        let idx = FootprintIndex::new(
+            vec![(1, MultiPolygon(vec![a])), (2, MultiPolygon(vec![b]))],
+            0.5,
+        );
+        assert_eq!(idx.envelope(), Some([-0.5, -3.5, 25.5, 5.5]));
+        assert_eq!(FootprintIndex::new(vec![], 0.5).envelope(), None);
     }
 
     #[test]

@@ -519,28 +519,12 @@ impl LasSource {
                 (bytes, record_len)
             }
             None => {
-                let (reader, raw) = (&mut self.reader, &mut self.raw);
-                let got = guarded(|| {
-                    reader
-                        .fill_points(want, raw)
-                        .map_err(|e| crate::error::chain(&e))
-                })
-                .map_err(|reason| corrupt(self.read, reason))?;
-                if got < want {
-                    return Err(ends_early(self.read + got));
-                }
+                fill_sequential(&mut self.reader, &mut self.raw, want, self.read)
+                    .map_err(|(read, reason)| corrupt(read, reason))?;
                 (self.raw.raw_bytes(), self.raw.record_len())
             }
         };
-        self.points.clear();
-        let extended = self.raw.format().is_extended;
-        decode_records(
-            bytes,
-            record_len,
-            extended,
-            self.raw.transforms(),
-            &mut self.points,
-        );
+        decode_into(bytes, record_len, &self.raw, &mut self.points);
         self.read += self.points.len() as u64;
         Ok(Some(&self.points))
     }
@@ -595,21 +579,12 @@ impl LasSource {
                 (bytes, record_len)
             }
             None if !self.compressed => {
-                let (reader, raw) = (&mut self.reader, &mut self.raw);
+                self.reader
+                    .seek(range.start)
+                    .map_err(|e| corrupt(range.start, crate::error::chain(&e)))?;
                 let want = range.end - range.start;
-                let got = guarded(|| {
-                    reader
-                        .seek(range.start)
-                        .and_then(|()| reader.fill_points(want, raw))
-                        .map_err(|e| crate::error::chain(&e))
-                })
-                .map_err(|reason| corrupt(range.start, reason))?;
-                if got < want {
-                    return Err(corrupt(
-                        range.start + got,
-                        "the point data ends early".into(),
-                    ));
-                }
+                fill_sequential(&mut self.reader, &mut self.raw, want, range.start)
+                    .map_err(|(read, reason)| corrupt(read, reason))?;
                 (self.raw.raw_bytes(), self.raw.record_len())
             }
             None => {
@@ -619,15 +594,7 @@ impl LasSource {
                 ))
             }
         };
-        self.points.clear();
-        let extended = self.raw.format().is_extended;
-        decode_records(
-            bytes,
-            record_len,
-            extended,
-            self.raw.transforms(),
-            &mut self.points,
-        );
+        decode_into(bytes, record_len, &self.raw, &mut self.points);
         Ok(&self.points)
     }
 
@@ -688,6 +655,39 @@ impl ChunkLayout {
     pub fn points(&self, chunk: usize) -> Option<std::ops::Range<u64>> {
         Some(*self.starts.get(chunk)?..*self.starts.get(chunk + 1)?)
     }
+}
+
+/// Fills `raw` with the next `want` points of the sequential reader, under the stack
+/// guard; `first` is the index of the first one. Fewer points than asked for is an error:
+/// the index where the data ended and why.
+fn fill_sequential(
+    reader: &mut Reader,
+    raw: &mut PointData,
+    want: u64,
+    first: u64,
+) -> Result<(), (u64, String)> {
+    let got = guarded(|| {
+        reader
+            .fill_points(want, raw)
+            .map_err(|e| crate::error::chain(&e))
+    })
+    .map_err(|reason| (first, reason))?;
+    if got < want {
+        return Err((first + got, "the point data ends early".into()));
+    }
+    Ok(())
+}
+
+/// Replaces `out` with the points of `bytes`, records of `raw`'s format.
+fn decode_into(bytes: &[u8], record_len: usize, raw: &PointData, out: &mut Vec<LidarPoint>) {
+    out.clear();
+    decode_records(
+        bytes,
+        record_len,
+        raw.format().is_extended,
+        raw.transforms(),
+        out,
+    );
 }
 
 /// Converts raw point records (`record_len` bytes each, `extended` for formats 6-10)

@@ -22,7 +22,6 @@
 use std::collections::BTreeMap;
 use std::sync::{Arc, Mutex};
 
-use geo::BoundingRect;
 use lru::LruCache;
 
 use crate::db::inputs::{BuildingInputs, FilePoints, InputError};
@@ -150,10 +149,11 @@ pub fn read_referenced(
         }
     }
     for (file, readers) in files.into_values() {
+        // Known to the index by their slot in the batch.
         let footprints: Vec<_> = readers
             .iter()
             .filter_map(|r| match &batch[r.slot].1 {
-                Ok(input) => Some((r.footprint_id, input.footprint.clone())),
+                Ok(input) => Some((r.slot as i64, input.footprint.clone())),
                 Err(_) => None,
             })
             .collect();
@@ -236,54 +236,36 @@ fn read_file(
     let mut opened: Option<(las::LasSource, las::ChunkLayout)> = None;
     let unusable = |e: las::LasError| FileError::Unusable(crate::error::chain(&e));
     let mut decode = |chunk: usize| -> Result<Vec<LidarPoint>, FileError> {
-        if opened.is_none() {
-            let src = las::open(path).map_err(unusable)?;
-            let chunk_points = file.chunk_points.map_or(1, |n| n.max(1) as u64);
-            let layout = src.chunk_layout(chunk_points).ok_or_else(|| {
-                FileError::Unusable("the LAZ file can no longer be read chunk by chunk".into())
-            })?;
-            opened = Some((src, layout));
-        }
-        let Some((src, layout)) = opened.as_mut() else {
-            unreachable!("opened above")
+        let (src, layout) = match &mut opened {
+            Some(o) => o,
+            none @ None => {
+                let src = las::open(path).map_err(unusable)?;
+                let chunk_points = file.chunk_points.map_or(1, |n| n.max(1) as u64);
+                let layout = src.chunk_layout(chunk_points).ok_or_else(|| {
+                    FileError::Unusable("the LAZ file can no longer be read chunk by chunk".into())
+                })?;
+                none.insert((src, layout))
+            }
         };
         Ok(src.read_chunk(layout, chunk).map_err(unusable)?.to_vec())
     };
 
-    // Which footprints read each chunk; a footprint takes points only from its own.
+    // The slots reading each chunk; a footprint takes points only from its own.
     let mut by_chunk: BTreeMap<i32, Vec<i64>> = BTreeMap::new();
-    let mut slot_of: BTreeMap<i64, usize> = BTreeMap::new();
     for r in readers {
-        slot_of.insert(r.footprint_id, r.slot);
         for &c in &r.chunks {
-            by_chunk.entry(c).or_default().push(r.footprint_id);
+            by_chunk.entry(c).or_default().push(r.slot as i64);
         }
     }
+    let index = FootprintIndex::new(footprints, file.buffer_m);
     // Most of a chunk (a strip across the tile) lies away from a batch's footprints:
-    // their common box turns those points away before the index is asked.
-    let envelope = footprints
-        .iter()
-        .filter_map(|(_, mp)| mp.bounding_rect())
-        .reduce(|a, b| {
-            geo::Rect::new(
-                geo::coord! { x: a.min().x.min(b.min().x), y: a.min().y.min(b.min().y) },
-                geo::coord! { x: a.max().x.max(b.max().x), y: a.max().y.max(b.max().y) },
-            )
-        });
-    let Some(envelope) = envelope else {
+    // the index's box turns those points away before the index is asked.
+    let Some([x0, y0, x1, y1]) = index.envelope() else {
         return Ok(BTreeMap::new());
     };
-    let b = file.buffer_m.max(0.0);
-    let (x0, y0, x1, y1) = (
-        envelope.min().x - b,
-        envelope.min().y - b,
-        envelope.max().x + b,
-        envelope.max().y + b,
-    );
-    let index = FootprintIndex::new(footprints, file.buffer_m);
     let mut out: BTreeMap<usize, Vec<LidarPoint>> = BTreeMap::new();
     let (chunks, mut hits) = (by_chunk.len(), 0usize);
-    for (chunk, ids) in by_chunk {
+    for (chunk, slots) in by_chunk {
         let key = ChunkKey {
             path: file.path.clone(),
             size_bytes: file.size_bytes,
@@ -308,10 +290,10 @@ fn read_file(
                 continue;
             }
             index.for_each_owner(p.x, p.y, |id| {
-                if ids.contains(&id) {
-                    if let Some(&slot) = slot_of.get(&id) {
-                        out.entry(slot).or_default().push(millimetre_point(p));
-                    }
+                if slots.contains(&id) {
+                    out.entry(id as usize)
+                        .or_default()
+                        .push(millimetre_point(p));
                 }
             });
         }
