@@ -482,31 +482,21 @@ async fn delft_class6_points_stored_per_footprint_match_an_independent_st_contai
 /// The DTM tiles (file name and raster, hex) and every footprint's stored points (per
 /// ref, the chunks' digests by file path and chunk) of a database.
 async fn dtm_and_points(client: &tokio_postgres::Client) -> (Vec<String>, Vec<String>) {
-    let dtm = client
-        .query(
-            "SELECT filename || ' ' || md5(rast::text) FROM tetto.dtm
-             ORDER BY filename, ST_UpperLeftX(rast), ST_UpperLeftY(rast)",
-            &[],
-        )
-        .await
-        .unwrap()
-        .iter()
-        .map(|r| r.get(0))
-        .collect();
-    let points = client
-        .query(
-            "SELECT f.ref || ' ' || string_agg(md5(p.data), ',' ORDER BY pf.path, p.chunk)
-             FROM tetto.footprint_points p
-             JOIN tetto.footprint f ON f.id = p.footprint_id
-             JOIN tetto.point_file pf ON pf.id = p.file_id
-             GROUP BY f.ref ORDER BY f.ref",
-            &[],
-        )
-        .await
-        .unwrap()
-        .iter()
-        .map(|r| r.get(0))
-        .collect();
+    let dtm = common::column(
+        client,
+        "SELECT filename || ' ' || md5(rast::text) FROM tetto.dtm
+         ORDER BY filename, ST_UpperLeftX(rast), ST_UpperLeftY(rast)",
+    )
+    .await;
+    let points = common::column(
+        client,
+        "SELECT f.ref || ' ' || string_agg(md5(p.data), ',' ORDER BY pf.path, p.chunk)
+         FROM tetto.footprint_points p
+         JOIN tetto.footprint f ON f.id = p.footprint_id
+         JOIN tetto.point_file pf ON pf.id = p.file_id
+         GROUP BY f.ref ORDER BY f.ref",
+    )
+    .await;
     (dtm, points)
 }
 

@@ -20,7 +20,7 @@ fn s(p: &Path) -> &str {
 /// short at a different point in each run (seen in CI), and the comparison is of the
 /// points, not of the clock.
 fn import_and_work(db: &TestDb, laz: &[&str], mode: &str) {
-    let fp = data(&format!("{DELFT}/footprints_bgt_pand.gpkg"));
+    common::import_delft_footprints(db);
     let mut points = vec![
         "import",
         "points",
@@ -32,13 +32,6 @@ fn import_and_work(db: &TestDb, laz: &[&str], mode: &str) {
     ];
     points.extend_from_slice(laz);
     for args in [
-        vec![
-            "import",
-            "footprints",
-            s(&fp),
-            "--ref-field",
-            "identificatiebagpnd",
-        ],
         points,
         vec![
             "reprocess",
@@ -57,36 +50,30 @@ fn import_and_work(db: &TestDb, laz: &[&str], mode: &str) {
 /// the same model (timings, lease, row times) and with geometries as EWKB.
 async fn models(db: &TestDb) -> (Vec<String>, Vec<String>) {
     let client = db.connect().await;
-    let buildings = client
-        .query(
-            "SELECT concat_ws(' ', b.ref, encode(ST_AsEWKB(b.geom), 'hex'),
-                    encode(ST_AsEWKB(b.geom_lod12), 'hex'), encode(ST_AsEWKB(b.geom_lod13), 'hex'),
-                    encode(ST_AsEWKB(b.geom_lod22), 'hex'),
-                    (to_jsonb(b) - ARRAY['geom', 'geom_lod12', 'geom_lod13', 'geom_lod22',
-                                         'elapsed_ms', 'lease_token', 'updated_at'])::text)
-             FROM tetto.building b ORDER BY b.ref",
-            &[],
-        )
-        .await
-        .unwrap()
-        .iter()
-        .map(|r| r.get(0))
-        .collect();
-    let surfaces = client
-        .query(
-            "SELECT concat_ws(' ', b.ref, s.lod, s.face, s.kind, encode(ST_AsEWKB(s.geom), 'hex'),
-                    s.area, s.slope, s.azimuth)
-             FROM tetto.surface s JOIN tetto.building b USING (footprint_id)
-             ORDER BY b.ref, s.lod, s.face",
-            &[],
-        )
-        .await
-        .unwrap()
-        .iter()
-        .map(|r| r.get(0))
-        .collect();
+    let buildings = common::column(
+        &client,
+        "SELECT concat_ws(' ', b.ref, encode(ST_AsEWKB(b.geom), 'hex'),
+                encode(ST_AsEWKB(b.geom_lod12), 'hex'), encode(ST_AsEWKB(b.geom_lod13), 'hex'),
+                encode(ST_AsEWKB(b.geom_lod22), 'hex'),
+                (to_jsonb(b) - ARRAY['geom', 'geom_lod12', 'geom_lod13', 'geom_lod22',
+                                     'elapsed_ms', 'lease_token', 'updated_at'])::text)
+         FROM tetto.building b ORDER BY b.ref",
+    )
+    .await;
+    let surfaces = common::column(
+        &client,
+        "SELECT concat_ws(' ', b.ref, s.lod, s.face, s.kind, encode(ST_AsEWKB(s.geom), 'hex'),
+                s.area, s.slope, s.azimuth)
+         FROM tetto.surface s JOIN tetto.building b USING (footprint_id)
+         ORDER BY b.ref, s.lod, s.face",
+    )
+    .await;
     (buildings, surfaces)
 }
+
+/// The last error of every job whose footprint has referenced points.
+const REFERENCED_JOB_ERRORS: &str = "SELECT j.last_error FROM tetto.job j
+    WHERE j.footprint_id IN (SELECT footprint_id FROM tetto.footprint_point_ref)";
 
 async fn count(db: &TestDb, sql: &str) -> i64 {
     db.connect().await.query_one(sql, &[]).await.unwrap().get(0)
@@ -166,28 +153,17 @@ async fn a_referenced_file_changed_or_gone_fails_its_buildings_naming_the_file()
     let copy = dir.path().join("ahn3_cropped_1.laz");
     std::fs::copy(data(&format!("{DELFT}/ahn3/ahn3_cropped_1.laz")), &copy).unwrap();
     let db = TestDb::migrated(28992).await;
-    let fp = data(&format!("{DELFT}/footprints_bgt_pand.gpkg"));
-    for args in [
-        vec![
-            "import",
-            "footprints",
-            s(&fp),
-            "--ref-field",
-            "identificatiebagpnd",
-        ],
-        vec![
-            "import",
-            "points",
-            "--srid",
-            "28992",
-            "--points-mode",
-            "reference",
-            s(&copy),
-        ],
-    ] {
-        let out = db.tetto(&args);
-        assert!(out.status.success(), "{}", output_text(&out));
-    }
+    common::import_delft_footprints(&db);
+    let out = db.tetto(&[
+        "import",
+        "points",
+        "--srid",
+        "28992",
+        "--points-mode",
+        "reference",
+        s(&copy),
+    ]);
+    assert!(out.status.success(), "{}", output_text(&out));
     let with_points = count(
         &db,
         "SELECT count(DISTINCT footprint_id) FROM tetto.footprint_point_ref",
@@ -205,18 +181,10 @@ async fn a_referenced_file_changed_or_gone_fails_its_buildings_naming_the_file()
     let out = db.tetto(&["work", "--until-empty"]);
     assert!(out.status.success(), "{}", output_text(&out));
     let client = db.connect().await;
-    let failed = client
-        .query(
-            "SELECT j.last_error FROM tetto.job j
-             WHERE j.footprint_id IN (SELECT footprint_id FROM tetto.footprint_point_ref)",
-            &[],
-        )
-        .await
-        .unwrap();
+    let failed: Vec<Option<String>> = common::column(&client, REFERENCED_JOB_ERRORS).await;
     assert_eq!(failed.len() as i64, with_points);
     let copy_name = copy.canonicalize().unwrap().display().to_string();
-    for r in &failed {
-        let e: Option<String> = r.get(0);
+    for e in failed {
         let e = e.expect("a failed job says why");
         assert!(
             e.contains(&copy_name) && e.contains("changed since it was imported"),
@@ -239,19 +207,10 @@ async fn a_referenced_file_changed_or_gone_fails_its_buildings_naming_the_file()
     assert!(out.status.success(), "{}", output_text(&out));
     let out = db.tetto(&["work", "--until-empty", "--max-attempts", "1"]);
     assert!(out.status.success(), "{}", output_text(&out));
-    let errors: Vec<String> = client
-        .query(
-            "SELECT j.last_error FROM tetto.job j
-             WHERE j.footprint_id IN (SELECT footprint_id FROM tetto.footprint_point_ref)",
-            &[],
-        )
-        .await
-        .unwrap()
-        .iter()
-        .map(|r| r.get::<_, Option<String>>(0).unwrap_or_default())
-        .collect();
+    let errors: Vec<Option<String>> = common::column(&client, REFERENCED_JOB_ERRORS).await;
     assert_eq!(errors.len() as i64, with_points);
-    for e in &errors {
+    for e in errors {
+        let e = e.unwrap_or_default();
         assert!(
             e.contains(&copy_name) && e.contains("every worker must see the file"),
             "{e}"

@@ -193,24 +193,46 @@ pub async fn worked_demo_town() -> (TestDb, tempfile::TempDir) {
 /// The Delft test area in `../shared/data`.
 pub const DELFT: &str = "delft-3dfier-ahn3-bgt";
 
+/// Delft's BGT footprints (refs from `identificatiebagpnd`) imported into `db`. The
+/// caller asked [`have_data`] for [`DELFT`] first.
+pub fn import_delft_footprints(db: &TestDb) {
+    let fp = data(&format!("{DELFT}/footprints_bgt_pand.gpkg"));
+    let fp = fp.to_str().expect("utf-8 path");
+    let out = db.tetto(&[
+        "import",
+        "footprints",
+        fp,
+        "--ref-field",
+        "identificatiebagpnd",
+    ]);
+    assert!(out.status.success(), "{}", output_text(&out));
+}
+
+/// The first column of every row `sql` returns.
+pub async fn column<T>(client: &tokio_postgres::Client, sql: &str) -> Vec<T>
+where
+    T: for<'a> tokio_postgres::types::FromSql<'a>,
+{
+    client
+        .query(sql, &[])
+        .await
+        .unwrap_or_else(|e| panic!("{sql}: {e}"))
+        .iter()
+        .map(|r| r.get(0))
+        .collect()
+}
+
 /// Delft's BGT footprints (refs from `identificatiebagpnd`) and both AHN3 tiles
 /// imported into `db` and reconstructed by `tetto work`; returns the two LAZ paths. The
 /// caller asked [`have_data`] for [`DELFT`] first.
 pub fn work_delft(db: &TestDb) -> [String; 2] {
     let path = |rel: &str| data(&format!("{DELFT}/{rel}")).display().to_string();
-    let fp = path("footprints_bgt_pand.gpkg");
     let laz = [
         path("ahn3/ahn3_cropped_1.laz"),
         path("ahn3/ahn3_cropped_2.laz"),
     ];
+    import_delft_footprints(db);
     for args in [
-        vec![
-            "import",
-            "footprints",
-            &fp,
-            "--ref-field",
-            "identificatiebagpnd",
-        ],
         vec!["import", "points", "--srid", "28992", &laz[0], &laz[1]],
         vec!["work", "--until-empty"],
     ] {
