@@ -3,8 +3,11 @@
 -- $1 bigint[]  footprint ids
 --
 -- Returns: footprint_id bigint, ox float8, oy float8, oz float8, npoints integer,
---          data bytea; ordered by footprint, file and chunk so loading is deterministic
-SELECT footprint_id, ox, oy, oz, npoints, data
-FROM tetto.footprint_points
-WHERE footprint_id = ANY ($1)
-ORDER BY footprint_id, file_id, chunk
+--          data bytea; ordered by footprint, file path and chunk so loading is
+--          deterministic (by path, not file id: two files imported at once get their ids
+--          in whichever order their transactions run)
+SELECT p.footprint_id, p.ox, p.oy, p.oz, p.npoints, p.data
+FROM tetto.footprint_points p
+JOIN tetto.point_file f ON f.id = p.file_id
+WHERE p.footprint_id = ANY ($1)
+ORDER BY p.footprint_id, f.path, p.chunk

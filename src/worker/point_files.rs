@@ -123,7 +123,7 @@ struct Reader {
 }
 
 /// Reads every referenced point of `batch` (as [`crate::db::inputs::load`] returns it)
-/// into its inputs, files in ascending id order. A footprint whose file cannot be read
+/// into its inputs, files in path order. A footprint whose file cannot be read
 /// becomes an `Err` naming the file; the others go on.
 pub fn read_referenced(
     batch: &mut [(i64, Result<BuildingInputs, InputError>)],
@@ -132,7 +132,8 @@ pub fn read_referenced(
 ) {
     // Files by id, with what the first footprint's row says of the file and every
     // footprint's chunks of it.
-    let mut files: BTreeMap<i32, (FilePoints, Vec<Reader>)> = BTreeMap::new();
+    // By path, the order the rows come in (file ids depend on which import committed first).
+    let mut files: BTreeMap<String, (FilePoints, Vec<Reader>)> = BTreeMap::new();
     for (slot, (_, input)) in batch.iter_mut().enumerate() {
         let Ok(input) = input else { continue };
         for mut r in std::mem::take(&mut input.point_refs) {
@@ -142,7 +143,7 @@ pub fn read_referenced(
                 chunks: std::mem::take(&mut r.chunks),
             };
             files
-                .entry(r.file_id)
+                .entry(r.path.clone())
                 .or_insert_with(|| (r, Vec::new()))
                 .1
                 .push(reader);
